@@ -1,0 +1,623 @@
+//! The behaviours, the subsumption arbiter and capture: the `iface` half of the brain.
+//!
+//! A chaser follows while an uncaptured target is in view and avoids obstacles otherwise; a
+//! target only avoids. Each control step:
+//!
+//! 1. sense: raw readings → [`Percept`] (triggers, locator, target lock, heard captures);
+//! 2. learn: the transition of the previous step `(s, a) → s'` is rewarded and the table of
+//!    the behaviour that chose `a` is updated (only if the same behaviour is still active:
+//!    a follow step that lost its target is neither rewarded nor punished);
+//! 3. decide: the teacher's advice, roulette-wheel exploration or the greedy action;
+//! 4. capture: holding the target in the goal state for `capture_hold_ms` captures it.
+//!
+//! Time (`now_ms`) and randomness (`rng`) are arguments; configuration is a `&Config` that
+//! firmware keeps in flash, so the RAM state is only the tables and a few bytes.
+
+use crate::qtable::QTable;
+use crate::rng::XorShift32;
+use crate::sense::{
+    self, IrChannel, NO_ID, Payload, Percept, Raw, SenseConfig, TargetView, in_mask, loudness,
+    with_id,
+};
+use crate::state::{
+    AvoidAction, AvoidState, FollowAction, FollowReward, FollowState, avoid_reward, follow_reward,
+};
+use crate::trigger::TriggerBank;
+
+/// The avoidance table: 16 states × 3 actions.
+pub type AvoidTable = QTable<16, 3>;
+/// The follow table: 9 states × 4 actions.
+pub type FollowTable = QTable<9, 4>;
+
+/// Wheel speeds in percent of the maximum, −100..=100.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MotorCommand {
+    /// Left wheel.
+    pub left: i8,
+    /// Right wheel.
+    pub right: i8,
+}
+
+/// Wheel speeds of the actions (percent of the maximum).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Drive {
+    /// Both wheels when driving forward.
+    pub forward: i8,
+    /// Each wheel, in opposite directions, when turning on the spot.
+    pub turn: i8,
+}
+
+impl Drive {
+    fn command(self, turn_right: bool, turn_left: bool, forward: bool) -> MotorCommand {
+        let (f, t) = (self.forward, self.turn);
+        let nt = t.saturating_neg();
+        match (turn_right, turn_left, forward) {
+            (true, _, _) => MotorCommand { left: t, right: nt },
+            (_, true, _) => MotorCommand { left: nt, right: t },
+            (_, _, true) => MotorCommand { left: f, right: f },
+            _ => MotorCommand::default(),
+        }
+    }
+
+    /// The wheels for a follow action.
+    pub fn follow(self, a: FollowAction) -> MotorCommand {
+        self.command(
+            a == FollowAction::TurnRight,
+            a == FollowAction::TurnLeft,
+            a == FollowAction::Forward,
+        )
+    }
+
+    /// The wheels for an avoidance action.
+    pub fn avoid(self, a: AvoidAction) -> MotorCommand {
+        self.command(
+            a == AvoidAction::TurnRight,
+            a == AvoidAction::TurnLeft,
+            a == AvoidAction::Forward,
+        )
+    }
+}
+
+/// Which rule updates the follow table while a teacher advises (the E5 switch).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FollowRule {
+    /// Algorithm 2 with the excess-training rule.
+    Excess,
+    /// Algorithm 2 with a plain clamp at `Q_MAX`.
+    PlainCap,
+}
+
+/// How a behaviour picks its action when it is not being taught.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// The highest Q-value (ties to the lowest index).
+    Greedy,
+    /// Roulette wheel `(Q+1)/Σ(Q+1)`.
+    Roulette,
+}
+
+/// The whole configuration; firmware keeps it in flash.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Config {
+    /// Sensing: triggers, locator, which carriers are targets.
+    pub sense: SenseConfig,
+    /// Action selection in test mode.
+    pub test_selection: Selection,
+    /// Update rule of the follow table when taught.
+    pub follow_rule: FollowRule,
+    /// Follow reward.
+    pub follow_reward: FollowReward,
+    /// `m` of the compact update for avoidance.
+    pub avoid_gain: u8,
+    /// `m` of the compact update when the follow behaviour learns with no teacher.
+    pub follow_gain: u8,
+    /// How long the goal state must be held to capture, in ms.
+    pub capture_hold_ms: u16,
+    /// Wheel speeds of the actions.
+    pub drive: Drive,
+}
+
+/// Which tables learn. Both off is the test mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Mode {
+    /// The avoidance table learns by itself (roulette + Algorithm 1).
+    pub learn_avoid: bool,
+    /// The follow table learns (teacher advice + Algorithm 2, or alone with Algorithm 1).
+    pub learn_follow: bool,
+}
+
+impl Mode {
+    /// Test mode: nothing learns.
+    pub const TEST: Mode = Mode {
+        learn_avoid: false,
+        learn_follow: false,
+    };
+}
+
+/// Which behaviour drove the wheels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Behaviour {
+    /// Obstacle avoidance.
+    Avoid = 0,
+    /// Target following.
+    Follow = 1,
+    /// A captured target, standing still.
+    Captured = 2,
+}
+
+/// The light system: what the teacher sees on top of the chaser.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Lights(pub u8);
+
+impl Lights {
+    /// A target is in view.
+    pub const TARGET: u8 = 1;
+    /// The target is to the left (positive angle error).
+    pub const LEFT: u8 = 2;
+    /// The target is to the right.
+    pub const RIGHT: u8 = 4;
+    /// The target is too close.
+    pub const CLOSE: u8 = 8;
+    /// The target is too far.
+    pub const FAR: u8 = 16;
+    /// This robot has a captive (chaser) or is captured (target).
+    pub const CAPTURE: u8 = 32;
+
+    /// The lights of a follow state.
+    pub fn of(view: Option<&TargetView>, capture: bool) -> Self {
+        use crate::state::Level;
+        let mut b = if capture { Self::CAPTURE } else { 0 };
+        if let Some(v) = view {
+            b |= Self::TARGET;
+            b |= match v.state.angle {
+                Level::High => Self::LEFT,
+                Level::Low => Self::RIGHT,
+                Level::Ok => 0,
+            };
+            b |= match v.state.distance {
+                Level::High => Self::FAR,
+                Level::Low => Self::CLOSE,
+                Level::Ok => 0,
+            };
+        }
+        Self(b)
+    }
+
+    /// Whether a light is on.
+    pub const fn is_on(self, light: u8) -> bool {
+        self.0 & light != 0
+    }
+}
+
+/// What happened in a step, for logs, reward records and the teaching UI.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Report {
+    /// The behaviour that drove the wheels.
+    pub behaviour: Behaviour,
+    /// Its state index (avoidance 0..16, follow 0..9).
+    pub state: u8,
+    /// Its action index.
+    pub action: u8,
+    /// Whether the action was the teacher's.
+    pub advised: bool,
+    /// The reward given this step to the previous transition, if one was learned from.
+    pub reward: Option<i8>,
+    /// The target captured in this step.
+    pub captured: Option<u8>,
+}
+
+/// The output of a control step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Output {
+    /// Wheel speeds.
+    pub motor: MotorCommand,
+    /// The light system.
+    pub lights: Lights,
+    /// What the IR transmitter sends.
+    pub payload: Payload,
+    /// What happened.
+    pub report: Report,
+}
+
+/// The previous step's `(behaviour, state, action, advised)`, packed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Prev {
+    behaviour: Behaviour,
+    state: u8,
+    action: u8,
+    advised: bool,
+}
+
+/// The avoidance half, shared by chasers and targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Avoider {
+    table: AvoidTable,
+}
+
+impl Avoider {
+    /// Learn from `prev → s` (if it was an avoidance step) and choose the next action.
+    fn step(
+        &mut self,
+        prev: Option<Prev>,
+        s: AvoidState,
+        learn: bool,
+        cfg: &Config,
+        rng: &mut XorShift32,
+    ) -> (AvoidAction, Option<i8>) {
+        let mut reward = None;
+        if let Some(p) = prev.filter(|p| learn && p.behaviour == Behaviour::Avoid) {
+            let from = AvoidState::from_index(p.state);
+            if let Some(a) = AvoidAction::from_index(usize::from(p.action)) {
+                let r = avoid_reward(from, a, s);
+                // Indices come from the state/action types, so this cannot fail.
+                let _ = self.table.update_compact(
+                    from.index(),
+                    a.index(),
+                    r,
+                    cfg.avoid_gain,
+                    s.index(),
+                );
+                reward = Some(r);
+            }
+        }
+        let pick = if learn || cfg.test_selection == Selection::Roulette {
+            self.table.roulette(s.index(), rng)
+        } else {
+            self.table.greedy(s.index())
+        };
+        let a = AvoidAction::from_index(pick).unwrap_or(AvoidAction::Forward);
+        (a, reward)
+    }
+}
+
+/// The chaser's brain: both tables, triggers, target lock and capture state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChaserBrain {
+    avoider: Avoider,
+    follow: FollowTable,
+    triggers: TriggerBank,
+    captured: u16,
+    hold_since: u32,
+    prev: Option<Prev>,
+    id: u8,
+    lock: u8,
+    captive: u8,
+    holding: bool,
+    /// Which tables learn.
+    pub mode: Mode,
+}
+
+impl ChaserBrain {
+    /// A chaser with the given ID and tables, in test mode.
+    pub const fn new(id: u8, avoid: AvoidTable, follow: FollowTable) -> Self {
+        Self {
+            avoider: Avoider { table: avoid },
+            follow,
+            triggers: TriggerBank::new(),
+            captured: 0,
+            hold_since: 0,
+            prev: None,
+            id,
+            lock: NO_ID,
+            captive: NO_ID,
+            holding: false,
+            mode: Mode::TEST,
+        }
+    }
+
+    /// The robot ID (= its IR carrier).
+    pub const fn id(&self) -> u8 {
+        self.id
+    }
+
+    /// The avoidance table.
+    pub const fn avoid_table(&self) -> &AvoidTable {
+        &self.avoider.table
+    }
+
+    /// The follow table.
+    pub const fn follow_table(&self) -> &FollowTable {
+        &self.follow
+    }
+
+    /// Replace the tables (a Q-table write-in); the learning history is forgotten.
+    pub fn load_tables(&mut self, avoid: AvoidTable, follow: FollowTable) {
+        self.avoider.table = avoid;
+        self.follow = follow;
+        self.prev = None;
+    }
+
+    /// The targets this chaser knows to be captured (bit i = ID i).
+    pub const fn known_captured(&self) -> u16 {
+        self.captured
+    }
+
+    /// The target this chaser captured, or [`NO_ID`].
+    pub const fn captive(&self) -> u8 {
+        self.captive
+    }
+
+    /// Forget capture knowledge and the target lock (a new trial with the same tables).
+    pub fn reset_episode(&mut self) {
+        self.captured = 0;
+        self.captive = NO_ID;
+        self.lock = NO_ID;
+        self.holding = false;
+        self.prev = None;
+        self.triggers = TriggerBank::new();
+    }
+
+    /// Turn raw readings into a percept: triggers, captures heard, target lock.
+    pub fn perceive(&mut self, raw: &Raw, cfg: &SenseConfig) -> Percept {
+        let avoid = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.proximity);
+        for p in raw.ir.channels().iter().filter_map(|c| c.payload) {
+            if p.captive != NO_ID {
+                self.captured = with_id(self.captured, p.captive);
+            }
+        }
+        let chasable =
+            |c: &&IrChannel| in_mask(cfg.targets, c.carrier) && !in_mask(self.captured, c.carrier);
+        let channels = raw.ir.channels();
+        // Keep the locked target while it stays in view; otherwise lock on to the loudest.
+        let locked = channels
+            .iter()
+            .filter(chasable)
+            .find(|c| c.carrier == self.lock);
+        let chosen = match locked {
+            Some(c) => Some(c),
+            None => channels.iter().filter(chasable).max_by_key(|c| loudness(c)),
+        };
+        let target = match chosen {
+            Some(c) => {
+                if c.carrier != self.lock {
+                    sense::reset_follow(&mut self.triggers);
+                    self.lock = c.carrier;
+                    self.holding = false;
+                }
+                sense::follow_view(&mut self.triggers, c, cfg)
+            }
+            None => {
+                self.lock = NO_ID;
+                self.holding = false;
+                None
+            }
+        };
+        Percept { avoid, target }
+    }
+
+    /// One control step. `advice` is the teacher's current action (used in learning mode).
+    pub fn step(
+        &mut self,
+        now_ms: u32,
+        raw: &Raw,
+        advice: Option<FollowAction>,
+        cfg: &Config,
+        rng: &mut XorShift32,
+    ) -> Output {
+        let percept = self.perceive(raw, &cfg.sense);
+        self.decide(now_ms, &percept, advice, cfg, rng)
+    }
+
+    /// The deciding half of [`step`](Self::step), from a percept.
+    pub fn decide(
+        &mut self,
+        now_ms: u32,
+        percept: &Percept,
+        advice: Option<FollowAction>,
+        cfg: &Config,
+        rng: &mut XorShift32,
+    ) -> Output {
+        let mut captured_now = None;
+        let (behaviour, state, action, advised, reward, motor) = match percept.target {
+            Some(view) => {
+                let s = view.state;
+                let reward = self.learn_follow(s, cfg);
+                let (a, advised) = match (self.mode.learn_follow, advice) {
+                    (true, Some(a)) => (a, true),
+                    (true, None) => (self.pick_follow(s, Selection::Roulette, rng), false),
+                    (false, _) => (self.pick_follow(s, cfg.test_selection, rng), false),
+                };
+                captured_now = self.hold(now_ms, &view, cfg);
+                let motor = cfg.drive.follow(a);
+                (
+                    Behaviour::Follow,
+                    s.index() as u8,
+                    a.index() as u8,
+                    advised,
+                    reward,
+                    motor,
+                )
+            }
+            None => {
+                self.holding = false;
+                let (a, reward) =
+                    self.avoider
+                        .step(self.prev, percept.avoid, self.mode.learn_avoid, cfg, rng);
+                let motor = cfg.drive.avoid(a);
+                (
+                    Behaviour::Avoid,
+                    percept.avoid.index() as u8,
+                    a.index() as u8,
+                    false,
+                    reward,
+                    motor,
+                )
+            }
+        };
+        self.prev = Some(Prev {
+            behaviour,
+            state,
+            action,
+            advised,
+        });
+        Output {
+            motor,
+            lights: Lights::of(percept.target.as_ref(), self.captive != NO_ID),
+            payload: Payload {
+                from: self.id,
+                captive: self.captive,
+            },
+            report: Report {
+                behaviour,
+                state,
+                action,
+                advised,
+                reward,
+                captured: captured_now,
+            },
+        }
+    }
+
+    fn pick_follow(&self, s: FollowState, sel: Selection, rng: &mut XorShift32) -> FollowAction {
+        let i = match sel {
+            Selection::Greedy => self.follow.greedy(s.index()),
+            Selection::Roulette => self.follow.roulette(s.index(), rng),
+        };
+        FollowAction::from_index(i).unwrap_or(FollowAction::Stop)
+    }
+
+    /// Reward the previous follow transition with the state reached and update the table.
+    fn learn_follow(&mut self, s: FollowState, cfg: &Config) -> Option<i8> {
+        let p = self.prev.filter(|p| p.behaviour == Behaviour::Follow)?;
+        if !self.mode.learn_follow {
+            return None;
+        }
+        let r = follow_reward(cfg.follow_reward, s);
+        let (from, a, to) = (usize::from(p.state), usize::from(p.action), s.index());
+        // Indices come from the state/action types, so these cannot fail.
+        let _ = match (p.advised, cfg.follow_rule) {
+            (true, FollowRule::Excess) => self.follow.update_teacher(from, a, r, to),
+            (true, FollowRule::PlainCap) => self.follow.update_plain_cap(from, a, r, to),
+            (false, _) => self.follow.update_compact(from, a, r, cfg.follow_gain, to),
+        };
+        Some(r)
+    }
+
+    /// Count the time in the goal state; capture when it reaches the hold time.
+    fn hold(&mut self, now_ms: u32, view: &TargetView, cfg: &Config) -> Option<u8> {
+        if !view.state.is_goal() {
+            self.holding = false;
+            return None;
+        }
+        if !self.holding {
+            self.holding = true;
+            self.hold_since = now_ms;
+            return None;
+        }
+        if now_ms.wrapping_sub(self.hold_since) < u32::from(cfg.capture_hold_ms) {
+            return None;
+        }
+        self.holding = false;
+        self.captive = view.id;
+        self.captured = with_id(self.captured, view.id);
+        self.lock = NO_ID;
+        Some(view.id)
+    }
+}
+
+/// A target's brain: avoidance only; it stops once a chaser announces it as its captive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetBrain {
+    avoider: Avoider,
+    triggers: TriggerBank,
+    prev: Option<Prev>,
+    id: u8,
+    captured_by: u8,
+    /// Which tables learn (`learn_follow` is ignored).
+    pub mode: Mode,
+}
+
+impl TargetBrain {
+    /// A target with the given ID and avoidance table, in test mode.
+    pub const fn new(id: u8, avoid: AvoidTable) -> Self {
+        Self {
+            avoider: Avoider { table: avoid },
+            triggers: TriggerBank::new(),
+            prev: None,
+            id,
+            captured_by: NO_ID,
+            mode: Mode::TEST,
+        }
+    }
+
+    /// The robot ID.
+    pub const fn id(&self) -> u8 {
+        self.id
+    }
+
+    /// The avoidance table.
+    pub const fn avoid_table(&self) -> &AvoidTable {
+        &self.avoider.table
+    }
+
+    /// Replace the avoidance table.
+    pub fn load_table(&mut self, avoid: AvoidTable) {
+        self.avoider.table = avoid;
+        self.prev = None;
+    }
+
+    /// The chaser that captured this target, or [`NO_ID`].
+    pub const fn captured_by(&self) -> u8 {
+        self.captured_by
+    }
+
+    /// Free the target again (a new trial).
+    pub fn reset_episode(&mut self) {
+        self.captured_by = NO_ID;
+        self.prev = None;
+        self.triggers = TriggerBank::new();
+    }
+
+    /// One control step.
+    pub fn step(&mut self, _now_ms: u32, raw: &Raw, cfg: &Config, rng: &mut XorShift32) -> Output {
+        if self.captured_by == NO_ID {
+            if let Some(p) = raw
+                .ir
+                .channels()
+                .iter()
+                .filter_map(|c| c.payload)
+                .find(|p| p.captive == self.id && p.from != self.id)
+            {
+                self.captured_by = p.from;
+            }
+        }
+        let s = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.sense.proximity);
+        let captured = self.captured_by != NO_ID;
+        let (behaviour, action, reward, motor) = if captured {
+            (
+                Behaviour::Captured,
+                AvoidAction::Forward,
+                None,
+                MotorCommand::default(),
+            )
+        } else {
+            let (a, r) = self
+                .avoider
+                .step(self.prev, s, self.mode.learn_avoid, cfg, rng);
+            (Behaviour::Avoid, a, r, cfg.drive.avoid(a))
+        };
+        self.prev = Some(Prev {
+            behaviour,
+            state: s.index() as u8,
+            action: action.index() as u8,
+            advised: false,
+        });
+        Output {
+            motor,
+            lights: Lights::of(None, captured),
+            payload: Payload {
+                from: self.id,
+                captive: if captured { self.id } else { NO_ID },
+            },
+            report: Report {
+                behaviour,
+                state: s.index() as u8,
+                action: action.index() as u8,
+                advised: false,
+                reward,
+                captured: None,
+            },
+        }
+    }
+}

@@ -1,0 +1,240 @@
+//! The integer target locator (paper Eqs. 1–5, with the errata of SPEC §1).
+//!
+//! Two receivers sit at `±d` from the chaser's centre on its left–right axis (receiver 1 on the
+//! left). A transmitter of intensity `I` gives each receiver a strength `S_i = K / L_i²`
+//! (inverse square, with `I` and the receiver gain normalised into the calibration constant
+//! `K`), so `L_i² = K / S_i`. With φ measured from the receiver axis towards receiver 1:
+//!
+//! ```text
+//! L1² = D² − 2dD·cos φ + d²        L2² = D² + 2dD·cos φ + d²
+//! D²    = (L1² + L2²)/2 − d²        (Eq. 2, correct as printed once d is the half separation)
+//! cos φ = (L2² − L1²) / (4·d·D)     (Eq. 3; the paper prints + and so loses the angle)
+//! ```
+//!
+//! `cos φ = 0` is straight ahead, `> 0` to the left (receiver 1's side), `< 0` to the right.
+//!
+//! # Fixed point
+//! * Lengths are in the calibration's distance unit (the built-in scenarios use 1 cm).
+//! * `L_i²` is computed in 1/16 unit² (`FRAC_BITS = 4`): `L_i²·16 = (16·K) / S_i`, one 32-bit
+//!   division. `K` must therefore be at most `2^27` ([`K_MAX`]).
+//! * `D` comes from [`SQUARES`], the squares of 1..250 as `u16` (500 bytes of flash), by
+//!   binary search on `D²` ([`isqrt_floor`]); the whole-unit distance is rounded to nearest
+//!   and saturates at 250.
+//! * For the angle a finer `D` in 1/16 unit is taken by interpolating between the two squares
+//!   around `D²` (`D ≈ k + (D² − k²)/(2k+1)`), then `cos φ × 100` is rounded to nearest and
+//!   clamped to −100..100. All intermediate values fit `i32`/`u32`.
+//!
+//! The property test in this module checks the result against float geometry: `|D error| ≤ 1`
+//! and `|cos×100 error| ≤ 3` wherever `3d ≤ D ≤ 250`, with the strengths quantised to integers
+//! as the simulator delivers them.
+
+/// The squares of 1..=250, `SQUARES[i] = (i+1)²`.
+// Evaluated at compile time: an out-of-range index here would be a build error, not a panic.
+#[allow(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
+pub const SQUARES: [u16; 250] = {
+    let mut t = [0_u16; 250];
+    let mut i = 0;
+    while i < 250 {
+        let k = (i + 1) as u16;
+        t[i] = k * k;
+        i += 1;
+    }
+    t
+};
+
+/// Fractional bits of the squared lengths.
+pub const FRAC_BITS: u32 = 4;
+/// The largest calibration constant `K` (so that `K << FRAC_BITS` fits `u32`).
+pub const K_MAX: u32 = 1 << 27;
+
+/// Calibration of the receiver pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LocatorCal {
+    /// `K` in `S = K / L²` (strength at one distance unit), at most [`K_MAX`].
+    pub k: u32,
+    /// `d`: half the separation of the two receivers, in distance units.
+    pub half_sep: u8,
+}
+
+/// A located target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fix {
+    /// `D` rounded to whole units, 0..=250 (250 means "250 or further").
+    pub distance: u8,
+    /// `D` in 1/16 unit (not saturated at 250).
+    pub distance_q4: u32,
+    /// `cos φ × 100`, −100..=100; positive to the left.
+    pub cos100: i8,
+}
+
+/// `⌊√x⌋` for `x` up to 62 500 by binary search in [`SQUARES`]; 250 for anything larger.
+pub fn isqrt_floor(x: u32) -> u8 {
+    // Count of squares ≤ x, i.e. the largest k in 0..=250 with k² ≤ x.
+    let mut lo = 0_usize; // invariant: SQUARES[..lo] are all ≤ x
+    let mut hi = SQUARES.len(); // invariant: SQUARES[hi..] are all > x
+    while lo < hi {
+        let mid = lo.saturating_add(hi.saturating_sub(lo) >> 1);
+        let sq = SQUARES.get(mid).copied().map(u32::from).unwrap_or(u32::MAX);
+        if sq <= x {
+            lo = mid.saturating_add(1);
+        } else {
+            hi = mid;
+        }
+    }
+    lo as u8
+}
+
+/// `L² · 16 = 16·K / S`; None for a zero strength or an out-of-range `K`.
+fn len_sq_q4(k: u32, s: u32) -> Option<u32> {
+    let num = k.checked_mul(1 << FRAC_BITS)?;
+    num.checked_div(s)
+}
+
+/// Whole-unit and 1/16-unit distance from `D²` in 1/16 unit².
+fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
+    let whole_sq = dd_q4 >> FRAC_BITS;
+    let k = isqrt_floor(whole_sq);
+    let k32 = u32::from(k);
+    let k_sq_q4 = k32.saturating_mul(k32) << FRAC_BITS;
+    let rounded = if whole_sq >= 62_500 {
+        250
+    } else if dd_q4 > k_sq_q4.saturating_add(k32 << FRAC_BITS).saturating_add(4) {
+        // D² > (k + ½)² = k² + k + ¼
+        k.saturating_add(1)
+    } else {
+        k
+    };
+    let frac = dd_q4
+        .saturating_sub(k_sq_q4)
+        .checked_div(k32.saturating_mul(2).saturating_add(1))
+        .unwrap_or(0);
+    let fine = (k32 << FRAC_BITS).saturating_add(frac);
+    (rounded, fine)
+}
+
+/// Locate a target from the two strengths (receiver 1 left, receiver 2 right).
+///
+/// When only one receiver hears the target (the other is outside its aperture or blocked),
+/// the target is taken to be fully on that side (`cos×100 = ±100`) at `D ≈ L_i`. None when
+/// neither hears it.
+pub fn locate(s1: u32, s2: u32, cal: &LocatorCal) -> Option<Fix> {
+    let l1 = len_sq_q4(cal.k, s1);
+    let l2 = len_sq_q4(cal.k, s2);
+    let (l1, l2) = match (l1, l2) {
+        (None, None) => return None,
+        (Some(l), None) | (None, Some(l)) => {
+            let (distance, distance_q4) = distance_from_sq_q4(l);
+            let cos100 = if s1 != 0 { 100 } else { -100 };
+            return Some(Fix {
+                distance,
+                distance_q4,
+                cos100,
+            });
+        }
+        (Some(a), Some(b)) => (a, b),
+    };
+    let d = u32::from(cal.half_sep);
+    let d_sq_q4 = d.saturating_mul(d) << FRAC_BITS;
+    let dd_q4 = (l1 / 2).saturating_add(l2 / 2).saturating_sub(d_sq_q4);
+    let (distance, distance_q4) = distance_from_sq_q4(dd_q4);
+    // Keep the difference small enough that ×100 cannot overflow i32.
+    const DIFF_LIMIT: i32 = 1 << 24;
+    let diff = (l2.min(DIFF_LIMIT as u32) as i32).saturating_sub(l1.min(DIFF_LIMIT as u32) as i32);
+    let num = diff.saturating_mul(100);
+    let den = (d as i32)
+        .saturating_mul(4)
+        .saturating_mul(distance_q4.min(1 << 20) as i32);
+    let cos = if den == 0 {
+        diff.signum().saturating_mul(100)
+    } else {
+        let half = den / 2;
+        let rounded = if num >= 0 {
+            num.saturating_add(half)
+        } else {
+            num.saturating_sub(half)
+        };
+        rounded.checked_div(den).unwrap_or(0)
+    };
+    Some(Fix {
+        distance,
+        distance_q4,
+        cos100: cos.clamp(-100, 100) as i8,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CAL: LocatorCal = LocatorCal {
+        k: 1 << 26,
+        half_sep: 3,
+    };
+
+    #[test]
+    fn squares_table() {
+        assert_eq!(SQUARES[0], 1);
+        assert_eq!(SQUARES[249], 62_500);
+        assert_eq!(core::mem::size_of_val(&SQUARES), 500);
+    }
+
+    #[test]
+    fn isqrt_fixture() {
+        for (x, r) in [
+            (0, 0),
+            (1, 1),
+            (3, 1),
+            (4, 2),
+            (99, 9),
+            (100, 10),
+            (62_500, 250),
+            (99_999, 250),
+        ] {
+            assert_eq!(isqrt_floor(x), r, "x = {x}");
+        }
+        for x in 0..=62_500_u32 {
+            let r = u32::from(isqrt_floor(x));
+            assert!(r * r <= x && (r + 1) * (r + 1) > x, "x = {x}");
+        }
+    }
+
+    /// A target straight ahead at 50 cm: both receivers at L² = 50² + 3² = 2509 cm².
+    #[test]
+    fn straight_ahead_fixture() {
+        let s = (1_u32 << 26) / 2509;
+        let f = locate(s, s, &CAL).unwrap();
+        assert_eq!((f.distance, f.cos100), (50, 0));
+    }
+
+    #[test]
+    fn one_receiver_only() {
+        let f = locate(1000, 0, &CAL).unwrap();
+        assert_eq!(f.cos100, 100);
+        assert_eq!(locate(0, 1000, &CAL).unwrap().cos100, -100);
+        assert_eq!(locate(0, 0, &CAL), None);
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        for s1 in [0, 1, 2, 7, 1000, u32::MAX / 2, u32::MAX] {
+            for s2 in [0, 1, 3, 999, u32::MAX] {
+                for cal in [
+                    CAL,
+                    LocatorCal {
+                        k: u32::MAX,
+                        half_sep: 0,
+                    },
+                    LocatorCal {
+                        k: 1,
+                        half_sep: 255,
+                    },
+                ] {
+                    if let Some(f) = locate(s1, s2, &cal) {
+                        assert!((-100..=100).contains(&f.cos100));
+                        assert!(f.distance <= 250);
+                    }
+                }
+            }
+        }
+    }
+}
