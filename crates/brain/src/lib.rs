@@ -17,17 +17,21 @@
 //! [`brain`] (behaviours, subsumption arbiter, capture).
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code, missing_docs)]
-#![deny(
-    clippy::float_arithmetic,
-    clippy::indexing_slicing,
-    clippy::panic,
-    clippy::unwrap_used,
-    clippy::expect_used,
-    clippy::unreachable,
-    clippy::todo,
-    clippy::unimplemented
+#![deny(clippy::float_arithmetic)]
+// The no-panic lints apply to the firmware code, not to the unit tests (which assert).
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::indexing_slicing,
+        clippy::panic,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::arithmetic_side_effects
+    )
 )]
-#![cfg_attr(not(test), deny(clippy::arithmetic_side_effects))]
 
 pub mod brain;
 pub mod locator;

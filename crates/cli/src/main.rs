@@ -1,0 +1,53 @@
+//! `teachbots`: parse, validate, dispatch — nothing else (each command lives in its module).
+//!
+//! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
+
+mod export;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Small robots that learn by integer Q-learning, and a person who teaches them.
+///
+/// A chaser robot learns to follow a target from a teacher who watches its lights and picks
+/// its actions; a team of chasers then tracks and captures a team of wandering targets.
+#[derive(Parser, Debug)]
+#[command(
+    name = "teachbots",
+    version,
+    about,
+    long_about,
+    propagate_version = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Convert a Q-table file for a firmware build (C header, Rust const) or re-check it (JSON).
+    ///
+    /// FILE is a teachbots Q-table JSON file; `builtin:expert` gives the expert follow table.
+    /// The file is checked (format, version, shape, range, checksum) before anything is
+    /// written.
+    Export(export::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("teachbots: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Export(a) => export::run(a),
+    }
+}
