@@ -24,9 +24,15 @@
 //!   around `D²` (`D ≈ k + (D² − k²)/(2k+1)`), then `cos φ × 100` is rounded to nearest and
 //!   clamped to −100..100. All intermediate values fit `i32`/`u32`.
 //!
-//! The property test in this module checks the result against float geometry: `|D error| ≤ 1`
-//! and `|cos×100 error| ≤ 3` wherever `3d ≤ D ≤ 250`, with the strengths quantised to integers
-//! as the simulator delivers them.
+//! # Accuracy
+//! With noise-free strengths the formulas are exact geometry, so the only errors are integer
+//! rounding. Rounding `S` to an integer moves `L²` by up to `L⁴/(2K)`, which moves `cos×100` by
+//! up to about `25·D³/(K·d)`; the 1/16-unit² fixed point adds below `1.6/(d·D)`, and the final
+//! rounding ½. The built-in calibration (`K = 2^26`, `d = 3` cm) therefore keeps
+//! `|D error| ≤ 1` cm and `|cos×100 error| ≤ 3` wherever `3d ≤ D ≤ 250` cm (measured worst case
+//! over a dense sweep: 0.5 cm and 2.2); a smaller `K·d` loosens the angle bound at long range as
+//! the formula says. The property tests in `tests/locator.rs` check both against float
+//! geometry, with the strengths quantised to integers as the simulator delivers them.
 
 /// The squares of 1..=250, `SQUARES[i] = (i+1)²`.
 // Evaluated at compile time: an out-of-range index here would be a build error, not a panic.

@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+mod bench_brain;
 mod export;
 
 use std::process::ExitCode;
@@ -33,6 +34,15 @@ enum Command {
     /// The file is checked (format, version, shape, range, checksum) before anything is
     /// written.
     Export(export::Args),
+    /// Benchmarks that print their figures (medians, instruction counts).
+    #[command(subcommand)]
+    Bench(BenchTarget),
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchTarget {
+    /// One chaser control step: wall time and callgrind instruction count, RAM state.
+    Brain(bench_brain::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,5 +59,6 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Export(a) => export::run(a),
+        Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
     }
 }

@@ -1,0 +1,22 @@
+//! End-to-end tests of the `teachbots` binary (one binary, as ripgrep does).
+
+// `teachbots export`: formats, refusals, exit codes.
+mod export;
+
+use std::process::{Command, Output};
+
+/// Run the built `teachbots` binary with arguments.
+pub fn teachbots(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_teachbots"))
+        .args(args)
+        .output()
+        .expect("running teachbots")
+}
+
+/// A fresh temporary folder for one test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("teachbots-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
