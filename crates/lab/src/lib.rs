@@ -1,0 +1,8 @@
+//! # teachbots-lab — teachers, training loops, experiments, reports
+//!
+//! Everything the paper measured, re-run from one command, with figures.
+#![deny(missing_docs)]
+
+pub mod plot;
+pub mod stats;
+pub mod teacher;

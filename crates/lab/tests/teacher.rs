@@ -1,0 +1,140 @@
+use teachbots_brain::{FollowAction, FollowState, Level, Lights};
+use teachbots_lab::teacher::*;
+
+fn lights(s: FollowState) -> Lights {
+    let mut b = Lights::TARGET;
+    b |= match s.angle {
+        Level::High => Lights::LEFT,
+        Level::Low => Lights::RIGHT,
+        Level::Ok => 0,
+    };
+    b |= match s.distance {
+        Level::High => Lights::FAR,
+        Level::Low => Lights::CLOSE,
+        Level::Ok => 0,
+    };
+    Lights(b)
+}
+
+#[test]
+fn lights_round_trip_to_states() {
+    for i in 0..9 {
+        let s = FollowState::from_index(i);
+        assert_eq!(state_from_lights(lights(s)), Some(s));
+    }
+    assert_eq!(state_from_lights(Lights(0)), None);
+}
+
+#[test]
+fn scripted_is_the_expert() {
+    let mut t = Scripted;
+    for i in 0..9 {
+        let s = FollowState::from_index(i);
+        assert_eq!(t.advise(0, lights(s)), Some(s.expert_action()));
+    }
+}
+
+#[test]
+fn human_reacts_late() {
+    let p = HumanParams {
+        reaction_ms: 400,
+        error_rate: 0.0,
+        lapses_per_min: 0.0,
+        lapse_ms: 0,
+    };
+    let mut h = SimulatedHuman::new(p, 1);
+    let left = lights(FollowState::new(Level::High, Level::Ok));
+    let mut first = None;
+    for t in (0..2000).step_by(32) {
+        if h.advise(t, left) == Some(FollowAction::TurnLeft) && first.is_none() {
+            first = Some(t);
+        }
+    }
+    let t = first.expect("responds");
+    assert!((400..432).contains(&t), "responded at {t} ms");
+}
+
+#[test]
+fn human_mistakes_and_lapses_at_their_rates() {
+    let p = HumanParams {
+        reaction_ms: 0,
+        error_rate: 0.25,
+        lapses_per_min: 0.0,
+        lapse_ms: 0,
+    };
+    let mut h = SimulatedHuman::new(p, 7);
+    // Alternate between two states every step so every step is a fresh response.
+    let (a, b) = (
+        FollowState::new(Level::High, Level::Ok),
+        FollowState::new(Level::Low, Level::Ok),
+    );
+    let mut wrong = 0;
+    let n = 20_000;
+    for i in 0..n {
+        let s = if i % 2 == 0 { a } else { b };
+        if h.advise(i * 32, lights(s)) != Some(s.expert_action()) {
+            wrong += 1;
+        }
+    }
+    let rate = f64::from(wrong) / f64::from(n);
+    assert!((0.22..0.28).contains(&rate), "wrong-button rate {rate}");
+
+    // Lapses: with 6 lapses a minute of 2 s each the person is away about 20 % of the time,
+    // holding a stale button while the lights change.
+    let p = HumanParams {
+        reaction_ms: 0,
+        error_rate: 0.0,
+        lapses_per_min: 6.0,
+        lapse_ms: 2000,
+    };
+    let mut h = SimulatedHuman::new(p, 3);
+    let mut stale = 0;
+    for i in 0..n {
+        let s = if (i / 10) % 2 == 0 { a } else { b };
+        if h.advise(i * 32, lights(s)) != Some(s.expert_action()) {
+            stale += 1;
+        }
+    }
+    let rate = f64::from(stale) / f64::from(n);
+    assert!((0.08..0.30).contains(&rate), "stale rate {rate}");
+}
+
+#[test]
+fn human_corrects_a_wrong_button() {
+    // Always wrong at first would never settle; with 50 % errors the person keeps correcting
+    // until the right button is held while the lights stay the same.
+    let p = HumanParams {
+        reaction_ms: 200,
+        error_rate: 0.5,
+        lapses_per_min: 0.0,
+        lapse_ms: 0,
+    };
+    let mut h = SimulatedHuman::new(p, 11);
+    let s = FollowState::new(Level::Ok, Level::High);
+    let mut last = None;
+    for t in (0..10_000).step_by(32) {
+        last = h.advise(t, lights(s));
+    }
+    assert_eq!(last, Some(FollowAction::Forward));
+}
+
+#[test]
+fn remote_holds_what_was_pressed() {
+    let r = Remote::new();
+    let mut loop_side = r.clone();
+    assert_eq!(loop_side.advise(0, Lights(0)), None);
+    r.press(Some(FollowAction::Stop));
+    assert_eq!(loop_side.advise(32, Lights(0)), Some(FollowAction::Stop));
+    assert_eq!(
+        loop_side.advise(64, Lights(0)),
+        Some(FollowAction::Stop),
+        "held until changed"
+    );
+    r.press(None);
+    assert_eq!(loop_side.advise(96, Lights(0)), None);
+}
+
+#[test]
+fn nobody_never_advises() {
+    assert_eq!(Nobody.advise(0, Lights(Lights::TARGET)), None);
+}

@@ -1,0 +1,16 @@
+//! Integration tests of teachbots-lab (one binary).
+
+// Teachers: the scripted expert, the simulated human's delay, mistakes and lapses, the remote.
+mod teacher;
+// Summary statistics and intervals.
+mod stats;
+// Figures are drawn and are real PNGs.
+mod plot;
+
+/// A fresh temporary folder for one test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("teachbots-lab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
