@@ -4,5 +4,6 @@
 #![deny(missing_docs)]
 
 pub mod plot;
+pub mod progress;
 pub mod stats;
 pub mod teacher;
