@@ -2,7 +2,10 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+mod bench;
 mod export;
+mod run;
+mod scenario;
 
 use std::process::ExitCode;
 
@@ -33,6 +36,14 @@ enum Command {
     /// The file is checked (format, version, shape, range, checksum) before anything is
     /// written.
     Export(export::Args),
+    /// The built-in scenarios: list them, or print one's TOML to copy and edit.
+    #[command(subcommand)]
+    Scenario(scenario::Command),
+    /// Run a scenario and write its trails (CSV), a summary (JSON) and pictures (PNG, SVG).
+    Run(run::Args),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(bench::Command),
 }
 
 fn main() -> ExitCode {
@@ -49,5 +60,8 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Export(a) => export::run(a),
+        Command::Scenario(c) => scenario::run(c),
+        Command::Run(a) => run::run(a),
+        Command::Bench(c) => bench::run(c),
     }
 }

@@ -1,0 +1,136 @@
+//! A uniform grid of buckets for range culling, rebuilt by counting sort.
+//!
+//! Why a uniform grid: the robots are all the same size and spread over a bounded arena, so
+//! a grid whose cell is at least the largest interaction range finds every neighbour in the
+//! 3×3 block around a cell. Rebuilding costs O(n) per step with no allocation after the first
+//! (counting sort into flat arrays), and the order of items in a cell is the robot index order,
+//! so iteration is deterministic.
+
+use crate::geom::Vec2;
+
+/// Buckets of item indices over a rectangle.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    origin: Vec2,
+    inv_cell: f64,
+    nx: usize,
+    ny: usize,
+    starts: Vec<u32>,
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid covering `min..max` with square cells of (at least) `cell` cm.
+    pub fn new(min: Vec2, max: Vec2, cell: f64) -> Self {
+        let cell = cell.max(1.0);
+        let nx = (((max.x - min.x) / cell).ceil() as usize).clamp(1, 4096);
+        let ny = (((max.y - min.y) / cell).ceil() as usize).clamp(1, 4096);
+        Self {
+            origin: min,
+            inv_cell: 1.0 / cell,
+            nx,
+            ny,
+            starts: vec![0; nx * ny + 1],
+            items: Vec::new(),
+            cell_of: Vec::new(),
+        }
+    }
+
+    /// The cell coordinates of a point (clamped into the grid).
+    pub fn coords(&self, p: Vec2) -> (usize, usize) {
+        let cx = ((p.x - self.origin.x) * self.inv_cell).floor();
+        let cy = ((p.y - self.origin.y) * self.inv_cell).floor();
+        let cx = if cx > 0.0 {
+            (cx as usize).min(self.nx - 1)
+        } else {
+            0
+        };
+        let cy = if cy > 0.0 {
+            (cy as usize).min(self.ny - 1)
+        } else {
+            0
+        };
+        (cx, cy)
+    }
+
+    /// Put point items into their cells.
+    pub fn rebuild_points(&mut self, points: impl Iterator<Item = Vec2>) {
+        self.cell_of.clear();
+        for p in points {
+            let (cx, cy) = self.coords(p);
+            self.cell_of.push((cy * self.nx + cx) as u32);
+        }
+        self.fill();
+    }
+
+    /// Put box items (`min, max`) into every cell they overlap.
+    pub fn rebuild_boxes(&mut self, boxes: &[(Vec2, Vec2)]) {
+        // Box items may occupy many cells: list (cell, item) pairs, then counting-sort them.
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (i, (lo, hi)) in boxes.iter().enumerate() {
+            let (x0, y0) = self.coords(*lo);
+            let (x1, y1) = self.coords(*hi);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    pairs.push(((cy * self.nx + cx) as u32, i as u32));
+                }
+            }
+        }
+        self.starts.iter_mut().for_each(|s| *s = 0);
+        for &(c, _) in &pairs {
+            self.starts[c as usize + 1] += 1;
+        }
+        for i in 1..self.starts.len() {
+            self.starts[i] += self.starts[i - 1];
+        }
+        self.items = vec![0; pairs.len()];
+        let mut next = self.starts.clone();
+        for &(c, i) in &pairs {
+            self.items[next[c as usize] as usize] = i;
+            next[c as usize] += 1;
+        }
+    }
+
+    fn fill(&mut self) {
+        self.starts.iter_mut().for_each(|s| *s = 0);
+        for &c in &self.cell_of {
+            self.starts[c as usize + 1] += 1;
+        }
+        for i in 1..self.starts.len() {
+            self.starts[i] += self.starts[i - 1];
+        }
+        self.items.resize(self.cell_of.len(), 0);
+        // Fill back to front with decrementing ends, so each cell keeps index order.
+        let mut end: Vec<u32> = self.starts[1..].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate().rev() {
+            end[c as usize] -= 1;
+            self.items[end[c as usize] as usize] = i as u32;
+        }
+    }
+
+    /// Cells along x and y.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// The items of one cell.
+    pub fn cell(&self, cx: usize, cy: usize) -> &[u32] {
+        let c = cy * self.nx + cx;
+        &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
+    }
+
+    /// Call `f` for every item in the cells overlapping the box `lo..hi`, cell by cell in
+    /// row-major order (an item in several cells is seen several times).
+    pub fn for_each_in(&self, lo: Vec2, hi: Vec2, mut f: impl FnMut(u32)) {
+        let (x0, y0) = self.coords(lo);
+        let (x1, y1) = self.coords(hi);
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                for &i in self.cell(cx, cy) {
+                    f(i);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,1160 @@
+//! The world: robots, walls and obstacles, stepped in named phases.
+//!
+//! One control step (32 ms by default), as in Enki's step loop and ARGoS's control interface:
+//!
+//! 1. **act** — each robot's wheel targets are set from the command its brain returned in the
+//!    previous step (a command computed at tick t acts at t+1, as in ARGoS);
+//! 2. **physics** — `substeps` sub-steps of drive dynamics, kinematics and collisions;
+//! 3. **sense** — distance rays and IR reception fill each robot's `teachbots_brain::Raw`;
+//! 4. **control** — every brain steps, unchanged, in robot index order.
+//!
+//! # Drive dynamics (why robots shake)
+//! Each wheel's ground speed `v` follows its command `u` (percent × `max_speed`) through an
+//! underdamped second-order response, the lumped model of a torque-limited motor driving a
+//! compliant drivetrain and a body that pitches on its wheels:
+//!
+//! ```text
+//! a' = ω²·(u − v) − 2ζω·a,   a = clamp(a, ±max_accel),   v' = a
+//! ```
+//!
+//! with `ω = 2π·natural_hz` and `ζ = damping` (semi-implicit Euler per sub-step). The clamp is
+//! the motor's torque limit; `ζ < 1` makes a sudden stop overshoot: the robot rolls back and
+//! forth for a moment, the paper's "shaking", which flips a single-threshold follow state.
+//! Each control step every wheel also gets a multiplicative slip `1 + speed_noise·n`.
+//! Kinematics: `v = (v_l+v_r)/2`, `ω_z = (v_r−v_l)/wheel_base`; the heading is kept as a
+//! unit vector and turned with [`geom::turn_small`], so the hot loop has no trigonometry.
+//!
+//! # Collisions (no tunnelling)
+//! After every sub-step, robot pairs are pushed apart (half each), then every robot is pushed
+//! out of walls and obstacles. Walls have zero thickness but a sub-step moves a robot by less
+//! than a quarter of its radius (checked when a scenario is read), so its centre never crosses
+//! a wall. Candidate pairs and shapes are culled once per control step with a uniform grid.
+//! A robot's contact counter counts the steps at which it starts touching something.
+//!
+//! # Distance sensors
+//! Four sensors (front-left, front-right, left, right — the bit order of
+//! `teachbots_brain::AvoidState`), each `rays` rays spread evenly over `aperture_deg` around
+//! its direction, cast from the body surface. A ray that hits something at `x` cm from the
+//! surface (within `range`) responds
+//!
+//! ```text
+//! r(x) = max_adc · (c / (x + c))²      (c = distance_sensors.scale; 0 beyond range)
+//! ```
+//!
+//! The sensor reads the mean response of its rays plus Gaussian noise (`noise` counts),
+//! rounded and clamped to `0..=255`: higher = nearer, as the IR proximity ADC.
+//!
+//! # IR
+//! Every robot transmits omnidirectionally on its own carrier (its ID) the payload its brain
+//! returned last. A receiver at `p` hears a transmitter at distance `L` with strength
+//! `S = K/L² · (1 + noise·n)` (`K` from the brain's `LocatorCal`, so the brain's locator
+//! `L² = K/S` inverts exactly this law), if the transmitter is within its aperture (half-angle
+//! `ir.aperture_deg` around the receiver's facing) and the line of sight from the robot's
+//! centre is not blocked by a wall, an obstacle or another robot. Receivers on the same
+//! carrier add up (band-pass by carrier); a sum below `ir.floor` is 0 (not heard). A carrier
+//! any receiver hears becomes one `IrChannel` with the payload of its strongest transmitter;
+//! the 8 loudest are kept (ties to the lower carrier). Chasers carry the pair model (two
+//! receivers at ±`half_sep` on the left–right axis facing forward, `strength = [left, right,
+//! 0]`) or the tone model (three detectors on the rim, `[left, middle, right]`); targets carry
+//! one omnidirectional receiver (`[S, 0, 0]`), enough to hear that they are captured.
+
+use teachbots_brain::{
+    AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, IrChannel, IrFrame, Mode,
+    MotorCommand, NO_ID, Output, Payload, Raw, SensorModel, TargetBrain, XorShift32,
+};
+
+use crate::geom::{self, Shape, Vec2};
+use crate::grid::Grid;
+use crate::pen::Trail;
+use crate::rng::{Noise, derive};
+use crate::scenario::{Kind, Scenario};
+
+/// What can go wrong when building or driving a world.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Random placement found no free spot.
+    #[error(
+        "cannot place robot {index} (ID {id}) clear of walls, obstacles and robots after {tries} tries: the arena is too full"
+    )]
+    Placement {
+        /// Robot index.
+        index: usize,
+        /// Robot ID.
+        id: u8,
+        /// Tries made.
+        tries: u32,
+    },
+    /// No robot with this index.
+    #[error("no robot with index {0}")]
+    NoSuchRobot(usize),
+    /// The robot is not a chaser.
+    #[error("robot {0} is not a chaser")]
+    NotAChaser(usize),
+}
+
+/// A robot pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// x, cm.
+    pub x: f64,
+    /// y, cm.
+    pub y: f64,
+    /// Heading, radians counter-clockwise from +x.
+    pub heading: f64,
+}
+
+/// A capture event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Capture {
+    /// Simulated time, ms.
+    pub time_ms: u64,
+    /// Index of the chaser.
+    pub chaser_index: usize,
+    /// Chaser ID.
+    pub chaser: u8,
+    /// Target ID.
+    pub target: u8,
+    /// Where the chaser was.
+    pub at: Vec2,
+}
+
+/// A robot's brain.
+#[derive(Clone, Debug)]
+pub enum Brain {
+    /// A chaser's.
+    Chaser(ChaserBrain),
+    /// A target's.
+    Target(TargetBrain),
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Wheel {
+    v: f64,
+    a: f64,
+}
+
+/// One robot of the world.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    kind: Kind,
+    id: u8,
+    pos: Vec2,
+    dir: Vec2,
+    wheels: [Wheel; 2],
+    slip: [f64; 2],
+    max_speed: f64,
+    brain: Brain,
+    rng: XorShift32,
+    advice: Option<FollowAction>,
+    manual: Option<MotorCommand>,
+    command: MotorCommand,
+    output: Option<Output>,
+    raw: Raw,
+    payload: Payload,
+    contacts: u32,
+    contact_steps: u32,
+    touching: bool,
+    touched: bool,
+    trail: Trail,
+}
+
+impl Robot {
+    /// Kind.
+    pub fn kind(&self) -> Kind {
+        self.kind
+    }
+    /// ID (= IR carrier).
+    pub fn id(&self) -> u8 {
+        self.id
+    }
+    /// Position, cm.
+    pub fn position(&self) -> Vec2 {
+        self.pos
+    }
+    /// Heading as a unit vector.
+    pub fn heading_vec(&self) -> Vec2 {
+        self.dir
+    }
+    /// Pose (heading through `libm::atan2`).
+    pub fn pose(&self) -> Pose {
+        Pose {
+            x: self.pos.x,
+            y: self.pos.y,
+            heading: libm::atan2(self.dir.y, self.dir.x),
+        }
+    }
+    /// Wheel ground speeds `[left, right]` before slip, cm/s.
+    pub fn wheel_speeds(&self) -> [f64; 2] {
+        [self.wheels[0].v, self.wheels[1].v]
+    }
+    /// Forward speed (mean of the wheels), cm/s.
+    pub fn speed(&self) -> f64 {
+        (self.wheels[0].v + self.wheels[1].v) * 0.5
+    }
+    /// The brain.
+    pub fn brain(&self) -> &Brain {
+        &self.brain
+    }
+    /// The chaser brain, if a chaser.
+    pub fn chaser(&self) -> Option<&ChaserBrain> {
+        match &self.brain {
+            Brain::Chaser(b) => Some(b),
+            Brain::Target(_) => None,
+        }
+    }
+    /// The target brain, if a target.
+    pub fn target(&self) -> Option<&TargetBrain> {
+        match &self.brain {
+            Brain::Target(b) => Some(b),
+            Brain::Chaser(_) => None,
+        }
+    }
+    /// Learning mode.
+    pub fn mode(&self) -> Mode {
+        match &self.brain {
+            Brain::Chaser(b) => b.mode,
+            Brain::Target(b) => b.mode,
+        }
+    }
+    /// The avoidance table.
+    pub fn avoid_table(&self) -> &AvoidTable {
+        match &self.brain {
+            Brain::Chaser(b) => b.avoid_table(),
+            Brain::Target(b) => b.avoid_table(),
+        }
+    }
+    /// The brain's output of the last control step (None before the first).
+    pub fn output(&self) -> Option<&Output> {
+        self.output.as_ref()
+    }
+    /// The raw readings given to the brain in the last control step.
+    pub fn raw(&self) -> &Raw {
+        &self.raw
+    }
+    /// The teacher's current advice.
+    pub fn advice(&self) -> Option<FollowAction> {
+        self.advice
+    }
+    /// Contacts started (steps at which the robot began touching something).
+    pub fn contacts(&self) -> u32 {
+        self.contacts
+    }
+    /// Steps spent touching something.
+    pub fn contact_steps(&self) -> u32 {
+        self.contact_steps
+    }
+    /// Whether it touched something in the last step.
+    pub fn touching(&self) -> bool {
+        self.touching
+    }
+    /// Its pen's trail.
+    pub fn trail(&self) -> &Trail {
+        &self.trail
+    }
+}
+
+/// Parameters derived once from the scenario.
+#[derive(Clone, Debug)]
+struct Params {
+    step_ms: u32,
+    substeps: u32,
+    dt: f64,
+    wn2: f64,
+    two_zeta_wn: f64,
+    max_accel: f64,
+    speed_noise: f64,
+    radius: f64,
+    wheel_base: f64,
+    rays: Vec<[Vec2; 4]>,
+    ds_range: f64,
+    ds_c: f64,
+    ds_max: f64,
+    ds_noise: f64,
+    ir_k: f64,
+    ir_floor: f64,
+    ir_noise: f64,
+    ir_range: f64,
+    ir_cos_ap: f64,
+    half_sep: f64,
+    tones: Option<[Vec2; 3]>,
+    tone_radius: f64,
+    margin: f64,
+}
+
+const PURPOSE_PLACE: u32 = 1;
+const PURPOSE_NOISE: u32 = 2;
+const PURPOSE_BRAIN: u32 = 3;
+
+/// The simulated world.
+#[derive(Clone, Debug)]
+pub struct World {
+    scenario: Scenario,
+    cfg: Config,
+    p: Params,
+    statics: Vec<Shape>,
+    static_grid: Grid,
+    static_stamp: Vec<u32>,
+    stamp: u32,
+    robots: Vec<Robot>,
+    noise: Vec<Noise>,
+    robot_grid: Grid,
+    ir_grid: Grid,
+    near_pairs: Vec<(u32, u32)>,
+    near_static: Vec<(u32, u32)>,
+    scratch: Vec<u32>,
+    scratch_static: Vec<u32>,
+    steps: u64,
+    trial: u32,
+    captures: Vec<Capture>,
+    bounds: (Vec2, Vec2),
+}
+
+/// The static shapes of a scenario: arena walls, extra walls, box edges, cylinders.
+pub fn static_shapes(s: &Scenario) -> Vec<Shape> {
+    let (w, h) = (s.world.width, s.world.height);
+    let v = |x: f64, y: f64| Vec2::new(x, y);
+    let mut out = vec![
+        Shape::Segment {
+            a: v(0.0, 0.0),
+            b: v(w, 0.0),
+        },
+        Shape::Segment {
+            a: v(w, 0.0),
+            b: v(w, h),
+        },
+        Shape::Segment {
+            a: v(w, h),
+            b: v(0.0, h),
+        },
+        Shape::Segment {
+            a: v(0.0, h),
+            b: v(0.0, 0.0),
+        },
+    ];
+    for wall in &s.world.wall {
+        out.push(Shape::Segment {
+            a: v(wall.from[0], wall.from[1]),
+            b: v(wall.to[0], wall.to[1]),
+        });
+    }
+    for b in &s.world.boxes {
+        let c = box_corners(b.center, b.size, b.angle_deg);
+        for i in 0..4 {
+            out.push(Shape::Segment {
+                a: c[i],
+                b: c[(i + 1) % 4],
+            });
+        }
+    }
+    for c in &s.world.cylinder {
+        out.push(Shape::Circle {
+            c: v(c.center[0], c.center[1]),
+            r: c.radius,
+        });
+    }
+    out
+}
+
+/// The corners of a box, counter-clockwise.
+pub fn box_corners(center: [f64; 2], size: [f64; 2], angle_deg: f64) -> [Vec2; 4] {
+    let r = geom::unit(angle_deg.to_radians());
+    let c = Vec2::new(center[0], center[1]);
+    let (hx, hy) = (size[0] * 0.5, size[1] * 0.5);
+    [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| c + Vec2::new(x, y).rotate(r))
+}
+
+fn params(s: &Scenario) -> Params {
+    let ds = &s.sensors;
+    let rays = (0..ds.rays)
+        .map(|k| {
+            let off = if ds.rays == 1 {
+                0.0
+            } else {
+                -ds.aperture_deg * 0.5 + ds.aperture_deg * f64::from(k) / f64::from(ds.rays - 1)
+            };
+            ds.angles_deg.map(|a| geom::unit((a + off).to_radians()))
+        })
+        .collect();
+    let (k, half_sep) = (s.pair_cal.k, s.pair_cal.half_sep);
+    let tones = match s.brain.sense.model {
+        SensorModel::Pair(_) => None,
+        SensorModel::Tones(_) => Some(s.ir.tone_angles_deg.map(|a| geom::unit(a.to_radians()))),
+    };
+    let ir_k = f64::from(k);
+    let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
+    let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
+    Params {
+        step_ms: s.physics.control_step_ms,
+        substeps: s.physics.substeps,
+        dt,
+        wn2: wn * wn,
+        two_zeta_wn: 2.0 * s.dynamics.damping * wn,
+        max_accel: s.dynamics.max_accel,
+        speed_noise: s.dynamics.speed_noise,
+        radius: s.body.radius,
+        wheel_base: s.body.wheel_base,
+        rays,
+        ds_range: ds.range,
+        ds_c: ds.scale,
+        ds_max: ds.max_adc,
+        ds_noise: ds.noise,
+        ir_k,
+        ir_floor: s.ir.floor,
+        ir_noise: s.ir.noise,
+        // The floor at the noise peak (+3.5 σ) sets the farthest anything can be heard.
+        ir_range: (ir_k * (1.0 + 3.5 * s.ir.noise) / s.ir.floor).sqrt() + s.body.radius,
+        ir_cos_ap: libm::cos(s.ir.aperture_deg.to_radians()),
+        half_sep: f64::from(half_sep),
+        tones,
+        tone_radius: s.ir.tone_radius,
+        margin: s.placement.margin,
+    }
+}
+
+impl World {
+    /// Build a world from a scenario, placing the robots for trial 0.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let p = params(scenario);
+        let statics = static_shapes(scenario);
+        let mut lo = Vec2::new(0.0, 0.0);
+        let mut hi = Vec2::new(scenario.world.width, scenario.world.height);
+        let boxes: Vec<(Vec2, Vec2)> = statics.iter().map(Shape::bbox).collect();
+        for (a, b) in &boxes {
+            lo = Vec2::new(lo.x.min(a.x), lo.y.min(a.y));
+            hi = Vec2::new(hi.x.max(b.x), hi.y.max(b.y));
+        }
+        let pad = Vec2::new(p.radius, p.radius);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let mut static_grid = Grid::new(lo, hi, 25.0);
+        static_grid.rebuild_boxes(&boxes);
+        // Robot grid: a cell holds every robot a distance ray or a collision can reach.
+        let reach = 2.0 * p.radius + p.ds_range + 2.0;
+        let robots = Vec::new();
+        let mut w = Self {
+            scenario: scenario.clone(),
+            cfg: scenario.brain,
+            robot_grid: Grid::new(lo, hi, reach),
+            ir_grid: Grid::new(lo, hi, p.ir_range),
+            p,
+            static_stamp: vec![0; statics.len()],
+            statics,
+            static_grid,
+            stamp: 0,
+            robots,
+            noise: Vec::new(),
+            near_pairs: Vec::new(),
+            near_static: Vec::new(),
+            scratch: Vec::new(),
+            scratch_static: Vec::new(),
+            steps: 0,
+            trial: 0,
+            captures: Vec::new(),
+            bounds: (lo, hi),
+        };
+        w.build_robots();
+        w.reset_trial(0)?;
+        Ok(w)
+    }
+
+    fn build_robots(&mut self) {
+        let s = &self.scenario;
+        self.robots = s
+            .robots
+            .iter()
+            .map(|r| {
+                let mut brain = match r.kind {
+                    Kind::Chaser => Brain::Chaser(ChaserBrain::new(r.id, r.avoid, r.follow)),
+                    Kind::Target => Brain::Target(TargetBrain::new(r.id, r.avoid)),
+                };
+                match &mut brain {
+                    Brain::Chaser(b) => b.mode = r.mode,
+                    Brain::Target(b) => b.mode = r.mode,
+                }
+                Robot {
+                    kind: r.kind,
+                    id: r.id,
+                    pos: Vec2::default(),
+                    dir: Vec2::new(1.0, 0.0),
+                    wheels: [Wheel::default(); 2],
+                    slip: [1.0; 2],
+                    max_speed: r.max_speed.unwrap_or(s.dynamics.max_speed),
+                    brain,
+                    rng: XorShift32::new(1),
+                    advice: None,
+                    manual: None,
+                    command: MotorCommand::default(),
+                    output: None,
+                    raw: Raw::default(),
+                    payload: Payload::plain(r.id),
+                    contacts: 0,
+                    contact_steps: 0,
+                    touching: false,
+                    touched: false,
+                    trail: Trail::new(s.pen.min_step, s.pen.max_points),
+                }
+            })
+            .collect();
+    }
+
+    /// Start trial `trial`: new placement (random, or the scenario's poses), brains' episodes
+    /// reset (tables and modes kept), time, contacts, trails and captures cleared. Every random
+    /// stream is derived from `(seed, trial, robot index)`, so a trial can be re-run alone.
+    pub fn reset_trial(&mut self, trial: u32) -> Result<(), SimError> {
+        self.trial = trial;
+        self.steps = 0;
+        self.captures.clear();
+        let seed = self.scenario.seed;
+        self.noise = (0..self.robots.len())
+            .map(|i| Noise::new(derive(seed, trial, i as u32, PURPOSE_NOISE)))
+            .collect();
+        let poses = self.placement(trial)?;
+        for (i, (r, pose)) in self.robots.iter_mut().zip(poses).enumerate() {
+            r.pos = Vec2::new(pose.x, pose.y);
+            r.dir = geom::unit(pose.heading);
+            r.wheels = [Wheel::default(); 2];
+            r.slip = [1.0; 2];
+            r.rng = XorShift32::new(derive(seed, trial, i as u32, PURPOSE_BRAIN) as u32);
+            r.command = MotorCommand::default();
+            r.output = None;
+            r.raw = Raw::default();
+            r.payload = Payload::plain(r.id);
+            r.contacts = 0;
+            r.contact_steps = 0;
+            r.touching = false;
+            r.touched = false;
+            r.trail.clear();
+            r.trail.push(0, r.pos);
+            match &mut r.brain {
+                Brain::Chaser(b) => b.reset_episode(),
+                Brain::Target(b) => b.reset_episode(),
+            }
+        }
+        self.sense();
+        Ok(())
+    }
+
+    fn placement(&self, trial: u32) -> Result<Vec<Pose>, SimError> {
+        let s = &self.scenario;
+        let r = self.p.radius;
+        if !s.placement.random {
+            return Ok(s
+                .robots
+                .iter()
+                .map(|rs| {
+                    let [x, y, h] =
+                        rs.pose
+                            .unwrap_or([s.world.width / 2.0, s.world.height / 2.0, 0.0]);
+                    Pose {
+                        x,
+                        y,
+                        heading: h.to_radians(),
+                    }
+                })
+                .collect());
+        }
+        let mut rng = Noise::new(derive(s.seed, trial, 0, PURPOSE_PLACE));
+        let m = self.p.margin;
+        let mut placed: Vec<Pose> = Vec::new();
+        const TRIES: u32 = 100_000;
+        for (i, rs) in s.robots.iter().enumerate() {
+            let mut ok = None;
+            for _ in 0..TRIES {
+                let x = r + m + rng.uniform() * (s.world.width - 2.0 * (r + m));
+                let y = r + m + rng.uniform() * (s.world.height - 2.0 * (r + m));
+                let h = rng.uniform() * 2.0 * core::f64::consts::PI;
+                let p = Vec2::new(x, y);
+                let clear_static = self
+                    .statics
+                    .iter()
+                    .all(|sh| (sh.closest(p) - p).len_sq() >= (r + m) * (r + m) && !inside(sh, p));
+                let clear_robots = placed
+                    .iter()
+                    .all(|q| (Vec2::new(q.x, q.y) - p).len_sq() >= (2.0 * r + m) * (2.0 * r + m));
+                if clear_static && clear_robots {
+                    ok = Some(Pose { x, y, heading: h });
+                    break;
+                }
+            }
+            match ok {
+                Some(p) => placed.push(p),
+                None => {
+                    return Err(SimError::Placement {
+                        index: i,
+                        id: rs.id,
+                        tries: TRIES,
+                    });
+                }
+            }
+        }
+        Ok(placed)
+    }
+
+    /// One control step: act → physics sub-steps → sense → control. Returns how many captures
+    /// happened in it (read them with [`captures`](Self::captures)).
+    pub fn step(&mut self) -> usize {
+        self.act();
+        self.prepare_collisions();
+        for _ in 0..self.p.substeps {
+            self.physics_substep();
+        }
+        self.steps += 1;
+        let t = self.time_ms();
+        for r in &mut self.robots {
+            let was = r.touching;
+            r.touching = r.touched;
+            if r.touched {
+                r.contact_steps += 1;
+                if !was {
+                    r.contacts += 1;
+                }
+            }
+            r.trail.push(t, r.pos);
+        }
+        self.sense();
+        self.control()
+    }
+
+    /// Step until `ms` of simulated time have passed.
+    pub fn run_for_ms(&mut self, ms: u64) {
+        let end = self.time_ms() + ms;
+        while self.time_ms() < end {
+            self.step();
+        }
+    }
+
+    // ---- act --------------------------------------------------------------------------
+
+    fn act(&mut self) {
+        let sigma = self.p.speed_noise;
+        for (r, noise) in self.robots.iter_mut().zip(&mut self.noise) {
+            if let Some(m) = r.manual {
+                r.command = m;
+            }
+            r.slip = if sigma > 0.0 {
+                [1.0 + sigma * noise.normal(), 1.0 + sigma * noise.normal()]
+            } else {
+                [1.0; 2]
+            };
+            r.touched = false;
+        }
+    }
+
+    // ---- physics ----------------------------------------------------------------------
+
+    /// Cull collision candidates for the whole control step: robot pairs and robot–shape pairs
+    /// that could touch within it (a robot moves well under 1 cm per step).
+    fn prepare_collisions(&mut self) {
+        self.robot_grid
+            .rebuild_points(self.robots.iter().map(|r| r.pos));
+        let rad = self.p.radius;
+        let reach = 2.0 * rad + 2.0;
+        self.near_pairs.clear();
+        self.near_static.clear();
+        for (i, r) in self.robots.iter().enumerate() {
+            let (cx, cy) = self.robot_grid.coords(r.pos);
+            let grid = &self.robot_grid;
+            for y in cy.saturating_sub(1)..=(cy + 1) {
+                for x in cx.saturating_sub(1)..=(cx + 1) {
+                    if !grid_has(grid, x, y) {
+                        continue;
+                    }
+                    for &j in grid.cell(x, y) {
+                        if (j as usize) > i
+                            && (self.robots[j as usize].pos - r.pos).len_sq() < reach * reach
+                        {
+                            self.near_pairs.push((i as u32, j));
+                        }
+                    }
+                }
+            }
+            let m = Vec2::new(rad + 1.0, rad + 1.0);
+            self.stamp = self.stamp.wrapping_add(1);
+            let stamp = self.stamp;
+            let stamps = &mut self.static_stamp;
+            let statics = &self.statics;
+            let near = &mut self.near_static;
+            self.static_grid.for_each_in(r.pos - m, r.pos + m, |s| {
+                if stamps[s as usize] != stamp {
+                    stamps[s as usize] = stamp;
+                    let q = statics[s as usize].closest(r.pos);
+                    if (q - r.pos).len_sq() < (rad + 1.0) * (rad + 1.0)
+                        || inside(&statics[s as usize], r.pos)
+                    {
+                        near.push((i as u32, s));
+                    }
+                }
+            });
+        }
+        self.near_pairs.sort_unstable();
+        self.near_static.sort_unstable();
+    }
+
+    fn physics_substep(&mut self) {
+        let p = &self.p;
+        let dt = p.dt;
+        for r in &mut self.robots {
+            let mut ground = [0.0; 2];
+            let cmd = [r.command.left, r.command.right];
+            for k in 0..2 {
+                let u = f64::from(cmd[k].clamp(-100, 100)) * 0.01 * r.max_speed;
+                let w = &mut r.wheels[k];
+                let jerk = p.wn2 * (u - w.v) - p.two_zeta_wn * w.a;
+                w.a = (w.a + jerk * dt).clamp(-p.max_accel, p.max_accel);
+                w.v += w.a * dt;
+                ground[k] = w.v * r.slip[k];
+            }
+            let lin = (ground[0] + ground[1]) * 0.5;
+            let omega = (ground[1] - ground[0]) / p.wheel_base;
+            let old = r.dir;
+            r.dir = geom::turn_small(old, omega * dt);
+            r.pos = r.pos + (old + r.dir) * (0.5 * lin * dt);
+        }
+        let rad = p.radius;
+        for &(i, j) in &self.near_pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (self.robots[i].pos, self.robots[j].pos);
+            if let Some(push) = geom::push_apart(a, b, 2.0 * rad) {
+                let half = push * 0.5;
+                self.robots[i].pos = a + half;
+                self.robots[j].pos = b - half;
+                self.robots[i].touched = true;
+                self.robots[j].touched = true;
+            }
+        }
+        for &(i, s) in &self.near_static {
+            let r = &mut self.robots[i as usize];
+            if let Some(push) = self.statics[s as usize].push_out(r.pos, rad) {
+                r.pos = r.pos + push;
+                r.touched = true;
+            }
+        }
+    }
+
+    // ---- sense ------------------------------------------------------------------------
+
+    fn sense(&mut self) {
+        self.robot_grid
+            .rebuild_points(self.robots.iter().map(|r| r.pos));
+        self.ir_grid
+            .rebuild_points(self.robots.iter().map(|r| r.pos));
+        for i in 0..self.robots.len() {
+            let distance = self.distance_readings(i);
+            let ir = self.ir_frame(i);
+            let r = &mut self.robots[i];
+            r.raw = Raw { distance, ir };
+        }
+    }
+
+    /// Collect the static shapes whose boxes meet `lo..hi` into `scratch_static`.
+    fn gather_statics(&mut self, lo: Vec2, hi: Vec2) {
+        self.scratch_static.clear();
+        self.stamp = self.stamp.wrapping_add(1);
+        let stamp = self.stamp;
+        let stamps = &mut self.static_stamp;
+        let out = &mut self.scratch_static;
+        self.static_grid.for_each_in(lo, hi, |s| {
+            if stamps[s as usize] != stamp {
+                stamps[s as usize] = stamp;
+                out.push(s);
+            }
+        });
+    }
+
+    fn distance_readings(&mut self, i: usize) -> [u8; 4] {
+        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
+        let (radius, reach) = (self.p.radius, self.p.radius + self.p.ds_range);
+        let m = Vec2::new(reach, reach);
+        self.gather_statics(pos - m, pos + m);
+        // Nearby robots.
+        self.scratch.clear();
+        let (cx, cy) = self.robot_grid.coords(pos);
+        let lim = (reach + radius) * (reach + radius);
+        for y in cy.saturating_sub(1)..=(cy + 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1) {
+                if !grid_has(&self.robot_grid, x, y) {
+                    continue;
+                }
+                for &j in self.robot_grid.cell(x, y) {
+                    if j as usize != i && (self.robots[j as usize].pos - pos).len_sq() < lim {
+                        self.scratch.push(j);
+                    }
+                }
+            }
+        }
+        let p = &self.p;
+        let mut sum = [0.0f64; 4];
+        for ray in &p.rays {
+            for (s, body_dir) in ray.iter().enumerate() {
+                let d = body_dir.rotate(dir);
+                let o = pos + d * p.radius;
+                let mut t = f64::INFINITY;
+                let mut tmax = p.ds_range;
+                for &k in &self.scratch_static {
+                    if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
+                        t = h;
+                        tmax = h;
+                    }
+                }
+                for &j in &self.scratch {
+                    if let Some(h) =
+                        geom::ray_circle(o, d, self.robots[j as usize].pos, p.radius, tmax)
+                    {
+                        t = h;
+                        tmax = h;
+                    }
+                }
+                if t.is_finite() {
+                    sum[s] += distance_response(t, p.ds_c, p.ds_max);
+                }
+            }
+        }
+        let n = p.rays.len() as f64;
+        let noise = &mut self.noise[i];
+        sum.map(|v| {
+            let v = v / n
+                + if p.ds_noise > 0.0 {
+                    p.ds_noise * noise.normal()
+                } else {
+                    0.0
+                };
+            v.round().clamp(0.0, 255.0) as u8
+        })
+    }
+
+    fn ir_frame(&mut self, i: usize) -> IrFrame {
+        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
+        let (radius, range) = (self.p.radius, self.p.ir_range);
+        let m = Vec2::new(range, range);
+        self.gather_statics(pos - m, pos + m);
+        // Candidate transmitters (and blockers): robots within range.
+        self.scratch.clear();
+        let (cx, cy) = self.ir_grid.coords(pos);
+        for y in cy.saturating_sub(1)..=(cy + 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1) {
+                if !grid_has(&self.ir_grid, x, y) {
+                    continue;
+                }
+                for &j in self.ir_grid.cell(x, y) {
+                    if j as usize != i
+                        && (self.robots[j as usize].pos - pos).len_sq()
+                            < (range + radius) * (range + radius)
+                    {
+                        self.scratch.push(j);
+                    }
+                }
+            }
+        }
+        let p = &self.p;
+        let kind = self.robots[i].kind;
+        // Receivers: (position, facing) in the world; facing None = omnidirectional.
+        let left = dir.perp();
+        let mut rx: [(Vec2, Option<Vec2>); 3] = [(pos, None); 3];
+        let nrx = match (kind, p.tones) {
+            (Kind::Target, _) => 1,
+            (Kind::Chaser, None) => {
+                rx[0] = (pos + left * p.half_sep, Some(dir));
+                rx[1] = (pos - left * p.half_sep, Some(dir));
+                2
+            }
+            (Kind::Chaser, Some(t)) => {
+                for (slot, f) in rx.iter_mut().zip(t) {
+                    let facing = f.rotate(dir);
+                    *slot = (pos + facing * p.tone_radius, Some(facing));
+                }
+                3
+            }
+        };
+        #[derive(Clone, Copy)]
+        struct Acc {
+            s: [f64; 3],
+            best: f64,
+            payload: Payload,
+        }
+        let mut acc: [Option<Acc>; 16] = [None; 16];
+        let rad2 = p.radius * p.radius;
+        for &j in &self.scratch {
+            let tx = &self.robots[j as usize];
+            let w = tx.pos - pos;
+            let l2 = w.len_sq();
+            if l2 > range * range || tx.id as usize >= 16 {
+                continue;
+            }
+            // Line of sight from this robot's centre to the transmitter.
+            let blocked = self
+                .scratch_static
+                .iter()
+                .any(|&s| self.statics[s as usize].blocks(pos, tx.pos))
+                || self.scratch.iter().any(|&k| {
+                    if k == j {
+                        return false;
+                    }
+                    let v = self.robots[k as usize].pos - pos;
+                    let t = v.dot(w);
+                    if t <= 0.0 || t >= l2 {
+                        return false;
+                    }
+                    // Squared distance of k's centre from the line, below r²?
+                    v.len_sq() - t * t / l2 < rad2
+                });
+            if blocked {
+                continue;
+            }
+            let mut s = [0.0f64; 3];
+            let noise = &mut self.noise[i];
+            for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
+                let v = tx.pos - rp;
+                let d2 = v.len_sq().max(1e-6);
+                if let Some(f) = facing {
+                    if v.dot(f) < p.ir_cos_ap * d2.sqrt() {
+                        continue;
+                    }
+                }
+                let n = if p.ir_noise > 0.0 {
+                    1.0 + p.ir_noise * noise.normal()
+                } else {
+                    1.0
+                };
+                *slot = (p.ir_k / d2 * n).max(0.0);
+            }
+            let best = s.iter().copied().fold(0.0, f64::max);
+            let e = acc[tx.id as usize].get_or_insert(Acc {
+                s: [0.0; 3],
+                best: -1.0,
+                payload: tx.payload,
+            });
+            for (acc_k, s_k) in e.s.iter_mut().zip(s) {
+                *acc_k += s_k;
+            }
+            if best > e.best {
+                e.best = best;
+                e.payload = tx.payload;
+            }
+        }
+        let mut heard: [(u64, u8, IrChannel); 16] = [(0, NO_ID, EMPTY); 16];
+        let mut n = 0;
+        for (carrier, a) in acc.iter().enumerate() {
+            let Some(a) = a else { continue };
+            let q = a.s.map(|v| {
+                if v >= p.ir_floor {
+                    v.min(u32::MAX as f64) as u32
+                } else {
+                    0
+                }
+            });
+            if q.iter().all(|&v| v == 0) {
+                continue;
+            }
+            let mut strength = q;
+            if kind == Kind::Target {
+                strength = [q[0], 0, 0];
+            }
+            let loud = strength.iter().map(|&v| u64::from(v)).sum();
+            heard[n] = (
+                loud,
+                carrier as u8,
+                IrChannel {
+                    carrier: carrier as u8,
+                    strength,
+                    payload: Some(a.payload),
+                },
+            );
+            n += 1;
+        }
+        let heard = &mut heard[..n];
+        heard.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut frame = IrFrame::new();
+        for (_, _, ch) in heard.iter() {
+            if frame.push(*ch).is_err() {
+                break;
+            }
+        }
+        frame
+    }
+
+    // ---- control ----------------------------------------------------------------------
+
+    fn control(&mut self) -> usize {
+        let now = self.time_ms() as u32;
+        let cfg = self.cfg;
+        let mut new = 0;
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            let out = match &mut r.brain {
+                Brain::Chaser(b) => b.step(now, &r.raw, r.advice, &cfg, &mut r.rng),
+                Brain::Target(b) => b.step(now, &r.raw, &cfg, &mut r.rng),
+            };
+            if let Some(t) = out.report.captured {
+                self.captures.push(Capture {
+                    time_ms: u64::from(now),
+                    chaser_index: i,
+                    chaser: r.id,
+                    target: t,
+                    at: r.pos,
+                });
+                new += 1;
+            }
+            r.command = out.motor;
+            r.payload = out.payload;
+            r.output = Some(out);
+        }
+        new
+    }
+
+    // ---- the API for lab, web and link ------------------------------------------------
+
+    /// The scenario this world was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// The brain configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+    /// Replace the brain configuration (e.g. an E5 switch) from the next control step on.
+    pub fn set_config(&mut self, cfg: Config) {
+        self.cfg = cfg;
+    }
+    /// The robots, in index order.
+    pub fn robots(&self) -> &[Robot] {
+        &self.robots
+    }
+    /// One robot.
+    pub fn robot(&self, i: usize) -> Result<&Robot, SimError> {
+        self.robots.get(i).ok_or(SimError::NoSuchRobot(i))
+    }
+    fn robot_mut(&mut self, i: usize) -> Result<&mut Robot, SimError> {
+        self.robots.get_mut(i).ok_or(SimError::NoSuchRobot(i))
+    }
+    /// The index of the robot with this ID.
+    pub fn index_of(&self, id: u8) -> Option<usize> {
+        self.robots.iter().position(|r| r.id == id)
+    }
+    /// Set a chaser's teacher advice; it stays until changed (a held button).
+    pub fn set_advice(&mut self, i: usize, advice: Option<FollowAction>) -> Result<(), SimError> {
+        let r = self.robot_mut(i)?;
+        if r.kind != Kind::Chaser {
+            return Err(SimError::NotAChaser(i));
+        }
+        r.advice = advice;
+        Ok(())
+    }
+    /// Drive a robot by hand (its brain still runs, but its wheels take this command), or
+    /// give the wheels back to the brain with None.
+    pub fn set_manual(&mut self, i: usize, cmd: Option<MotorCommand>) -> Result<(), SimError> {
+        self.robot_mut(i)?.manual = cmd;
+        Ok(())
+    }
+    /// Set which tables learn.
+    pub fn set_mode(&mut self, i: usize, mode: Mode) -> Result<(), SimError> {
+        match &mut self.robot_mut(i)?.brain {
+            Brain::Chaser(b) => b.mode = mode,
+            Brain::Target(b) => b.mode = mode,
+        }
+        Ok(())
+    }
+    /// Replace a robot's tables (a target ignores `follow`).
+    pub fn set_tables(
+        &mut self,
+        i: usize,
+        avoid: AvoidTable,
+        follow: Option<FollowTable>,
+    ) -> Result<(), SimError> {
+        match &mut self.robot_mut(i)?.brain {
+            Brain::Chaser(b) => {
+                let f = follow.unwrap_or(*b.follow_table());
+                b.load_tables(avoid, f);
+            }
+            Brain::Target(b) => b.load_table(avoid),
+        }
+        Ok(())
+    }
+    /// Put a robot at a pose (tests, the teaching UI's drag and drop); its wheels stop.
+    pub fn place(&mut self, i: usize, pose: Pose) -> Result<(), SimError> {
+        let r = self.robot_mut(i)?;
+        r.pos = Vec2::new(pose.x, pose.y);
+        r.dir = geom::unit(pose.heading);
+        r.wheels = [Wheel::default(); 2];
+        r.trail.push(0, r.pos);
+        self.sense();
+        Ok(())
+    }
+    /// Simulated time, ms.
+    pub fn time_ms(&self) -> u64 {
+        self.steps * u64::from(self.p.step_ms)
+    }
+    /// Control steps since the trial began.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// The control step, ms.
+    pub fn step_ms(&self) -> u32 {
+        self.p.step_ms
+    }
+    /// The current trial.
+    pub fn trial(&self) -> u32 {
+        self.trial
+    }
+    /// Captures of this trial, in order.
+    pub fn captures(&self) -> &[Capture] {
+        &self.captures
+    }
+    /// Whether every target has been captured in this trial.
+    pub fn all_captured(&self) -> bool {
+        let mut any = false;
+        let all = self
+            .robots
+            .iter()
+            .filter(|r| r.kind == Kind::Target)
+            .all(|t| {
+                any = true;
+                self.captures.iter().any(|c| c.target == t.id)
+            });
+        any && all
+    }
+    /// The static shapes (arena walls, walls, box edges, cylinders).
+    pub fn statics(&self) -> &[Shape] {
+        &self.statics
+    }
+    /// The bounds of everything, padded.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        self.bounds
+    }
+    /// FNV-1a hash of every robot's position and heading bits: a trajectory fingerprint.
+    pub fn pose_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for r in &self.robots {
+            for v in [r.pos.x, r.pos.y, r.dir.x, r.dir.y] {
+                for b in v.to_bits().to_le_bytes() {
+                    h ^= u64::from(b);
+                    h = h.wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        h
+    }
+}
+
+const EMPTY: IrChannel = IrChannel {
+    carrier: NO_ID,
+    strength: [0; 3],
+    payload: None,
+};
+
+/// The response of one distance ray that hits at `x` cm from the body surface:
+/// `max_adc · (c / (x + c))²`.
+pub fn distance_response(x: f64, c: f64, max_adc: f64) -> f64 {
+    let q = c / (x.max(0.0) + c);
+    max_adc * q * q
+}
+
+fn grid_has(g: &Grid, x: usize, y: usize) -> bool {
+    let (nx, ny) = g.dims();
+    x < nx && y < ny
+}
+
+/// Whether `p` is inside a cylinder (segments have no inside).
+fn inside(s: &Shape, p: Vec2) -> bool {
+    match *s {
+        Shape::Circle { c, r } => (p - c).len_sq() < r * r,
+        Shape::Segment { .. } => false,
+    }
+}
