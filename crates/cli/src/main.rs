@@ -2,8 +2,11 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+mod bench;
 mod bench_brain;
 mod export;
+mod run;
+mod scenario;
 
 use std::process::ExitCode;
 
@@ -34,7 +37,12 @@ enum Command {
     /// The file is checked (format, version, shape, range, checksum) before anything is
     /// written.
     Export(export::Args),
-    /// Benchmarks that print their figures (medians, instruction counts).
+    /// The built-in scenarios: list them, or print one's TOML to copy and edit.
+    #[command(subcommand)]
+    Scenario(scenario::Command),
+    /// Run a scenario and write its trails (CSV), a summary (JSON) and pictures (PNG, SVG).
+    Run(run::Args),
+    /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
 }
@@ -43,6 +51,8 @@ enum Command {
 enum BenchTarget {
     /// One chaser control step: wall time and callgrind instruction count, RAM state.
     Brain(bench_brain::Args),
+    #[command(flatten)]
+    Sim(bench::Command),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +69,9 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Export(a) => export::run(a),
+        Command::Scenario(c) => scenario::run(c),
+        Command::Run(a) => run::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
+        Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
     }
 }
