@@ -4,11 +4,18 @@
 //! target only avoids. Each control step:
 //!
 //! 1. sense: raw readings → [`Percept`] (triggers, locator, target lock, heard captures);
-//! 2. learn: the transition of the previous step `(s, a) → s'` is rewarded and the table of
-//!    the behaviour that chose `a` is updated (only if the same behaviour is still active:
-//!    a follow step that lost its target is neither rewarded nor punished);
-//! 3. decide: the teacher's advice, roulette-wheel exploration or the greedy action;
-//! 4. capture: holding the target in the goal state for `capture_hold_ms` captures it.
+//! 2. learn and decide, at *decision points* only. Algorithm 1 and 2 say "execute `a` and
+//!    transit to `s'`": an action is held until the state changes, and the transition
+//!    `(s, a) → s'` is then rewarded once. So a decision point is a step where the state or
+//!    the behaviour changed, the teacher changed the button, or the action has been held for
+//!    `hold_steps` control steps (then `s' = s`: the reward for staying). At a decision point
+//!    the segment that ended is rewarded and its table updated (only if the same behaviour is
+//!    still active: a follow segment that lost its target is neither rewarded nor punished),
+//!    and the next action is picked: the teacher's advice, roulette-wheel exploration or the
+//!    greedy action. Rewarding every 32 ms step instead would punish the right action for
+//!    every step it takes to work (a turn towards the target takes several steps, all spent in
+//!    the bad state).
+//! 3. capture: holding the target in the goal state for `capture_hold_ms` captures it.
 //!
 //! Time (`now_ms`) and randomness (`rng`) are arguments; configuration is a `&Config` that
 //! firmware keeps in flash, so the RAM state is only the tables and a few bytes.
@@ -111,8 +118,15 @@ pub struct Config {
     pub avoid_gain: u8,
     /// `m` of the compact update when the follow behaviour learns with no teacher.
     pub follow_gain: u8,
-    /// How long the goal state must be held to capture, in ms.
+    /// How long the goal state must be held to capture, in ms; 0 never captures (training).
     pub capture_hold_ms: u16,
+    /// The longest an action is held in an unchanged state before it is rewarded for staying
+    /// and a new decision is made, in control steps.
+    pub hold_steps: u8,
+    /// A change of the teacher's button within this many control steps of entering a state
+    /// is taken as the teacher's (late) answer to that state: the segment is re-labelled with
+    /// the new button instead of being rewarded.
+    pub advice_grace_steps: u8,
     /// Wheel speeds of the actions.
     pub drive: Drive,
 }
@@ -220,13 +234,21 @@ pub struct Output {
     pub report: Report,
 }
 
-/// The previous step's `(behaviour, state, action, advised)`, packed.
+/// The segment in progress: `(behaviour, state, action, advised)` and how long it has lasted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Prev {
     behaviour: Behaviour,
     state: u8,
     action: u8,
     advised: bool,
+    dwell: u8,
+}
+
+impl Prev {
+    /// Whether the segment goes on in this step (no decision point).
+    fn continues(&self, behaviour: Behaviour, state: u8, hold_steps: u8) -> bool {
+        self.behaviour == behaviour && self.state == state && self.dwell < hold_steps
+    }
 }
 
 /// The avoidance half, shared by chasers and targets.
@@ -236,7 +258,9 @@ struct Avoider {
 }
 
 impl Avoider {
-    /// Learn from `prev → s` (if it was an avoidance step) and choose the next action.
+    /// At a decision point, learn from the segment that ended (if it was an avoidance one) and
+    /// choose the next action; otherwise hold the action. Returns the action, the reward
+    /// given, and the new segment's dwell.
     fn step(
         &mut self,
         prev: Option<Prev>,
@@ -244,7 +268,12 @@ impl Avoider {
         learn: bool,
         cfg: &Config,
         rng: &mut XorShift32,
-    ) -> (AvoidAction, Option<i8>) {
+    ) -> (AvoidAction, Option<i8>, u8) {
+        let state = s.index() as u8;
+        if let Some(p) = prev.filter(|p| p.continues(Behaviour::Avoid, state, cfg.hold_steps)) {
+            let a = AvoidAction::from_index(usize::from(p.action)).unwrap_or(AvoidAction::Forward);
+            return (a, None, p.dwell.saturating_add(1));
+        }
         let mut reward = None;
         if let Some(p) = prev.filter(|p| learn && p.behaviour == Behaviour::Avoid) {
             let from = AvoidState::from_index(p.state);
@@ -267,7 +296,7 @@ impl Avoider {
             self.table.greedy(s.index())
         };
         let a = AvoidAction::from_index(pick).unwrap_or(AvoidAction::Forward);
-        (a, reward)
+        (a, reward, 0)
     }
 }
 
@@ -331,6 +360,11 @@ impl ChaserBrain {
     /// The targets this chaser knows to be captured (bit i = ID i).
     pub const fn known_captured(&self) -> u16 {
         self.captured
+    }
+
+    /// The target this chaser is locked on to, or [`NO_ID`].
+    pub const fn locked(&self) -> u8 {
+        self.lock
     }
 
     /// The target this chaser captured, or [`NO_ID`].
@@ -409,38 +443,73 @@ impl ChaserBrain {
         rng: &mut XorShift32,
     ) -> Output {
         let mut captured_now = None;
-        let (behaviour, state, action, advised, reward, motor) = match percept.target {
+        let (behaviour, state, action, advised, reward, dwell, motor) = match percept.target {
             Some(view) => {
                 let s = view.state;
-                let reward = self.learn_follow(s, cfg);
-                let (a, advised) = match (self.mode.learn_follow, advice) {
-                    (true, Some(a)) => (a, true),
-                    (true, None) => (self.pick_follow(s, Selection::Roulette, rng), false),
-                    (false, _) => (self.pick_follow(s, cfg.test_selection, rng), false),
+                let state = s.index() as u8;
+                let advice = if self.mode.learn_follow { advice } else { None };
+                let same = self
+                    .prev
+                    .filter(|p| p.continues(Behaviour::Follow, state, cfg.hold_steps));
+                let held = same.filter(|p| match advice {
+                    Some(a) => p.advised && p.action == a.index() as u8,
+                    None => !p.advised,
+                });
+                // The teacher answers a new state late (a person's reaction time; even a script
+                // sees the lights one step late). A button change early in a segment is that
+                // answer: the segment is re-labelled with it and nothing is learned from the
+                // stale part.
+                let relabel = match (same, advice) {
+                    (Some(p), Some(a)) if held.is_none() && p.dwell < cfg.advice_grace_steps => {
+                        Some((a, p.dwell.saturating_add(1)))
+                    }
+                    _ => None,
+                };
+                let (a, advised, reward, dwell) = match (held, relabel) {
+                    (Some(p), _) => (
+                        FollowAction::from_index(usize::from(p.action))
+                            .unwrap_or(FollowAction::Stop),
+                        p.advised,
+                        None,
+                        p.dwell.saturating_add(1),
+                    ),
+                    (None, Some((a, dwell))) => (a, true, None, dwell),
+                    (None, None) => {
+                        let reward = self.learn_follow(s, cfg);
+                        let (a, advised) = match (self.mode.learn_follow, advice) {
+                            (true, Some(a)) => (a, true),
+                            (true, None) => (self.pick_follow(s, Selection::Roulette, rng), false),
+                            (false, _) => (self.pick_follow(s, cfg.test_selection, rng), false),
+                        };
+                        (a, advised, reward, 0)
+                    }
                 };
                 captured_now = self.hold(now_ms, &view, cfg);
                 let motor = cfg.drive.follow(a);
                 (
                     Behaviour::Follow,
-                    s.index() as u8,
+                    state,
                     a.index() as u8,
                     advised,
                     reward,
+                    dwell,
                     motor,
                 )
             }
             None => {
                 self.holding = false;
-                let (a, reward) =
+                let (a, reward, dwell) =
                     self.avoider
                         .step(self.prev, percept.avoid, self.mode.learn_avoid, cfg, rng);
                 let motor = cfg.drive.avoid(a);
+                let state = percept.avoid.index() as u8;
                 (
                     Behaviour::Avoid,
-                    percept.avoid.index() as u8,
+                    state,
                     a.index() as u8,
                     false,
                     reward,
+                    dwell,
                     motor,
                 )
             }
@@ -450,6 +519,7 @@ impl ChaserBrain {
             state,
             action,
             advised,
+            dwell,
         });
         Output {
             motor,
@@ -496,7 +566,7 @@ impl ChaserBrain {
 
     /// Count the time in the goal state; capture when it reaches the hold time.
     fn hold(&mut self, now_ms: u32, view: &TargetView, cfg: &Config) -> Option<u8> {
-        if !view.state.is_goal() {
+        if !view.state.is_goal() || cfg.capture_hold_ms == 0 {
             self.holding = false;
             return None;
         }
@@ -584,24 +654,26 @@ impl TargetBrain {
         }
         let s = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.sense.proximity);
         let captured = self.captured_by != NO_ID;
-        let (behaviour, action, reward, motor) = if captured {
+        let (behaviour, action, reward, dwell, motor) = if captured {
             (
                 Behaviour::Captured,
                 AvoidAction::Forward,
                 None,
+                0,
                 MotorCommand::default(),
             )
         } else {
-            let (a, r) = self
+            let (a, r, dwell) = self
                 .avoider
                 .step(self.prev, s, self.mode.learn_avoid, cfg, rng);
-            (Behaviour::Avoid, a, r, cfg.drive.avoid(a))
+            (Behaviour::Avoid, a, r, dwell, cfg.drive.avoid(a))
         };
         self.prev = Some(Prev {
             behaviour,
             state: s.index() as u8,
             action: action.index() as u8,
             advised: false,
+            dwell,
         });
         Output {
             motor,

@@ -77,6 +77,8 @@ pub const DEFAULT_CONFIG: Config = Config {
     avoid_gain: 3,
     follow_gain: 1,
     capture_hold_ms: 2000,
+    hold_steps: 16,
+    advice_grace_steps: 12,
     drive: Drive {
         forward: 100,
         turn: 50,

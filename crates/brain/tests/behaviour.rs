@@ -269,7 +269,7 @@ fn avoidance_learns_by_itself() {
         blocked = match (blocked, a) {
             (true, AvoidAction::TurnRight) => false,
             (true, _) => true,
-            (false, AvoidAction::Forward) => world.below(10) == 0,
+            (false, AvoidAction::Forward) => world.below(100) == 0,
             (false, _) => false,
         };
     }

@@ -4,7 +4,9 @@
 
 mod bench;
 mod bench_brain;
+mod bench_lab;
 mod export;
+mod reproduce;
 mod run;
 mod scenario;
 
@@ -42,6 +44,13 @@ enum Command {
     Scenario(scenario::Command),
     /// Run a scenario and write its trails (CSV), a summary (JSON) and pictures (PNG, SVG).
     Run(run::Args),
+    /// Re-run the paper's experiments E1–E5 and write a report with figures.
+    ///
+    /// Writes report.md, summary.json, figures/, data/, tables/ and the scenarios used to the
+    /// output folder. `--quick` takes about a minute; the full run a few minutes.
+    Reproduce(reproduce::Args),
+    /// Combine the folders of a sharded `reproduce --shard K/N` into one report.
+    Merge(reproduce::MergeArgs),
     /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
@@ -51,6 +60,8 @@ enum Command {
 enum BenchTarget {
     /// One chaser control step: wall time and callgrind instruction count, RAM state.
     Brain(bench_brain::Args),
+    /// The lab's numbers to reach: follow criterion times, E4 wall time, reproduce --quick.
+    Lab(bench_lab::Args),
     #[command(flatten)]
     Sim(bench::Command),
 }
@@ -71,7 +82,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export(a) => export::run(a),
         Command::Scenario(c) => scenario::run(c),
         Command::Run(a) => run::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
+        Command::Merge(a) => reproduce::merge(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
+        Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
     }
 }

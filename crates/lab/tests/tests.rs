@@ -14,3 +14,5 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+// Training loops and E1–E5 on short settings; shard + merge equals the unsharded run.
+mod reproduce;

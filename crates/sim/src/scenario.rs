@@ -318,6 +318,8 @@ struct FileBrain {
     avoid_gain: u8,
     follow_gain: u8,
     capture_hold_ms: u16,
+    hold_steps: u8,
+    advice_grace_steps: u8,
     drive: FileDrive,
     sense: FileSense,
 }
@@ -779,6 +781,8 @@ impl Checker<'_> {
             avoid_gain: b.avoid_gain,
             follow_gain: b.follow_gain,
             capture_hold_ms: b.capture_hold_ms,
+            hold_steps: b.hold_steps,
+            advice_grace_steps: b.advice_grace_steps,
             drive: Drive {
                 forward: b.drive.forward,
                 turn: b.drive.turn,

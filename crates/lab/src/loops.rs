@@ -1,0 +1,380 @@
+//! Training and test loops: the lab drives the simulator and the brains through them.
+//!
+//! * [`train_avoidance`]: robots learn avoidance by themselves (roulette + Algorithm 1).
+//! * [`teach_follow`]: a [`Teacher`] holds the remote while the chaser learns to follow
+//!   (Algorithm 2), in `follow-training` or any scenario with a chaser and a target.
+//! * [`capture_trial`]: chasers with given tables track and capture the targets of one random
+//!   placement; the time until every target is captured, or None past the limit.
+//!
+//! Tables can be read out at any time: every loop hands back the brains' tables as they were
+//! at the end, and [`teach_follow`] also records when the greedy policy first matched the
+//! expert's.
+
+use teachbots_brain::{
+    AvoidTable, FollowAction, FollowState, FollowTable, Lights, Mode, QTable, XorShift32,
+};
+use teachbots_sim::{Kind, SimError, World};
+
+use crate::teacher::Teacher;
+
+/// Whether the greedy follow policy is the expert's in all 9 states (the follow criterion).
+pub fn meets_criterion(t: &FollowTable) -> bool {
+    (0..9).all(|s| t.greedy(s) == FollowState::from_index(s).expert_action().index())
+}
+
+/// In how many of the 9 states the greedy follow policy is the expert's.
+pub fn states_like_expert(t: &FollowTable) -> usize {
+    (0..9)
+        .filter(|&s| t.greedy(s) == FollowState::from_index(s).expert_action().index())
+        .count()
+}
+
+/// Small random initial values 0..=9, as the compact method starts (seeded).
+pub fn initial_follow(seed: u32) -> FollowTable {
+    QTable::randomized(&mut XorShift32::new(seed ^ 0xF011_0000), 9)
+}
+
+/// Small random initial avoidance values 0..=9 (seeded).
+pub fn initial_avoid(seed: u32) -> AvoidTable {
+    QTable::randomized(&mut XorShift32::new(seed ^ 0xA701_0000), 9)
+}
+
+/// One robot's reward record: cumulative reward against time.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct RewardRecord {
+    /// Robot ID.
+    pub id: u8,
+    /// (seconds, cumulative reward), one point per second.
+    pub points: Vec<(f64, i64)>,
+}
+
+/// The outcome of avoidance learning.
+#[derive(Clone, Debug)]
+pub struct AvoidanceRun {
+    /// Each learning robot's table at the end, by robot index.
+    pub tables: Vec<(usize, AvoidTable)>,
+    /// Each learning robot's reward record.
+    pub rewards: Vec<RewardRecord>,
+    /// Contacts (collisions) per robot during learning.
+    pub contacts: Vec<u32>,
+}
+
+/// Let the robots at `learners` (indices) learn avoidance from small random tables for
+/// `seconds` of simulated time.
+pub fn train_avoidance(
+    world: &mut World,
+    learners: &[usize],
+    seconds: f64,
+    seed: u32,
+) -> Result<AvoidanceRun, SimError> {
+    for (k, &i) in learners.iter().enumerate() {
+        world.set_tables(i, initial_avoid(seed.wrapping_add(k as u32)), None)?;
+        world.set_mode(
+            i,
+            Mode {
+                learn_avoid: true,
+                learn_follow: false,
+            },
+        )?;
+    }
+    let step_ms = u64::from(world.step_ms());
+    let steps = (seconds * 1000.0 / step_ms as f64).round() as u64;
+    let per_second = (1000 / step_ms).max(1);
+    let mut sums = vec![0_i64; learners.len()];
+    let mut rewards: Vec<RewardRecord> = learners
+        .iter()
+        .map(|&i| RewardRecord {
+            id: world.robots()[i].id(),
+            points: vec![(0.0, 0)],
+        })
+        .collect();
+    for n in 1..=steps {
+        world.step();
+        for (k, &i) in learners.iter().enumerate() {
+            if let Some(r) = world.robots()[i].output().and_then(|o| o.report.reward) {
+                sums[k] += i64::from(r);
+            }
+            if n % per_second == 0 {
+                rewards[k]
+                    .points
+                    .push((world.time_ms() as f64 / 1000.0, sums[k]));
+            }
+        }
+    }
+    let tables = learners
+        .iter()
+        .map(|&i| (i, *world.robots()[i].avoid_table()))
+        .collect();
+    for &i in learners {
+        world.set_mode(i, Mode::TEST)?;
+    }
+    let contacts = learners
+        .iter()
+        .map(|&i| world.robots()[i].contacts())
+        .collect();
+    Ok(AvoidanceRun {
+        tables,
+        rewards,
+        contacts,
+    })
+}
+
+/// The outcome of a teaching session.
+#[derive(Clone, Debug)]
+pub struct TeachRun {
+    /// The follow table at the end.
+    pub table: FollowTable,
+    /// Simulated seconds until the greedy policy first equalled the expert's in all 9 states.
+    pub criterion_s: Option<f64>,
+    /// Which follow states the chaser met.
+    pub met: [bool; 9],
+    /// Simulated seconds until all 9 states had been met.
+    pub all_met_s: Option<f64>,
+    /// (seconds, states whose greedy action is the expert's), once a second.
+    pub curve: Vec<(f64, usize)>,
+    /// Rewards given, and how many of them were punishments of the expert action (false
+    /// punishments: the right action blamed, e.g. for the rocking after a stop).
+    pub rewards: u64,
+    /// Punishments (reward < 0) of the expert action.
+    pub false_punishments: u64,
+    /// Steps with the target in view.
+    pub follow_steps: u64,
+    /// Follow-state changes while the target was in view.
+    pub state_flips: u64,
+    /// Stop commands (the action switching to stop while following).
+    pub stops: u64,
+    /// Follow-state changes in the second after each stop command.
+    pub flips_after_stop: u64,
+}
+
+/// Teach the chaser at index `chaser` to follow for `seconds`, starting from `table`, with
+/// `teacher` holding the remote. Stops early once the criterion is met if `stop_at_criterion`.
+pub fn teach_follow(
+    world: &mut World,
+    chaser: usize,
+    table: FollowTable,
+    teacher: &mut dyn Teacher,
+    seconds: f64,
+    stop_at_criterion: bool,
+    mut target_drive: Option<(usize, TargetDriver)>,
+) -> Result<TeachRun, SimError> {
+    let avoid = *world.robots()[chaser].avoid_table();
+    world.set_tables(chaser, avoid, Some(table))?;
+    world.set_mode(
+        chaser,
+        Mode {
+            learn_avoid: false,
+            learn_follow: true,
+        },
+    )?;
+    let step_ms = u64::from(world.step_ms());
+    let steps = (seconds * 1000.0 / step_ms as f64).round() as u64;
+    let per_second = (1000 / step_ms).max(1);
+    let mut run = TeachRun {
+        table,
+        criterion_s: None,
+        met: [false; 9],
+        all_met_s: None,
+        curve: vec![(0.0, states_like_expert(&table))],
+        rewards: 0,
+        false_punishments: 0,
+        follow_steps: 0,
+        state_flips: 0,
+        stops: 0,
+        flips_after_stop: 0,
+    };
+    let stop = FollowAction::Stop.index() as u8;
+    let window = (1000 / step_ms).max(1);
+    let mut since_stop: Option<u64> = None;
+    let mut last_state: Option<u8> = None;
+    let mut prev_followed: Option<(u8, u8)> = None;
+    for n in 1..=steps {
+        let lights = world.robots()[chaser]
+            .output()
+            .map(|o| o.lights)
+            .unwrap_or(Lights(0));
+        let advice = teacher.advise(world.time_ms() as u32, lights);
+        world.set_advice(chaser, advice)?;
+        if let Some((i, d)) = target_drive.as_mut() {
+            d.drive(world, *i)?;
+        }
+        world.step();
+        let r = &world.robots()[chaser];
+        if let Some(o) = r.output() {
+            if let Some(rw) = o.report.reward {
+                run.rewards += 1;
+                if let Some((s, a)) = prev_followed {
+                    let expert = FollowState::from_index(s.into()).expert_action().index() as u8;
+                    if rw < 0 && a == expert {
+                        run.false_punishments += 1;
+                    }
+                }
+            }
+            if o.report.behaviour == teachbots_brain::Behaviour::Follow {
+                run.follow_steps += 1;
+                run.met[usize::from(o.report.state).min(8)] = true;
+                let flipped = last_state.is_some_and(|s| s != o.report.state);
+                if flipped {
+                    run.state_flips += 1;
+                }
+                if o.report.action == stop && prev_followed.is_some_and(|(_, a)| a != stop) {
+                    run.stops += 1;
+                    since_stop = Some(0);
+                } else if let Some(k) = since_stop {
+                    if flipped {
+                        run.flips_after_stop += 1;
+                    }
+                    since_stop = (k + 1 < window).then_some(k + 1);
+                }
+                last_state = Some(o.report.state);
+                prev_followed = Some((o.report.state, o.report.action));
+            } else {
+                last_state = None;
+                prev_followed = None;
+            }
+        }
+        let t = world.time_ms() as f64 / 1000.0;
+        if run.all_met_s.is_none() && run.met.iter().all(|&m| m) {
+            run.all_met_s = Some(t);
+        }
+        if n % per_second == 0 {
+            let table = *chaser_table(world, chaser);
+            let k = states_like_expert(&table);
+            run.curve.push((t, k));
+            if k == 9 && run.criterion_s.is_none() {
+                run.criterion_s = Some(t);
+                if stop_at_criterion {
+                    break;
+                }
+            }
+        }
+    }
+    world.set_advice(chaser, None)?;
+    world.set_mode(chaser, Mode::TEST)?;
+    run.table = *chaser_table(world, chaser);
+    Ok(run)
+}
+
+fn chaser_table(world: &World, i: usize) -> &FollowTable {
+    world.robots()[i]
+        .chaser()
+        .map(|c| c.follow_table())
+        .expect("index is a chaser")
+}
+
+/// The index of the first robot of `kind`.
+pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
+    world.robots().iter().position(|r| r.kind() == kind)
+}
+
+/// Run trial `trial` of `world` (a fresh random placement) until every target is captured or
+/// `limit_s` passes; the capture time in seconds, or None if unfinished.
+pub fn capture_trial(world: &mut World, trial: u32, limit_s: f64) -> Result<Option<f64>, SimError> {
+    world.reset_trial(trial)?;
+    let limit_ms = (limit_s * 1000.0) as u64;
+    while world.time_ms() < limit_ms {
+        world.step();
+        if world.all_captured() {
+            return Ok(Some(world.time_ms() as f64 / 1000.0));
+        }
+    }
+    Ok(None)
+}
+
+/// A held action, for tests and the CLI: the remote's button as a follow action name.
+pub fn action_name(a: Option<FollowAction>) -> &'static str {
+    a.map(FollowAction::name).unwrap_or("none")
+}
+
+/// How the training target moves while a chaser is taught (the "special training
+/// environment" of the paper, as motion rather than walls): it alternates drives, stops and
+/// turns on the spot, so a chaser that follows it meets every follow state — too close when it
+/// stops, too far when it drives off, left and right when it turns. Its own avoidance takes
+/// over whenever a distance sensor sees something.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetDrive {
+    /// Drive phases last this long, ms (min, max).
+    pub drive_ms: [u32; 2],
+    /// Stop phases, ms (min, max).
+    pub stop_ms: [u32; 2],
+    /// Turn phases, ms (min, max).
+    pub turn_ms: [u32; 2],
+    /// Wheel speed while driving, % of the target's max speed.
+    pub drive_pct: i8,
+    /// Wheel speed while turning, %.
+    pub turn_pct: i8,
+}
+
+impl Default for TargetDrive {
+    fn default() -> Self {
+        Self {
+            drive_ms: [1000, 3000],
+            stop_ms: [500, 2000],
+            turn_ms: [300, 900],
+            drive_pct: 100,
+            turn_pct: 40,
+        }
+    }
+}
+
+/// The state of a [`TargetDrive`] for one target.
+#[derive(Clone, Debug)]
+pub struct TargetDriver {
+    p: TargetDrive,
+    rng: XorShift32,
+    phase_end: u64,
+    cmd: teachbots_brain::MotorCommand,
+}
+
+impl TargetDriver {
+    /// A driver with a seed.
+    pub fn new(p: TargetDrive, seed: u32) -> Self {
+        Self {
+            p,
+            rng: XorShift32::new(seed ^ 0x7A26_0000),
+            phase_end: 0,
+            cmd: Default::default(),
+        }
+    }
+
+    fn span(&mut self, r: [u32; 2]) -> u64 {
+        let (lo, hi) = (r[0].min(r[1]), r[0].max(r[1]));
+        u64::from(lo) + u64::from(self.rng.below((hi - lo).min(65_535) as u16 + 1))
+    }
+
+    /// Set the target's wheels for this step (None hands them back to its avoidance).
+    pub fn drive(&mut self, world: &mut World, target: usize) -> Result<(), SimError> {
+        let now = world.time_ms();
+        if now >= self.phase_end {
+            use teachbots_brain::MotorCommand as M;
+            let (cmd, span) = match self.rng.below(4) {
+                0 | 1 => (
+                    M {
+                        left: self.p.drive_pct,
+                        right: self.p.drive_pct,
+                    },
+                    self.p.drive_ms,
+                ),
+                2 => (M::default(), self.p.stop_ms),
+                _ => {
+                    let t = self.p.turn_pct;
+                    let c = if self.rng.below(2) == 0 {
+                        M { left: t, right: -t }
+                    } else {
+                        M { left: -t, right: t }
+                    };
+                    (c, self.p.turn_ms)
+                }
+            };
+            self.cmd = cmd;
+            self.phase_end = now + self.span(span);
+        }
+        let blocked = world.robots()[target]
+            .raw()
+            .distance
+            .iter()
+            .any(|&d| d > 100);
+        world.set_manual(target, (!blocked).then_some(self.cmd))
+    }
+}

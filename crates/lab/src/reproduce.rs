@@ -1,0 +1,653 @@
+//! `teachbots reproduce`: E1–E5 from one command, into one folder that anyone can rerun.
+//!
+//! A run writes everything E4's trials do not depend on (E1–E3, E5, the figures of tracks) and
+//! its share of E4's trials into `shard.json`; the report (`report.md`, `summary.json`, the E4
+//! figures and tables) is then made from the shard files alone. An unsharded run is one shard
+//! of one, so `teachbots merge` over N shard folders gives exactly the report of the unsharded
+//! run with the same seed (wall-clock times live apart, in `timing.json`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use teachbots_brain::{AvoidTable, FollowState, FollowTable, QTable};
+use teachbots_sim::{Scenario, World, render};
+use teachbots_tables::{Tables, to_c_header, write_atomic};
+
+use crate::experiments::{
+    self, Ablation, Arm, AvoidResult, E4Summary, Settings, TeachResult, TeacherKind, Trial,
+};
+use crate::plot::{self, Series};
+use crate::progress::Progress;
+
+/// What can go wrong in a run.
+#[derive(Debug, thiserror::Error)]
+pub enum LabError {
+    /// The simulator refused.
+    #[error(transparent)]
+    Sim(#[from] teachbots_sim::SimError),
+    /// A scenario could not be read.
+    #[error(transparent)]
+    Scenario(#[from] teachbots_sim::ScenarioError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// A table file.
+    #[error(transparent)]
+    Table(#[from] teachbots_tables::TableError),
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// Shards that do not belong together.
+    #[error("merge: {0}")]
+    Merge(String),
+}
+
+/// The paper's Table I (seconds to capture all four targets, six iterations).
+pub const PAPER_TABLE_I: [f64; 6] = [62.0, 10.0, 43.0, 31.0, 51.0, 65.0];
+
+/// Options of a run.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Durations, trials, seeds.
+    pub settings: Settings,
+    /// Output folder.
+    pub out: PathBuf,
+    /// `(k, n)`: run only E4 trials with `index % n == k`.
+    pub shard: Option<(u32, u32)>,
+    /// No progress output.
+    pub quiet: bool,
+    /// Whether this is the quick run (for the rerun command in the report).
+    pub quick: bool,
+}
+
+/// Everything a shard contributes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Shard {
+    /// Settings (must match across shards).
+    pub settings: Settings,
+    /// Quick run?
+    pub quick: bool,
+    /// `(k, n)`.
+    pub shard: (u32, u32),
+    /// E1.
+    pub e1: AvoidResult,
+    /// E2.
+    pub e2: AvoidResult,
+    /// E3, one per teacher.
+    pub e3: Vec<TeachResult>,
+    /// E4 trials of this shard.
+    pub e4: Vec<Trial>,
+    /// E5.
+    pub e5: Vec<Ablation>,
+}
+
+fn file_err(path: &Path, e: impl std::fmt::Display) -> LabError {
+    LabError::File {
+        path: path.to_owned(),
+        message: e.to_string(),
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), LabError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
+    }
+    write_atomic(path, text.as_bytes()).map_err(LabError::from)
+}
+
+fn write_png_bytes(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
+    }
+    write_atomic(path, bytes).map_err(LabError::from)
+}
+
+fn follow_labels() -> Vec<String> {
+    (0..9)
+        .map(|i| FollowState::from_index(i).label().to_string())
+        .collect()
+}
+
+fn avoid_labels() -> Vec<String> {
+    (0..16)
+        .map(|i| {
+            let n = ["FL", "FR", "L", "R"];
+            let on: Vec<&str> = (0..4).filter(|b| i & (1 << b) != 0).map(|b| n[b]).collect();
+            if on.is_empty() {
+                "clear".to_string()
+            } else {
+                on.join("+")
+            }
+        })
+        .collect()
+}
+
+/// Run E1–E5 (or one shard of E4) and write the folder; returns the report path.
+pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
+    let t0 = Instant::now();
+    let set = &opts.settings;
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
+    let open = Scenario::builtin("open")?;
+    let ft = Scenario::builtin("follow-training")?;
+    let mt = Scenario::builtin("multi-target")?;
+    for name in ["open", "follow-training", "multi-target"] {
+        if let Some(text) = Scenario::builtin_text(name) {
+            write(&out.join("scenarios").join(format!("{name}.toml")), text)?;
+        }
+    }
+    let seed = |a: u32| experiments_seed(set.seed, a);
+    let say = |m: &str| {
+        if !opts.quiet {
+            eprintln!("{m}");
+        }
+    };
+
+    say("E1: avoidance, 1 robot");
+    let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(1))?;
+    write_png_bytes(
+        &out.join("figures/e1_track.png"),
+        &render::png(&e1_track.world, 900).map_err(|e| file_err(out, e))?,
+    )?;
+    let e1_avoid = AvoidTable::from_rows(rows3(&e1.tables[0]));
+    plot::qtable_heatmap(
+        &out.join("figures/e1_avoid_table.png"),
+        "E1: learned avoidance table (greedy action outlined)",
+        &avoid_labels(),
+        &["right", "left", "forward"],
+        &e1.tables[0].iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
+    )?;
+
+    say("E2: avoidance, 4 robots");
+    let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(2))?;
+    write_png_bytes(
+        &out.join("figures/e2_tracks.png"),
+        &render::png(&e2_track.world, 900).map_err(|e| file_err(out, e))?,
+    )?;
+    let series: Vec<Series> = e2
+        .rewards
+        .iter()
+        .map(|r| Series {
+            label: format!("robot {}", r.id),
+            points: r
+                .points
+                .iter()
+                .map(|&(t, v)| (t / 60.0, v as f64))
+                .collect(),
+        })
+        .collect();
+    plot::line_chart(
+        &out.join("figures/e2_rewards.png"),
+        "E2: cumulative reward while learning avoidance (Fig. 11)",
+        "minutes",
+        "cumulative reward",
+        &series,
+    )?;
+
+    say("E3: follow, taught");
+    let mut e3 = Vec::new();
+    let mut curves = Vec::new();
+    for (k, teacher) in TeacherKind::ALL.into_iter().enumerate() {
+        let arm = Arm {
+            scenario: &ft,
+            teacher,
+            teach_s: set.e3_teach_s,
+            stop_at_criterion: false,
+            drive: Some(set.drive),
+        };
+        let (r, track) = experiments::teach(&arm, set.human, seed(30 + k as u32), Some(120.0))?;
+        if let Some(t) = track {
+            write_png_bytes(
+                &out.join(format!("figures/e3_track_{}.png", teacher.name())),
+                &render::png(&t.world, 900).map_err(|e| file_err(out, e))?,
+            )?;
+        }
+        plot::qtable_heatmap(
+            &out.join(format!("figures/e3_follow_{}.png", teacher.name())),
+            &format!(
+                "E3: follow table taught by {} (greedy outlined)",
+                teacher.name()
+            ),
+            &follow_labels(),
+            &["right", "left", "forward", "stop"],
+            &r.table.iter().map(|x| x.to_vec()).collect::<Vec<_>>(),
+        )?;
+        curves.push(Series {
+            label: teacher.name().into(),
+            points: r.curve.iter().map(|&(t, k)| (t / 60.0, k as f64)).collect(),
+        });
+        e3.push(r);
+    }
+    plot::line_chart(
+        &out.join("figures/e3_learning.png"),
+        "E3: states whose greedy action is the expert's",
+        "minutes taught",
+        "states (of 9)",
+        &curves,
+    )?;
+
+    let follow = FollowTable::from_rows(rows4(&e3[0].table));
+    let (k, n) = opts.shard.unwrap_or((0, 1));
+    let indices: Vec<u32> = (0..set.trials).filter(|i| i % n == k).collect();
+    say(&format!("E4: multi-target, {} trials", indices.len()));
+    let progress = Progress::new("E4 trials", indices.len() as u64, opts.quiet);
+    let e4 = experiments::multi_target(&mt, &e1_avoid, &follow, &indices, set.limit_s, &progress)?;
+    progress.finish();
+
+    say("E5: each fix switched off");
+    let e5 = experiments::ablations(&ft, &open, set)?;
+
+    let shard = Shard {
+        settings: set.clone(),
+        quick: opts.quick,
+        shard: (k, n),
+        e1,
+        e2,
+        e3,
+        e4,
+        e5,
+    };
+    let text = serde_json::to_string_pretty(&shard).map_err(|e| file_err(out, e))?;
+    write(&out.join("shard.json"), &text)?;
+    write(
+        &out.join("timing.json"),
+        &json!({ "wall_s": t0.elapsed().as_secs_f64(), "shard": [k, n] }).to_string(),
+    )?;
+    if n == 1 {
+        report(&[shard], std::slice::from_ref(out), out)
+    } else {
+        Ok(out.join("shard.json"))
+    }
+}
+
+fn experiments_seed(seed: u64, a: u32) -> u32 {
+    let mut x = seed.wrapping_add(u64::from(a).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    x ^= x >> 31;
+    x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x ^= x >> 29;
+    (x as u32) | 1
+}
+
+fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {
+    let mut r = [[0; 3]; 16];
+    for (a, b) in r.iter_mut().zip(v) {
+        *a = *b;
+    }
+    r
+}
+
+fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
+    let mut r = [[0; 4]; 9];
+    for (a, b) in r.iter_mut().zip(v) {
+        *a = *b;
+    }
+    r
+}
+
+/// Combine shard folders into one report in `out`.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
+    let mut shards = Vec::new();
+    for d in dirs {
+        let p = d.join("shard.json");
+        let text = std::fs::read_to_string(&p).map_err(|e| file_err(&p, e))?;
+        let s: Shard = serde_json::from_str(&text).map_err(|e| file_err(&p, e))?;
+        shards.push(s);
+    }
+    let Some(first) = shards.first() else {
+        return Err(LabError::Merge("no shard folders given".into()));
+    };
+    let n = first.shard.1;
+    let mut seen = vec![false; n as usize];
+    for (s, d) in shards.iter().zip(dirs) {
+        if s.settings != first.settings || s.shard.1 != n {
+            return Err(LabError::Merge(format!(
+                "{} was run with other settings or shard count",
+                d.display()
+            )));
+        }
+        let k = s.shard.0 as usize;
+        if k >= seen.len() || seen[k] {
+            return Err(LabError::Merge(format!(
+                "{}: shard {}/{} twice or out of range",
+                d.display(),
+                s.shard.0,
+                n
+            )));
+        }
+        seen[k] = true;
+    }
+    if let Some(k) = seen.iter().position(|s| !s) {
+        return Err(LabError::Merge(format!("shard {k}/{n} is missing")));
+    }
+    std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
+    report(&shards, dirs, out)
+}
+
+/// Write the report of a set of shards (E1–E3 and E5 from the first; E4 from all).
+fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
+    let first = &shards[0];
+    let set = &first.settings;
+    // Figures of E1–E3 from the first shard's folder (identical in every shard).
+    if dirs[0] != out {
+        for sub in ["figures", "scenarios"] {
+            let from = dirs[0].join(sub);
+            if let Ok(rd) = std::fs::read_dir(&from) {
+                for e in rd.flatten() {
+                    let to = out.join(sub).join(e.file_name());
+                    std::fs::create_dir_all(out.join(sub)).map_err(|x| file_err(&to, x))?;
+                    std::fs::copy(e.path(), &to).map_err(|x| file_err(&to, x))?;
+                }
+            }
+        }
+    }
+    let mut trials: Vec<Trial> = shards.iter().flat_map(|s| s.e4.iter().copied()).collect();
+    trials.sort_by_key(|t| t.index);
+    let e4 = experiments::summarize_e4(&trials, set.limit_s);
+
+    // Tables.
+    let e1_avoid = AvoidTable::from_rows(rows3(&first.e1.tables[0]));
+    let scripted = FollowTable::from_rows(rows4(&first.e3[0].table));
+    let both = Tables::both(
+        e1_avoid,
+        scripted,
+        format!(
+            "teachbots reproduce, seed {}: avoidance from E1, follow taught by the scripted teacher in E3",
+            set.seed
+        ),
+    );
+    write(&out.join("tables/learned.json"), &both.to_json())?;
+    write(&out.join("tables/learned.h"), &to_c_header(&both))?;
+    for r in &first.e3 {
+        let t = Tables {
+            avoid: None,
+            follow: Some(QTable::from_rows(rows4(&r.table))),
+            note: format!("E3 follow table, teacher {}", r.teacher.name()),
+        };
+        write(
+            &out.join(format!("tables/e3_follow_{}.json", r.teacher.name())),
+            &t.to_json(),
+        )?;
+    }
+
+    // Data.
+    let mut csv = String::from("trial,learned_s,expert_s,learned_captured\n");
+    for t in &trials {
+        let f = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_default();
+        let _ = writeln!(
+            csv,
+            "{},{},{},{}",
+            t.index,
+            f(t.learned_s),
+            f(t.expert_s),
+            t.learned_captured
+        );
+    }
+    write(&out.join("data/e4_trials.csv"), &csv)?;
+    let mut rcsv = String::from("robot,seconds,cumulative_reward\n");
+    for r in &first.e2.rewards {
+        for (t, v) in &r.points {
+            let _ = writeln!(rcsv, "{},{t:.3},{v}", r.id);
+        }
+    }
+    write(&out.join("data/e2_rewards.csv"), &rcsv)?;
+    for (name, v) in [
+        ("e1", serde_json::to_value(&first.e1)),
+        ("e2", serde_json::to_value(&first.e2)),
+        ("e3", serde_json::to_value(&first.e3)),
+        ("e5", serde_json::to_value(&first.e5)),
+    ] {
+        let v = v.map_err(|e| file_err(out, e))?;
+        write(
+            &out.join(format!("data/{name}.json")),
+            &serde_json::to_string_pretty(&v).unwrap_or_default(),
+        )?;
+    }
+    if let Some(s) = &e4 {
+        let finished: Vec<f64> = trials.iter().filter_map(|t| t.learned_s).collect();
+        plot::histogram(
+            &out.join("figures/e4_capture_times.png"),
+            &format!("E4: time to capture all 4 targets, {} trials", s.trials),
+            "seconds",
+            &finished,
+            10.0,
+            &[
+                (
+                    format!(
+                        "paper mean {:.1} s",
+                        PAPER_TABLE_I.iter().sum::<f64>() / 6.0
+                    ),
+                    PAPER_TABLE_I.iter().sum::<f64>() / 6.0,
+                ),
+                (format!("our mean {:.1} s", s.learned.mean), s.learned.mean),
+            ],
+        )?;
+    }
+
+    // summary.json
+    let crit = |k: TeacherKind| {
+        first
+            .e3
+            .iter()
+            .find(|r| r.teacher == k)
+            .and_then(|r| r.criterion_s)
+    };
+    let summary = json!({
+        "seed": set.seed,
+        "quick": first.quick,
+        "settings": set,
+        "e1": { "collisions_per_min": first.e1.collisions_per_min[0], "learning_collisions_per_min": first.e1.learning_collisions_per_min[0], "learn_s": first.e1.learn_s },
+        "e2": { "collisions_per_min": first.e2.collisions_per_min, "final_reward": first.e2.rewards.iter().map(|r| r.points.last().map(|p| p.1).unwrap_or(0)).collect::<Vec<_>>() },
+        "e3": {
+            "criterion_seconds": { "scripted": crit(TeacherKind::Scripted), "simulated_human": crit(TeacherKind::SimulatedHuman), "none": crit(TeacherKind::None) },
+            "test": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.test))).collect::<serde_json::Map<_, _>>(),
+            "states_met": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.states_met))).collect::<serde_json::Map<_, _>>(),
+        },
+        "e4": e4.as_ref().map(|s: &E4Summary| json!({
+            "trials": s.trials, "unfinished": s.unfinished, "limit_s": set.limit_s,
+            "mean_s": s.learned.mean, "median_s": s.learned.median, "min_s": s.learned.min, "max_s": s.learned.max,
+            "ci95_s": s.learned.ci95, "expert_ratio": s.expert_ratio,
+            "expert": { "mean_s": s.expert.mean, "median_s": s.expert.median, "ci95_s": s.expert.ci95, "unfinished": s.expert_unfinished },
+            "first_six_s": trials.iter().take(6).map(|t| t.learned_s).collect::<Vec<_>>(),
+            "paper_table_i_s": PAPER_TABLE_I,
+        })),
+        "e5": first.e5.iter().map(|a| json!({
+            "fix": a.fix, "measure": a.measure,
+            "with_fix": a.with_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
+            "without": a.without_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
+        })).collect::<Vec<_>>(),
+    });
+    write(
+        &out.join("summary.json"),
+        &serde_json::to_string_pretty(&summary).unwrap_or_default(),
+    )?;
+    let md = markdown(first, &trials, e4.as_ref());
+    let path = out.join("report.md");
+    write(&path, &md)?;
+    Ok(path)
+}
+
+fn opt_s(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.1} s"))
+        .unwrap_or_else(|| "not reached".into())
+}
+
+fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
+    let set = &first.settings;
+    let cmd = format!(
+        "teachbots reproduce{} --seed {}",
+        if first.quick { " --quick" } else { "" },
+        set.seed
+    );
+    let mut m = String::new();
+    let _ = writeln!(m, "# teachbots: the paper's experiments, re-run\n");
+    let _ = writeln!(
+        m,
+        "Seed {}, {} run. Rerun exactly: `{cmd}`. Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
+        set.seed,
+        if first.quick { "quick" } else { "full" }
+    );
+
+    let _ = writeln!(m, "## E1 — avoidance, one robot (paper Fig. 10)\n");
+    let _ = writeln!(
+        m,
+        "The paper: a robot learned avoidance by itself and wandered safely in a 3-minute test. We: learned for {:.0} s from small random values (roulette wheel + Algorithm 1), then a 3-minute test.\n",
+        first.e1.learn_s
+    );
+    let _ = writeln!(
+        m,
+        "| | collisions per minute |\n|---|---|\n| while learning | {:.2} |\n| test (3 min) | {:.2} |\n",
+        first.e1.learning_collisions_per_min[0], first.e1.collisions_per_min[0]
+    );
+    let _ = writeln!(
+        m,
+        "![E1 track](figures/e1_track.png)\n\n![E1 table](figures/e1_avoid_table.png)\n"
+    );
+
+    let _ = writeln!(m, "## E2 — avoidance, four robots (paper Figs. 11–12)\n");
+    let _ = writeln!(
+        m,
+        "Four robots learn together for {:.0} s; then a 1-minute test with the learned tables. Collisions per minute in the test: {}.\n",
+        first.e2.learn_s,
+        first
+            .e2
+            .collisions_per_min
+            .iter()
+            .map(|c| format!("{c:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        m,
+        "![E2 rewards](figures/e2_rewards.png)\n\n![E2 tracks](figures/e2_tracks.png)\n"
+    );
+
+    let _ = writeln!(m, "## E3 — following, taught (paper Fig. 13)\n");
+    let _ = writeln!(
+        m,
+        "The paper: a person taught the chaser for 10 minutes; in a 2-minute test the two paths nearly coincide. We: each teacher teaches for {:.0} s in `follow-training` (Algorithm 2 with the excess rule), then a 2-minute test. The criterion: the greedy follow policy equals the expert's in all 9 states.\n",
+        set.e3_teach_s
+    );
+    let _ = writeln!(
+        m,
+        "| teacher | criterion reached | states met | like expert (of 9) | goal state in test | target in view | mean gap between paths |\n|---|---|---|---|---|---|---|"
+    );
+    for r in &first.e3 {
+        let t = r.test.as_ref();
+        let _ = writeln!(
+            m,
+            "| {} | {} | {}/9 | {} | {} | {} | {} |",
+            r.teacher.name(),
+            opt_s(r.criterion_s),
+            r.states_met,
+            r.like_expert,
+            t.map(|t| format!("{:.0} %", t.goal_pct))
+                .unwrap_or_default(),
+            t.map(|t| format!("{:.0} %", t.in_view_pct))
+                .unwrap_or_default(),
+            t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
+                .unwrap_or_default()
+        );
+    }
+    let _ = writeln!(
+        m,
+        "\n![E3 learning](figures/e3_learning.png)\n\n![E3 track, scripted](figures/e3_track_scripted.png)\n\n![E3 follow table, scripted](figures/e3_follow_scripted.png)\n"
+    );
+
+    let _ = writeln!(m, "## E4 — multi-target tracking, 4 v 4 (paper Table I)\n");
+    match e4 {
+        Some(s) => {
+            let _ = writeln!(
+                m,
+                "{} random placements; a trial ends when all four targets are captured, or unfinished at {:.0} s (counted at the limit, never dropped). Chasers use the E1 avoidance table and the E3 scripted teacher's follow table. The yardstick: a hand-written expert controller (steering proportional to cos φ, speed by distance, same sensors) on the same placements.\n",
+                s.trials, set.limit_s
+            );
+            let _ = writeln!(m, "| iteration | paper (s) | ours (s) |\n|---|---|---|");
+            for (i, p) in PAPER_TABLE_I.iter().enumerate() {
+                let ours = trials
+                    .get(i)
+                    .map(|t| opt_s(t.learned_s))
+                    .unwrap_or_default();
+                let _ = writeln!(m, "| {} | {p:.0} | {ours} |", i + 1);
+            }
+            let _ = writeln!(
+                m,
+                "\n| | mean | median | min | max | 95 % CI of mean | unfinished |\n|---|---|---|---|---|---|---|"
+            );
+            let _ = writeln!(m, "| paper (6 trials) | 43.7 | 47.0 | 10 | 65 | — | — |");
+            let row = |n: &str, x: &crate::stats::Summary, u: usize| {
+                format!(
+                    "| {n} | {:.1} | {:.1} | {:.1} | {:.1} | [{:.1}, {:.1}] | {u} |",
+                    x.mean, x.median, x.min, x.max, x.ci95[0], x.ci95[1]
+                )
+            };
+            let _ = writeln!(m, "{}", row("learned chasers", &s.learned, s.unfinished));
+            let _ = writeln!(
+                m,
+                "{}",
+                row("expert controller", &s.expert, s.expert_unfinished)
+            );
+            let _ = writeln!(
+                m,
+                "\nLearned ÷ expert mean capture time: **{:.2}**.\n\n![E4 histogram](figures/e4_capture_times.png)\n",
+                s.expert_ratio
+            );
+        }
+        None => {
+            let _ = writeln!(m, "No trials were run.\n");
+        }
+    }
+
+    let _ = writeln!(m, "## E5 — each fix of the paper switched off\n");
+    let _ = writeln!(
+        m,
+        "{} seeds per arm, the same seeds with and without the fix; mean and 95 % bootstrap CI.\n",
+        set.e5_seeds
+    );
+    let _ = writeln!(
+        m,
+        "| fix | measure | with the fix | without |\n|---|---|---|---|"
+    );
+    for a in &first.e5 {
+        let f = |s: &Option<crate::stats::Summary>| {
+            s.as_ref()
+                .map(|s| format!("{:.2} [{:.2}, {:.2}]", s.mean, s.ci95[0], s.ci95[1]))
+                .unwrap_or_default()
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} |",
+            a.fix,
+            a.measure,
+            f(&a.with_summary),
+            f(&a.without_summary)
+        );
+    }
+    m
+}
+
+/// Load the learned tables of a run (for `teachbots run`, the teaching page and the robot).
+pub fn learned_tables(dir: &Path) -> Result<Tables, LabError> {
+    Ok(teachbots_tables::load(&dir.join("tables/learned.json"))?)
+}
+
+/// A world of the multi-target scenario with a run's tables (for pictures in the README).
+pub fn world_with(
+    s: &Scenario,
+    avoid: &AvoidTable,
+    follow: &FollowTable,
+) -> Result<World, LabError> {
+    let mut s = s.clone();
+    for r in &mut s.robots {
+        r.avoid = *avoid;
+        r.follow = *follow;
+    }
+    Ok(World::new(&s)?)
+}

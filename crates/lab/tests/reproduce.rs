@@ -1,0 +1,85 @@
+use teachbots_lab::experiments::Settings;
+use teachbots_lab::reproduce::{Options, merge, run};
+
+fn tiny(seed: u64) -> Settings {
+    Settings {
+        trials: 6,
+        limit_s: 20.0,
+        e1_learn_s: 20.0,
+        e2_learn_s: 10.0,
+        e3_teach_s: 20.0,
+        e5_seeds: 2,
+        e5_long_s: 20.0,
+        ..Settings::quick(seed)
+    }
+}
+
+fn opts(out: std::path::PathBuf, shard: Option<(u32, u32)>) -> Options {
+    Options {
+        settings: tiny(3),
+        out,
+        shard,
+        quiet: true,
+        quick: true,
+    }
+}
+
+/// Sharding E4 over 3 folders and merging gives the same report as one run, byte for byte.
+#[test]
+fn shards_merge_to_the_unsharded_report() {
+    let base = crate::temp_dir("shards");
+    let whole = base.join("whole");
+    let report = run(&opts(whole.clone(), None)).unwrap();
+    assert!(report.ends_with("report.md"));
+    let dirs: Vec<_> = (0..3).map(|k| base.join(format!("s{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        run(&opts(d.clone(), Some((k as u32, 3)))).unwrap();
+    }
+    let merged = base.join("merged");
+    merge(&dirs, &merged).unwrap();
+    for f in [
+        "summary.json",
+        "report.md",
+        "data/e4_trials.csv",
+        "tables/learned.json",
+    ] {
+        let a = std::fs::read(whole.join(f)).unwrap();
+        let b = std::fs::read(merged.join(f)).unwrap();
+        assert!(a == b, "{f} differs between the sharded and unsharded runs");
+    }
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["e4"]["trials"], 6);
+    for k in ["scripted", "simulated_human", "none"] {
+        assert!(
+            s["e3"]["criterion_seconds"].get(k).is_some(),
+            "e3.criterion_seconds.{k}"
+        );
+    }
+    for k in [
+        "mean_s",
+        "median_s",
+        "min_s",
+        "max_s",
+        "ci95_s",
+        "expert_ratio",
+    ] {
+        assert!(s["e4"].get(k).is_some(), "e4.{k}");
+    }
+    // A missing shard is refused, naming it.
+    let e = merge(&dirs[..2], &base.join("bad"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shard 2/3 is missing"), "{e}");
+}
+
+/// The same seed gives the same run, bit for bit; another seed gives another.
+#[test]
+fn runs_are_deterministic() {
+    let base = crate::temp_dir("determinism");
+    run(&opts(base.join("a"), None)).unwrap();
+    run(&opts(base.join("b"), None)).unwrap();
+    let a = std::fs::read(base.join("a/summary.json")).unwrap();
+    let b = std::fs::read(base.join("b/summary.json")).unwrap();
+    assert_eq!(a, b);
+}
