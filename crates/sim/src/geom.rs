@@ -191,10 +191,18 @@ pub fn ray_segment(o: Vec2, d: Vec2, a: Vec2, b: Vec2, tmax: f64) -> Option<f64>
     if den == 0.0 {
         return None;
     }
+    // t = tn/den and u = un/den; compare before dividing (one division, on hits only).
     let ao = a - o;
-    let t = ao.cross(e) / den;
-    let u = ao.cross(d) / den;
-    ((0.0..=tmax).contains(&t) && (0.0..=1.0).contains(&u)).then_some(t)
+    let (tn, un) = (ao.cross(e), ao.cross(d));
+    let (tn, un, den) = if den < 0.0 {
+        (-tn, -un, -den)
+    } else {
+        (tn, un, den)
+    };
+    if tn < 0.0 || un < 0.0 || un > den || tn > tmax * den {
+        return None;
+    }
+    Some(tn / den)
 }
 
 /// First hit of ray `o + t·d` (unit `d`) with the circle `(c, r)`; 0 if `o` is inside.
@@ -225,9 +233,13 @@ pub fn segments_cross(p: Vec2, q: Vec2, a: Vec2, b: Vec2) -> bool {
         return false;
     }
     let ap = a - p;
-    let t = ap.cross(s) / den;
-    let u = ap.cross(r) / den;
-    (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)
+    let (tn, un) = (ap.cross(s), ap.cross(r));
+    let (tn, un, den) = if den < 0.0 {
+        (-tn, -un, -den)
+    } else {
+        (tn, un, den)
+    };
+    tn >= 0.0 && un >= 0.0 && tn <= den && un <= den
 }
 
 /// Whether segment `p–q` passes within `r` of `c`.

@@ -18,6 +18,7 @@ pub struct Grid {
     starts: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
+    end: Vec<u32>,
 }
 
 impl Grid {
@@ -34,13 +35,15 @@ impl Grid {
             starts: vec![0; nx * ny + 1],
             items: Vec::new(),
             cell_of: Vec::new(),
+            end: Vec::new(),
         }
     }
 
     /// The cell coordinates of a point (clamped into the grid).
     pub fn coords(&self, p: Vec2) -> (usize, usize) {
-        let cx = ((p.x - self.origin.x) * self.inv_cell).floor();
-        let cy = ((p.y - self.origin.y) * self.inv_cell).floor();
+        // Truncation is floor for positive values (and avoids a libm call in the hot loop).
+        let cx = (p.x - self.origin.x) * self.inv_cell;
+        let cy = (p.y - self.origin.y) * self.inv_cell;
         let cx = if cx > 0.0 {
             (cx as usize).min(self.nx - 1)
         } else {
@@ -102,10 +105,11 @@ impl Grid {
         }
         self.items.resize(self.cell_of.len(), 0);
         // Fill back to front with decrementing ends, so each cell keeps index order.
-        let mut end: Vec<u32> = self.starts[1..].to_vec();
+        self.end.clear();
+        self.end.extend_from_slice(&self.starts[1..]);
         for (i, &c) in self.cell_of.iter().enumerate().rev() {
-            end[c as usize] -= 1;
-            self.items[end[c as usize] as usize] = i as u32;
+            self.end[c as usize] -= 1;
+            self.items[self.end[c as usize] as usize] = i as u32;
         }
     }
 
@@ -118,6 +122,64 @@ impl Grid {
     pub fn cell(&self, cx: usize, cy: usize) -> &[u32] {
         let c = cy * self.nx + cx;
         &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
+    }
+
+    /// Call `f` for every item in the cells that the segment `p → q` passes through
+    /// (Amanatides–Woo traversal). An item whose box meets the segment at a point is listed
+    /// in the cell of that point, so box items that touch the segment are all seen (some
+    /// twice). Stops early when `f` returns true; returns whether it did.
+    pub fn any_on_segment(&self, p: Vec2, q: Vec2, mut f: impl FnMut(u32) -> bool) -> bool {
+        let (mut cx, mut cy) = self.coords(p);
+        let (ex, ey) = self.coords(q);
+        let cell = 1.0 / self.inv_cell;
+        let d = q - p;
+        let (sx, sy) = (d.x.signum() as isize, d.y.signum() as isize);
+        let next = |c: usize, s: isize, o: f64, pc: f64, dc: f64| {
+            if dc == 0.0 {
+                f64::INFINITY
+            } else {
+                let edge = o + (c as f64 + if s > 0 { 1.0 } else { 0.0 }) * cell;
+                (edge - pc) / dc
+            }
+        };
+        let mut tx = next(cx, sx, self.origin.x, p.x, d.x);
+        let mut ty = next(cy, sy, self.origin.y, p.y, d.y);
+        let dtx = if d.x == 0.0 {
+            f64::INFINITY
+        } else {
+            cell / d.x.abs()
+        };
+        let dty = if d.y == 0.0 {
+            f64::INFINITY
+        } else {
+            cell / d.y.abs()
+        };
+        let budget = cx.abs_diff(ex) + cy.abs_diff(ey) + 2;
+        for _ in 0..budget {
+            if self.cell(cx, cy).iter().any(|&i| f(i)) {
+                return true;
+            }
+            if cx == ex && cy == ey {
+                return false;
+            }
+            if tx < ty {
+                let n = cx as isize + sx;
+                if n < 0 || n as usize >= self.nx {
+                    break;
+                }
+                cx = n as usize;
+                tx += dtx;
+            } else {
+                let n = cy as isize + sy;
+                if n < 0 || n as usize >= self.ny {
+                    break;
+                }
+                cy = n as usize;
+                ty += dty;
+            }
+        }
+        // Rounding left the walk off course: make sure the end cell is seen.
+        self.cell(ex, ey).iter().any(|&i| f(i))
     }
 
     /// Call `f` for every item in the cells overlapping the box `lo..hi`, cell by cell in

@@ -29,11 +29,16 @@ impl Noise {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Approximately standard normal: the sum of four uniforms, centred and scaled to unit
-    /// variance (Irwin–Hall; bounded at ±3.46 σ, which is what a sensor needs).
+    /// Approximately standard normal: the sum of four 16-bit uniforms cut from one 64-bit
+    /// draw, centred and scaled to unit variance (Irwin–Hall; bounded at ±3.46 σ, which is
+    /// what a sensor model needs, and one draw instead of four).
     pub fn normal(&mut self) -> f64 {
-        let s = self.uniform() + self.uniform() + self.uniform() + self.uniform();
-        (s - 2.0) * 1.732_050_807_568_877_2
+        let x = self.next_u64();
+        let s = (x & 0xFFFF) + ((x >> 16) & 0xFFFF) + ((x >> 32) & 0xFFFF) + (x >> 48);
+        // Each part is uniform on 0..=65535 (mean 32767.5, variance (65536² − 1)/12).
+        const MEAN: f64 = 4.0 * 32_767.5;
+        const INV_SD: f64 = 1.0 / 37_837.228_408_343_2; // 1 / sqrt(4 · (65536² − 1) / 12)
+        (s as f64 - MEAN) * INV_SD
     }
 }
 

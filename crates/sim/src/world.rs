@@ -303,6 +303,10 @@ pub struct World {
     near_static: Vec<(u32, u32)>,
     scratch: Vec<u32>,
     scratch_static: Vec<u32>,
+    pos: Vec<Vec2>,
+    links: Vec<(u32, u32)>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
     steps: u64,
     trial: u32,
     captures: Vec<Capture>,
@@ -446,6 +450,10 @@ impl World {
             near_static: Vec::new(),
             scratch: Vec::new(),
             scratch_static: Vec::new(),
+            pos: Vec::new(),
+            links: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
             steps: 0,
             trial: 0,
             captures: Vec::new(),
@@ -701,6 +709,11 @@ impl World {
                 let jerk = p.wn2 * (u - w.v) - p.two_zeta_wn * w.a;
                 w.a = (w.a + jerk * dt).clamp(-p.max_accel, p.max_accel);
                 w.v += w.a * dt;
+                // A wheel at rest decays towards 0 forever; flush it before the values turn
+                // subnormal (which is slow on every CPU, and nothing physical).
+                if u == 0.0 && w.v.abs() < 1e-9 && w.a.abs() < 1e-9 {
+                    *w = Wheel::default();
+                }
                 ground[k] = w.v * r.slip[k];
             }
             let lin = (ground[0] + ground[1]) * 0.5;
@@ -733,10 +746,13 @@ impl World {
     // ---- sense ------------------------------------------------------------------------
 
     fn sense(&mut self) {
-        self.robot_grid
-            .rebuild_points(self.robots.iter().map(|r| r.pos));
-        self.ir_grid
-            .rebuild_points(self.robots.iter().map(|r| r.pos));
+        // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a
+        // whole `Robot` (this keeps 1 000-robot worlds in cache).
+        self.pos.clear();
+        self.pos.extend(self.robots.iter().map(|r| r.pos));
+        self.robot_grid.rebuild_points(self.pos.iter().copied());
+        self.ir_grid.rebuild_points(self.pos.iter().copied());
+        self.ir_links();
         for i in 0..self.robots.len() {
             let distance = self.distance_readings(i);
             let ir = self.ir_frame(i);
@@ -775,7 +791,7 @@ impl World {
                     continue;
                 }
                 for &j in self.robot_grid.cell(x, y) {
-                    if j as usize != i && (self.robots[j as usize].pos - pos).len_sq() < lim {
+                    if j as usize != i && (self.pos[j as usize] - pos).len_sq() < lim {
                         self.scratch.push(j);
                     }
                 }
@@ -783,7 +799,15 @@ impl World {
         }
         let p = &self.p;
         let mut sum = [0.0f64; 4];
-        for ray in &p.rays {
+        // Keep only the shapes a ray can reach (a wall's box spans many cells).
+        let statics = &self.statics;
+        self.scratch_static.retain(|&k| {
+            let s = &statics[k as usize];
+            (s.closest(pos) - pos).len_sq() < reach * reach || inside(s, pos)
+        });
+        let anything_near = !self.scratch.is_empty() || !self.scratch_static.is_empty();
+        let rays: &[[Vec2; 4]] = if anything_near { &p.rays } else { &[] };
+        for ray in rays {
             for (s, body_dir) in ray.iter().enumerate() {
                 let d = body_dir.rotate(dir);
                 let o = pos + d * p.radius;
@@ -796,9 +820,7 @@ impl World {
                     }
                 }
                 for &j in &self.scratch {
-                    if let Some(h) =
-                        geom::ray_circle(o, d, self.robots[j as usize].pos, p.radius, tmax)
-                    {
+                    if let Some(h) = geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax) {
                         t = h;
                         tmax = h;
                     }
@@ -821,29 +843,86 @@ impl World {
         })
     }
 
-    fn ir_frame(&mut self, i: usize) -> IrFrame {
-        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
+    /// Find every robot pair within IR range with a clear line of sight (each pair once,
+    /// `i < j`: sight is symmetric), then list each robot's visible transmitters.
+    fn ir_links(&mut self) {
+        self.links.clear();
         let (radius, range) = (self.p.radius, self.p.ir_range);
-        let m = Vec2::new(range, range);
-        self.gather_statics(pos - m, pos + m);
-        // Candidate transmitters (and blockers): robots within range.
-        self.scratch.clear();
-        let (cx, cy) = self.ir_grid.coords(pos);
-        for y in cy.saturating_sub(1)..=(cy + 1) {
-            for x in cx.saturating_sub(1)..=(cx + 1) {
-                if !grid_has(&self.ir_grid, x, y) {
-                    continue;
-                }
-                for &j in self.ir_grid.cell(x, y) {
-                    if j as usize != i
-                        && (self.robots[j as usize].pos - pos).len_sq()
-                            < (range + radius) * (range + radius)
-                    {
-                        self.scratch.push(j);
+        let rad2 = radius * radius;
+        for i in 0..self.robots.len() {
+            let pos = self.pos[i];
+            self.scratch.clear();
+            let (cx, cy) = self.ir_grid.coords(pos);
+            let lim = (range + radius) * (range + radius);
+            for y in cy.saturating_sub(1)..=(cy + 1) {
+                for x in cx.saturating_sub(1)..=(cx + 1) {
+                    if !grid_has(&self.ir_grid, x, y) {
+                        continue;
+                    }
+                    for &j in self.ir_grid.cell(x, y) {
+                        if j as usize != i && (self.pos[j as usize] - pos).len_sq() < lim {
+                            self.scratch.push(j);
+                        }
                     }
                 }
             }
+            for &j in &self.scratch {
+                if (j as usize) < i {
+                    continue;
+                }
+                let q = self.pos[j as usize];
+                let w = q - pos;
+                let l2 = w.len_sq();
+                if l2 > range * range {
+                    continue;
+                }
+                // Other robots: a blocker's centre projects inside the segment, within r of it.
+                let poss = &self.pos;
+                let by_robot = self.scratch.iter().any(|&k| {
+                    if k == j {
+                        return false;
+                    }
+                    let v = poss[k as usize] - pos;
+                    let t = v.dot(w);
+                    t > 0.0 && t < l2 && v.len_sq() - t * t / l2 < rad2
+                });
+                if by_robot {
+                    continue;
+                }
+                let statics = &self.statics;
+                let by_static = self
+                    .static_grid
+                    .any_on_segment(pos, q, |s| statics[s as usize].blocks(pos, q));
+                if !by_static {
+                    self.links.push((i as u32, j));
+                }
+            }
         }
+        // Adjacency lists (both directions) by counting sort, in link order.
+        let n = self.robots.len();
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for &(i, j) in &self.links {
+            self.adj_start[i as usize + 1] += 1;
+            self.adj_start[j as usize + 1] += 1;
+        }
+        for k in 1..=n {
+            self.adj_start[k] += self.adj_start[k - 1];
+        }
+        self.adj.clear();
+        self.adj.resize(self.links.len() * 2, 0);
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.adj_start[..n]);
+        for &(i, j) in &self.links {
+            self.adj[self.scratch[i as usize] as usize] = j;
+            self.scratch[i as usize] += 1;
+            self.adj[self.scratch[j as usize] as usize] = i;
+            self.scratch[j as usize] += 1;
+        }
+    }
+
+    fn ir_frame(&mut self, i: usize) -> IrFrame {
+        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
         let p = &self.p;
         let kind = self.robots[i].kind;
         // Receivers: (position, facing) in the world; facing None = omnidirectional.
@@ -871,32 +950,10 @@ impl World {
             payload: Payload,
         }
         let mut acc: [Option<Acc>; 16] = [None; 16];
-        let rad2 = p.radius * p.radius;
-        for &j in &self.scratch {
+        let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
+        for &j in links {
             let tx = &self.robots[j as usize];
-            let w = tx.pos - pos;
-            let l2 = w.len_sq();
-            if l2 > range * range || tx.id as usize >= 16 {
-                continue;
-            }
-            // Line of sight from this robot's centre to the transmitter.
-            let blocked = self
-                .scratch_static
-                .iter()
-                .any(|&s| self.statics[s as usize].blocks(pos, tx.pos))
-                || self.scratch.iter().any(|&k| {
-                    if k == j {
-                        return false;
-                    }
-                    let v = self.robots[k as usize].pos - pos;
-                    let t = v.dot(w);
-                    if t <= 0.0 || t >= l2 {
-                        return false;
-                    }
-                    // Squared distance of k's centre from the line, below r²?
-                    v.len_sq() - t * t / l2 < rad2
-                });
-            if blocked {
+            if tx.id as usize >= 16 {
                 continue;
             }
             let mut s = [0.0f64; 3];
