@@ -381,3 +381,201 @@ pub fn trails_csv(w: &World) -> String {
     }
     o
 }
+
+/// One line of a plot: points, colour, label.
+pub struct Series<'a> {
+    /// `(x, y)` points.
+    pub points: &'a [(f64, f64)],
+    /// RGB colour.
+    pub colour: (u8, u8, u8),
+    /// Label (SVG legend).
+    pub label: &'a str,
+}
+
+struct Frame {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    w: f64,
+    h: f64,
+    m: f64,
+}
+
+impl Frame {
+    fn new(series: &[Series<'_>], w: u32, h: u32) -> Self {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, 0.0f64, 0.0f64);
+        for s in series {
+            for &(x, y) in s.points {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+        if x1 <= x0 {
+            x1 = x0 + 1.0;
+        }
+        if y1 <= y0 {
+            y1 = y0 + 1.0;
+        }
+        let pad = (y1 - y0) * 0.08;
+        Self {
+            x0,
+            x1,
+            y0: y0 - pad,
+            y1: y1 + pad,
+            w: f64::from(w),
+            h: f64::from(h),
+            m: 50.0,
+        }
+    }
+    fn px(&self, x: f64, y: f64) -> (f32, f32) {
+        let fx = self.m + (x - self.x0) / (self.x1 - self.x0) * (self.w - 1.5 * self.m);
+        let fy = self.h - self.m - (y - self.y0) / (self.y1 - self.y0) * (self.h - 1.5 * self.m);
+        (fx as f32, fy as f32)
+    }
+}
+
+/// A line plot as PNG: axes, a dashed zero line, one coloured line per series (no text:
+/// see [`plot_svg`] for the labelled version).
+pub fn plot_png(series: &[Series<'_>], w: u32, h: u32) -> Result<Vec<u8>, RenderError> {
+    let f = Frame::new(series, w, h);
+    let mut pm = Pixmap::new(w, h).ok_or(RenderError::Size(w, h))?;
+    pm.fill(Color::WHITE);
+    let t = Transform::identity();
+    let axis = paint(40, 40, 40, 255);
+    let st = Stroke {
+        width: 1.5,
+        ..Stroke::default()
+    };
+    let mut pb = PathBuilder::new();
+    let (a, b, c) = (f.px(f.x0, f.y1), f.px(f.x0, f.y0), f.px(f.x1, f.y0));
+    pb.move_to(a.0, a.1);
+    pb.line_to(b.0, b.1);
+    pb.line_to(c.0, c.1);
+    if let Some(p) = pb.finish() {
+        pm.stroke_path(&p, &axis, &st, t, None);
+    }
+    let mut pb = PathBuilder::new();
+    let (a, b) = (f.px(f.x0, 0.0), f.px(f.x1, 0.0));
+    pb.move_to(a.0, a.1);
+    pb.line_to(b.0, b.1);
+    if let Some(p) = pb.finish() {
+        let dashed = Stroke {
+            width: 1.0,
+            dash: StrokeDash::new(vec![5.0, 4.0], 0.0),
+            ..Stroke::default()
+        };
+        pm.stroke_path(&p, &paint(120, 120, 120, 255), &dashed, t, None);
+    }
+    for s in series {
+        let mut pb = PathBuilder::new();
+        for (k, &(x, y)) in s.points.iter().enumerate() {
+            let p = f.px(x, y);
+            if k == 0 {
+                pb.move_to(p.0, p.1);
+            } else {
+                pb.line_to(p.0, p.1);
+            }
+        }
+        if let Some(p) = pb.finish() {
+            let (r, g, b) = s.colour;
+            let line = Stroke {
+                width: 2.0,
+                line_join: tiny_skia::LineJoin::Round,
+                ..Stroke::default()
+            };
+            pm.stroke_path(&p, &paint(r, g, b, 255), &line, t, None);
+        }
+    }
+    pm.encode_png().map_err(|e| RenderError::Png(e.to_string()))
+}
+
+/// The same plot as SVG, with a title, axis labels, tick values and a legend.
+pub fn plot_svg(
+    series: &[Series<'_>],
+    w: u32,
+    h: u32,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+) -> String {
+    let f = Frame::new(series, w, h);
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/>"#
+    );
+    let _ = writeln!(
+        o,
+        r#"<text x="{}" y="18" text-anchor="middle" font-size="14">{title}</text>"#,
+        w / 2
+    );
+    let (a, b, c) = (f.px(f.x0, f.y1), f.px(f.x0, f.y0), f.px(f.x1, f.y0));
+    let _ = writeln!(
+        o,
+        r#"<polyline points="{},{} {},{} {},{}" fill="none" stroke="black"/>"#,
+        a.0, a.1, b.0, b.1, c.0, c.1
+    );
+    let (z0, z1) = (f.px(f.x0, 0.0), f.px(f.x1, 0.0));
+    let _ = writeln!(
+        o,
+        r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="gray" stroke-dasharray="5 4"/>"#,
+        z0.0, z0.1, z1.0, z1.1
+    );
+    for k in 0..=4 {
+        let x = f.x0 + (f.x1 - f.x0) * f64::from(k) / 4.0;
+        let y = f.y0 + (f.y1 - f.y0) * f64::from(k) / 4.0;
+        let px = f.px(x, f.y0);
+        let py = f.px(f.x0, y);
+        let _ = writeln!(
+            o,
+            r#"<text x="{}" y="{}" text-anchor="middle">{x:.2}</text><text x="{}" y="{}" text-anchor="end">{y:.1}</text>"#,
+            px.0,
+            px.1 + 16.0,
+            py.0 - 4.0,
+            py.1 + 4.0
+        );
+    }
+    let _ = writeln!(
+        o,
+        r#"<text x="{}" y="{}" text-anchor="middle">{x_label}</text>"#,
+        w / 2,
+        h - 8
+    );
+    let _ = writeln!(
+        o,
+        r#"<text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">{y_label}</text>"#,
+        h / 2,
+        h / 2
+    );
+    for (i, s) in series.iter().enumerate() {
+        let (r, g, b) = s.colour;
+        let pts: Vec<String> = s
+            .points
+            .iter()
+            .map(|&(x, y)| {
+                let p = f.px(x, y);
+                format!("{:.1},{:.1}", p.0, p.1)
+            })
+            .collect();
+        let _ = writeln!(
+            o,
+            r#"<polyline points="{}" fill="none" stroke="rgb({r},{g},{b})" stroke-width="2"/>"#,
+            pts.join(" ")
+        );
+        let y = 36 + 16 * i;
+        let _ = writeln!(
+            o,
+            r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="rgb({r},{g},{b})" stroke-width="3"/><text x="{}" y="{}">{}</text>"#,
+            w - 220,
+            w - 196,
+            w - 190,
+            y + 4,
+            s.label
+        );
+    }
+    o.push_str("</svg>\n");
+    o
+}

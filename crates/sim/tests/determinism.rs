@@ -1,0 +1,77 @@
+use teachbots_sim::{Scenario, World};
+
+fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
+    let mut s = Scenario::builtin(name).unwrap();
+    if let Some(seed) = seed {
+        s.seed = seed;
+    }
+    let mut w = World::new(&s).unwrap();
+    for _ in 0..steps {
+        w.step();
+    }
+    w.pose_hash()
+}
+
+/// Golden pose hashes after 1 000 control steps (32 s) of each built-in with its own seed.
+///
+/// Renew only when a change to the simulator, the scenarios or the brain is meant to change
+/// trajectories: run `cargo test -p teachbots-sim --test tests golden -- --nocapture`, check
+/// the printed hashes and paste them here (and say why in the commit).
+#[test]
+fn golden_hashes() {
+    let golden = [
+        ("open", 0x41e8_f508_cbdd_a480_u64),
+        ("follow-training", 0xae7a_c905_2e21_caa5),
+        ("multi-target", 0x89fc_f31f_cc21_2430),
+    ];
+    let mut bad = Vec::new();
+    for (name, want) in golden {
+        let got = hash_after(name, 1000, None);
+        println!("golden {name}: 0x{got:016x}");
+        if got != want {
+            bad.push(format!("{name}: got 0x{got:016x}, want 0x{want:016x}"));
+        }
+    }
+    assert!(bad.is_empty(), "pose hashes changed: {bad:?}");
+}
+
+#[test]
+fn same_seed_same_trajectory_different_seed_different() {
+    for name in ["open", "multi-target"] {
+        let a = hash_after(name, 300, Some(7));
+        let b = hash_after(name, 300, Some(7));
+        let c = hash_after(name, 300, Some(8));
+        assert_eq!(a, b, "{name}: same seed must give the same poses");
+        assert_ne!(a, c, "{name}: another seed should give other poses");
+    }
+}
+
+/// A trial re-run alone gives the same trajectory as the same trial reached after others,
+/// and a cloned world continues identically.
+#[test]
+fn trials_are_independent_and_clones_continue_identically() {
+    let s = Scenario::builtin("multi-target").unwrap();
+    let mut a = World::new(&s).unwrap();
+    for _ in 0..200 {
+        a.step();
+    }
+    a.reset_trial(3).unwrap();
+    let mut b = World::new(&s).unwrap();
+    b.reset_trial(3).unwrap();
+    for _ in 0..200 {
+        a.step();
+        b.step();
+    }
+    assert_eq!(a.pose_hash(), b.pose_hash());
+    let mut c = b.clone();
+    for _ in 0..100 {
+        b.step();
+        c.step();
+    }
+    assert_eq!(b.pose_hash(), c.pose_hash());
+    // Random placement differs between trials.
+    let mut d = World::new(&s).unwrap();
+    let p0 = d.robots()[0].position();
+    d.reset_trial(1).unwrap();
+    assert_ne!(p0, d.robots()[0].position());
+}
