@@ -60,7 +60,7 @@
 
 use teachbots_brain::{
     AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, IrChannel, IrFrame, Mode,
-    MotorCommand, NO_ID, Output, Payload, Raw, SensorModel, TargetBrain, XorShift32,
+    MotorCommand, Output, Payload, Raw, SensorModel, TargetBrain, XorShift32,
 };
 
 use crate::geom::{self, Shape, Vec2};
@@ -293,8 +293,7 @@ pub struct World {
     p: Params,
     statics: Vec<Shape>,
     static_grid: Grid,
-    static_stamp: Vec<u32>,
-    stamp: u32,
+    static_near: Grid,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
     robot_grid: Grid,
@@ -304,6 +303,9 @@ pub struct World {
     scratch: Vec<u32>,
     scratch_static: Vec<u32>,
     pos: Vec<Vec2>,
+    near: Vec<(u32, Vec2, f64)>,
+    ir_acc: Vec<IrAcc>,
+    ir_heard: Vec<(u64, u8, IrChannel)>,
     links: Vec<(u32, u32)>,
     adj_start: Vec<u32>,
     adj: Vec<u32>,
@@ -431,6 +433,12 @@ impl World {
         let (lo, hi) = (lo - pad, hi + pad);
         let mut static_grid = Grid::new(lo, hi, 25.0);
         static_grid.rebuild_boxes(&boxes);
+        // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
+        // in that cell: one lookup per robot, no de-duplication.
+        let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
+        let inflated: Vec<(Vec2, Vec2)> = boxes.iter().map(|(a, b)| (*a - m, *b + m)).collect();
+        let mut static_near = Grid::new(lo, hi, 20.0);
+        static_near.rebuild_boxes(&inflated);
         // Robot grid: a cell holds every robot a distance ray or a collision can reach.
         let reach = 2.0 * p.radius + p.ds_range + 2.0;
         let robots = Vec::new();
@@ -440,10 +448,9 @@ impl World {
             robot_grid: Grid::new(lo, hi, reach),
             ir_grid: Grid::new(lo, hi, p.ir_range),
             p,
-            static_stamp: vec![0; statics.len()],
             statics,
             static_grid,
-            stamp: 0,
+            static_near,
             robots,
             noise: Vec::new(),
             near_pairs: Vec::new(),
@@ -451,6 +458,9 @@ impl World {
             scratch: Vec::new(),
             scratch_static: Vec::new(),
             pos: Vec::new(),
+            near: Vec::new(),
+            ir_acc: Vec::new(),
+            ir_heard: Vec::new(),
             links: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
@@ -652,49 +662,9 @@ impl World {
     /// Cull collision candidates for the whole control step: robot pairs and robot–shape pairs
     /// that could touch within it (a robot moves well under 1 cm per step).
     fn prepare_collisions(&mut self) {
-        self.robot_grid
-            .rebuild_points(self.robots.iter().map(|r| r.pos));
-        let rad = self.p.radius;
-        let reach = 2.0 * rad + 2.0;
-        self.near_pairs.clear();
-        self.near_static.clear();
-        for (i, r) in self.robots.iter().enumerate() {
-            let (cx, cy) = self.robot_grid.coords(r.pos);
-            let grid = &self.robot_grid;
-            for y in cy.saturating_sub(1)..=(cy + 1) {
-                for x in cx.saturating_sub(1)..=(cx + 1) {
-                    if !grid_has(grid, x, y) {
-                        continue;
-                    }
-                    for &j in grid.cell(x, y) {
-                        if (j as usize) > i
-                            && (self.robots[j as usize].pos - r.pos).len_sq() < reach * reach
-                        {
-                            self.near_pairs.push((i as u32, j));
-                        }
-                    }
-                }
-            }
-            let m = Vec2::new(rad + 1.0, rad + 1.0);
-            self.stamp = self.stamp.wrapping_add(1);
-            let stamp = self.stamp;
-            let stamps = &mut self.static_stamp;
-            let statics = &self.statics;
-            let near = &mut self.near_static;
-            self.static_grid.for_each_in(r.pos - m, r.pos + m, |s| {
-                if stamps[s as usize] != stamp {
-                    stamps[s as usize] = stamp;
-                    let q = statics[s as usize].closest(r.pos);
-                    if (q - r.pos).len_sq() < (rad + 1.0) * (rad + 1.0)
-                        || inside(&statics[s as usize], r.pos)
-                    {
-                        near.push((i as u32, s));
-                    }
-                }
-            });
-        }
-        self.near_pairs.sort_unstable();
-        self.near_static.sort_unstable();
+        // Nothing to do: the last sense phase listed the candidate pairs and shapes
+        // (`near_pairs`, `near_static`) at these very positions, while gathering the
+        // neighbours of its distance rays (whose reach is far larger).
     }
 
     fn physics_substep(&mut self) {
@@ -753,34 +723,26 @@ impl World {
         self.robot_grid.rebuild_points(self.pos.iter().copied());
         self.ir_grid.rebuild_points(self.pos.iter().copied());
         self.ir_links();
+        self.near_pairs.clear();
+        self.near_static.clear();
         for i in 0..self.robots.len() {
             let distance = self.distance_readings(i);
             let ir = self.ir_frame(i);
             let r = &mut self.robots[i];
             r.raw = Raw { distance, ir };
         }
-    }
-
-    /// Collect the static shapes whose boxes meet `lo..hi` into `scratch_static`.
-    fn gather_statics(&mut self, lo: Vec2, hi: Vec2) {
-        self.scratch_static.clear();
-        self.stamp = self.stamp.wrapping_add(1);
-        let stamp = self.stamp;
-        let stamps = &mut self.static_stamp;
-        let out = &mut self.scratch_static;
-        self.static_grid.for_each_in(lo, hi, |s| {
-            if stamps[s as usize] != stamp {
-                stamps[s as usize] = stamp;
-                out.push(s);
-            }
-        });
+        // Collisions are resolved in (robot, other) order.
+        self.near_pairs.sort_unstable();
+        self.near_static.sort_unstable();
     }
 
     fn distance_readings(&mut self, i: usize) -> [u8; 4] {
         let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
         let (radius, reach) = (self.p.radius, self.p.radius + self.p.ds_range);
-        let m = Vec2::new(reach, reach);
-        self.gather_statics(pos - m, pos + m);
+        let (sx, sy) = self.static_near.coords(pos);
+        self.scratch_static.clear();
+        self.scratch_static
+            .extend_from_slice(self.static_near.cell(sx, sy));
         // Nearby robots.
         self.scratch.clear();
         let (cx, cy) = self.robot_grid.coords(pos);
@@ -801,10 +763,24 @@ impl World {
         let mut sum = [0.0f64; 4];
         // Keep only the shapes a ray can reach (a wall's box spans many cells).
         let statics = &self.statics;
+        let touch = (radius + 1.0) * (radius + 1.0);
+        let near_static = &mut self.near_static;
         self.scratch_static.retain(|&k| {
             let s = &statics[k as usize];
-            (s.closest(pos) - pos).len_sq() < reach * reach || inside(s, pos)
+            let d2 = (s.closest(pos) - pos).len_sq();
+            let inside = inside(s, pos);
+            if d2 < touch || inside {
+                // A collision candidate for the next control step.
+                near_static.push((i as u32, k));
+            }
+            d2 < reach * reach || inside
         });
+        let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
+        for &j in &self.scratch {
+            if j as usize > i && (self.pos[j as usize] - pos).len_sq() < pair_reach {
+                self.near_pairs.push((i as u32, j));
+            }
+        }
         let anything_near = !self.scratch.is_empty() || !self.scratch_static.is_empty();
         let rays: &[[Vec2; 4]] = if anything_near { &p.rays } else { &[] };
         for ray in rays {
@@ -830,17 +806,19 @@ impl World {
                 }
             }
         }
-        let n = p.rays.len() as f64;
+        let inv_n = 1.0 / p.rays.len() as f64;
         let noise = &mut self.noise[i];
-        sum.map(|v| {
-            let v = v / n
-                + if p.ds_noise > 0.0 {
-                    p.ds_noise * noise.normal()
-                } else {
-                    0.0
-                };
-            v.round().clamp(0.0, 255.0) as u8
-        })
+        let mut out = [0u8; 4];
+        for (o, v) in out.iter_mut().zip(sum) {
+            let n = if p.ds_noise > 0.0 {
+                p.ds_noise * noise.normal()
+            } else {
+                0.0
+            };
+            // Round half up; `as` saturates to 0..=255 (and NaN to 0).
+            *o = (v * inv_n + n + 0.5) as u8;
+        }
+        out
     }
 
     /// Find every robot pair within IR range with a clear line of sight (each pair once,
@@ -851,7 +829,7 @@ impl World {
         let rad2 = radius * radius;
         for i in 0..self.robots.len() {
             let pos = self.pos[i];
-            self.scratch.clear();
+            self.near.clear();
             let (cx, cy) = self.ir_grid.coords(pos);
             let lim = (range + radius) * (range + radius);
             for y in cy.saturating_sub(1)..=(cy + 1) {
@@ -860,31 +838,24 @@ impl World {
                         continue;
                     }
                     for &j in self.ir_grid.cell(x, y) {
-                        if j as usize != i && (self.pos[j as usize] - pos).len_sq() < lim {
-                            self.scratch.push(j);
+                        let v = self.pos[j as usize] - pos;
+                        let l2 = v.len_sq();
+                        if j as usize != i && l2 < lim {
+                            self.near.push((j, v, l2));
                         }
                     }
                 }
             }
-            for &j in &self.scratch {
-                if (j as usize) < i {
+            for &(j, w, l2) in &self.near {
+                if (j as usize) < i || l2 > range * range {
                     continue;
                 }
                 let q = self.pos[j as usize];
-                let w = q - pos;
-                let l2 = w.len_sq();
-                if l2 > range * range {
-                    continue;
-                }
-                // Other robots: a blocker's centre projects inside the segment, within r of it.
-                let poss = &self.pos;
-                let by_robot = self.scratch.iter().any(|&k| {
-                    if k == j {
-                        return false;
-                    }
-                    let v = poss[k as usize] - pos;
+                // Other robots: a blocker's centre projects inside the segment, within r of it
+                // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
+                let by_robot = self.near.iter().any(|&(k, v, v2)| {
                     let t = v.dot(w);
-                    t > 0.0 && t < l2 && v.len_sq() - t * t / l2 < rad2
+                    k != j && t > 0.0 && t < l2 && v2 * l2 - t * t < rad2 * l2
                 });
                 if by_robot {
                     continue;
@@ -943,13 +914,9 @@ impl World {
                 3
             }
         };
-        #[derive(Clone, Copy)]
-        struct Acc {
-            s: [f64; 3],
-            best: f64,
-            payload: Payload,
-        }
-        let mut acc: [Option<Acc>; 16] = [None; 16];
+        // Per-carrier sums in a reused buffer (a robot hears few carriers: linear search).
+        let mut acc = std::mem::take(&mut self.ir_acc);
+        acc.clear();
         let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
             let tx = &self.robots[j as usize];
@@ -962,7 +929,15 @@ impl World {
                 let v = tx.pos - rp;
                 let d2 = v.len_sq().max(1e-6);
                 if let Some(f) = facing {
-                    if v.dot(f) < p.ir_cos_ap * d2.sqrt() {
+                    // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
+                    let dot = v.dot(f);
+                    let c2 = p.ir_cos_ap * p.ir_cos_ap * d2;
+                    let inside = if p.ir_cos_ap >= 0.0 {
+                        dot >= 0.0 && dot * dot >= c2
+                    } else {
+                        dot >= 0.0 || dot * dot <= c2
+                    };
+                    if !inside {
                         continue;
                     }
                 }
@@ -974,11 +949,19 @@ impl World {
                 *slot = (p.ir_k / d2 * n).max(0.0);
             }
             let best = s.iter().copied().fold(0.0, f64::max);
-            let e = acc[tx.id as usize].get_or_insert(Acc {
-                s: [0.0; 3],
-                best: -1.0,
-                payload: tx.payload,
-            });
+            let k = match acc.iter().position(|e| e.carrier == tx.id) {
+                Some(k) => k,
+                None => {
+                    acc.push(IrAcc {
+                        carrier: tx.id,
+                        s: [0.0; 3],
+                        best: -1.0,
+                        payload: tx.payload,
+                    });
+                    acc.len() - 1
+                }
+            };
+            let e = &mut acc[k];
             for (acc_k, s_k) in e.s.iter_mut().zip(s) {
                 *acc_k += s_k;
             }
@@ -987,10 +970,10 @@ impl World {
                 e.payload = tx.payload;
             }
         }
-        let mut heard: [(u64, u8, IrChannel); 16] = [(0, NO_ID, EMPTY); 16];
-        let mut n = 0;
-        for (carrier, a) in acc.iter().enumerate() {
-            let Some(a) = a else { continue };
+        let mut heard = std::mem::take(&mut self.ir_heard);
+        heard.clear();
+        for a in &acc {
+            let carrier = a.carrier;
             let q = a.s.map(|v| {
                 if v >= p.ir_floor {
                     v.min(u32::MAX as f64) as u32
@@ -1006,18 +989,18 @@ impl World {
                 strength = [q[0], 0, 0];
             }
             let loud = strength.iter().map(|&v| u64::from(v)).sum();
-            heard[n] = (
+            heard.push((
                 loud,
-                carrier as u8,
+                carrier,
                 IrChannel {
-                    carrier: carrier as u8,
+                    carrier,
                     strength,
                     payload: Some(a.payload),
                 },
-            );
-            n += 1;
+            ));
         }
-        let heard = &mut heard[..n];
+        // Loudest first, ties to the lower carrier: a total order, so the result is the same
+        // whatever order the links came in.
         heard.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         let mut frame = IrFrame::new();
         for (_, _, ch) in heard.iter() {
@@ -1025,6 +1008,8 @@ impl World {
                 break;
             }
         }
+        self.ir_acc = acc;
+        self.ir_heard = heard;
         frame
     }
 
@@ -1190,11 +1175,14 @@ impl World {
     }
 }
 
-const EMPTY: IrChannel = IrChannel {
-    carrier: NO_ID,
-    strength: [0; 3],
-    payload: None,
-};
+/// One carrier's sums while a robot's IR frame is built.
+#[derive(Clone, Copy, Debug)]
+struct IrAcc {
+    carrier: u8,
+    s: [f64; 3],
+    best: f64,
+    payload: Payload,
+}
 
 /// The response of one distance ray that hits at `x` cm from the body surface:
 /// `max_adc · (c / (x + c))²`.
