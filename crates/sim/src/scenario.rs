@@ -210,6 +210,8 @@ pub struct IrSpec {
     pub tone_angles_deg: [f64; 3],
     /// Tone model: distance of the detectors from the centre, cm.
     pub tone_radius: f64,
+    /// Tone model: half-angle of each detector's aperture around its facing, degrees.
+    pub tone_aperture_deg: f64,
 }
 
 /// Pens.
@@ -683,6 +685,7 @@ impl Checker<'_> {
         self.range("ir.floor", ir.floor, 1.0, 4e9)?;
         self.range("ir.noise", ir.noise, 0.0, 0.5)?;
         self.range("ir.tone_radius", ir.tone_radius, 0.0, f.body.radius)?;
+        self.range("ir.tone_aperture_deg", ir.tone_aperture_deg, 1.0, 180.0)?;
         self.range("pen.min_step", f.pen.min_step, 0.01, 1000.0)?;
         if f.pen.max_points < 16 {
             return Err(self.err("pen.max_points", "must be at least 16"));

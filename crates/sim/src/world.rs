@@ -55,7 +55,8 @@
 //! any receiver hears becomes one `IrChannel` with the payload of its strongest transmitter;
 //! the 8 loudest are kept (ties to the lower carrier). Chasers carry the pair model (two
 //! receivers at ±`half_sep` on the left–right axis facing forward, `strength = [left, right,
-//! 0]`) or the tone model (three detectors on the rim, `[left, middle, right]`); targets carry
+//! 0]`) or the tone model (three detectors on the rim facing `ir.tone_angles_deg`, each with the
+//! half-angle `ir.tone_aperture_deg`, `[left, middle, right]`); targets carry
 //! one omnidirectional receiver (`[S, 0, 0]`), enough to hear that they are captured.
 
 use teachbots_brain::{
@@ -278,6 +279,7 @@ struct Params {
     half_sep: f64,
     tones: Option<[Vec2; 3]>,
     tone_radius: f64,
+    tone_cos_ap: f64,
     margin: f64,
 }
 
@@ -413,6 +415,7 @@ fn params(s: &Scenario) -> Params {
         half_sep: f64::from(half_sep),
         tones,
         tone_radius: s.ir.tone_radius,
+        tone_cos_ap: libm::cos(s.ir.tone_aperture_deg.to_radians()),
         margin: s.placement.margin,
     }
 }
@@ -898,18 +901,18 @@ impl World {
         let kind = self.robots[i].kind;
         // Receivers: (position, facing) in the world; facing None = omnidirectional.
         let left = dir.perp();
-        let mut rx: [(Vec2, Option<Vec2>); 3] = [(pos, None); 3];
+        let mut rx: [(Vec2, Option<(Vec2, f64)>); 3] = [(pos, None); 3];
         let nrx = match (kind, p.tones) {
             (Kind::Target, _) => 1,
             (Kind::Chaser, None) => {
-                rx[0] = (pos + left * p.half_sep, Some(dir));
-                rx[1] = (pos - left * p.half_sep, Some(dir));
+                rx[0] = (pos + left * p.half_sep, Some((dir, p.ir_cos_ap)));
+                rx[1] = (pos - left * p.half_sep, Some((dir, p.ir_cos_ap)));
                 2
             }
             (Kind::Chaser, Some(t)) => {
                 for (slot, f) in rx.iter_mut().zip(t) {
                     let facing = f.rotate(dir);
-                    *slot = (pos + facing * p.tone_radius, Some(facing));
+                    *slot = (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)));
                 }
                 3
             }
@@ -928,11 +931,11 @@ impl World {
             for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
                 let v = tx.pos - rp;
                 let d2 = v.len_sq().max(1e-6);
-                if let Some(f) = facing {
+                if let Some((f, cos_ap)) = facing {
                     // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
                     let dot = v.dot(f);
-                    let c2 = p.ir_cos_ap * p.ir_cos_ap * d2;
-                    let inside = if p.ir_cos_ap >= 0.0 {
+                    let c2 = cos_ap * cos_ap * d2;
+                    let inside = if cos_ap >= 0.0 {
                         dot >= 0.0 && dot * dot >= c2
                     } else {
                         dot >= 0.0 || dot * dot <= c2

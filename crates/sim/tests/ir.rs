@@ -238,3 +238,41 @@ fn payload_delivery_stops_a_captured_target() {
     );
     assert_ne!(w.robots()[0].chaser().unwrap().captive(), NO_ID);
 }
+
+/// The tone model: three rim detectors; a target to the left is loudest on the left
+/// detector, and the brain's tone locator sees it as "left".
+#[test]
+fn tone_model_has_three_receivers_and_the_brain_reads_them() {
+    let b = 35f64.to_radians();
+    let mut s = scenario_with(
+        &[
+            (Kind::Chaser, 0, [CX, CY, 0.0]),
+            (
+                Kind::Target,
+                4,
+                [CX + 30.0 * libm::cos(b), CY + 30.0 * libm::sin(b), 0.0],
+            ),
+        ],
+        true,
+    );
+    let cal = teachbots_sim::Scenario::builtin("multi-target").unwrap();
+    let text = teachbots_sim::Scenario::builtin_text("multi-target").unwrap();
+    let tones = Scenario::from_toml(
+        &text.replace("model = \"pair\"", "model = \"tones\""),
+        "t.toml",
+        None,
+    )
+    .unwrap()
+    .brain;
+    assert_ne!(tones.sense.model, cal.brain.sense.model);
+    s.brain = tones;
+    let mut w = world(&s);
+    let ch = w.robots()[0].raw().ir.channels()[0];
+    let [l, m, r] = ch.strength;
+    assert!(l > m && m > 0 && r == 0, "left {l}, middle {m}, right {r}");
+    w.set_manual(0, Some(crate::common::STOP)).unwrap();
+    w.set_manual(1, Some(crate::common::STOP)).unwrap();
+    w.step();
+    let lights = w.robots()[0].output().unwrap().lights;
+    assert!(lights.is_on(teachbots_brain::Lights::LEFT), "{lights:?}");
+}
