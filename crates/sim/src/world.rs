@@ -267,6 +267,7 @@ struct Params {
     radius: f64,
     wheel_base: f64,
     rays: Vec<[Vec2; 4]>,
+    sensor_dirs: [Vec2; 4],
     ds_range: f64,
     ds_c: f64,
     ds_max: f64,
@@ -306,6 +307,8 @@ pub struct World {
     scratch_static: Vec<u32>,
     pos: Vec<Vec2>,
     near: Vec<(u32, Vec2, f64)>,
+    cand_static: Vec<u32>,
+    cand_robots: Vec<u32>,
     ir_acc: Vec<IrAcc>,
     ir_heard: Vec<(u64, u8, IrChannel)>,
     links: Vec<(u32, u32)>,
@@ -391,7 +394,9 @@ fn params(s: &Scenario) -> Params {
     let ir_k = f64::from(k);
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
+    let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
     Params {
+        sensor_dirs,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
@@ -462,6 +467,8 @@ impl World {
             scratch_static: Vec::new(),
             pos: Vec::new(),
             near: Vec::new(),
+            cand_static: Vec::new(),
+            cand_robots: Vec::new(),
             ir_acc: Vec::new(),
             ir_heard: Vec::new(),
             links: Vec::new(),
@@ -784,21 +791,55 @@ impl World {
                 self.near_pairs.push((i as u32, j));
             }
         }
-        let anything_near = !self.scratch.is_empty() || !self.scratch_static.is_empty();
-        let rays: &[[Vec2; 4]] = if anything_near { &p.rays } else { &[] };
-        for ray in rays {
-            for (s, body_dir) in ray.iter().enumerate() {
-                let d = body_dir.rotate(dir);
+        // Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep
+        // the sector between its first and last ray: a shape wholly outside one of the
+        // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
+        let last = p.rays.len() - 1;
+        for s in 0..4 {
+            if self.scratch.is_empty() && self.scratch_static.is_empty() {
+                break;
+            }
+            let d_lo = p.rays[0][s].rotate(dir);
+            let d_hi = p.rays[last][s].rotate(dir);
+            let d_mid = p.sensor_dirs[s].rotate(dir);
+            let misses =
+                |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
+            self.cand_static.clear();
+            for &k in &self.scratch_static {
+                let hit_possible = match self.statics[k as usize] {
+                    Shape::Segment { a, b } => {
+                        let (a, b) = (a - pos, b - pos);
+                        !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
+                            || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
+                            || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
+                    }
+                    Shape::Circle { c, r } => !misses(c - pos, r),
+                };
+                if hit_possible {
+                    self.cand_static.push(k);
+                }
+            }
+            self.cand_robots.clear();
+            for &j in &self.scratch {
+                if !misses(self.pos[j as usize] - pos, p.radius) {
+                    self.cand_robots.push(j);
+                }
+            }
+            if self.cand_static.is_empty() && self.cand_robots.is_empty() {
+                continue;
+            }
+            for ray in &p.rays {
+                let d = ray[s].rotate(dir);
                 let o = pos + d * p.radius;
                 let mut t = f64::INFINITY;
                 let mut tmax = p.ds_range;
-                for &k in &self.scratch_static {
+                for &k in &self.cand_static {
                     if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
                         t = h;
                         tmax = h;
                     }
                 }
-                for &j in &self.scratch {
+                for &j in &self.cand_robots {
                     if let Some(h) = geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax) {
                         t = h;
                         tmax = h;
