@@ -295,8 +295,10 @@ pub struct World {
     cfg: Config,
     p: Params,
     statics: Vec<Shape>,
+    /// Obstacle groups (bounding circles) for line of sight, in a grid.
     static_grid: Grid,
     static_near: Grid,
+    obstacles: Vec<Obstacle>,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
     robot_grid: Grid,
@@ -362,6 +364,45 @@ pub fn static_shapes(s: &Scenario) -> Vec<Shape> {
             c: v(c.center[0], c.center[1]),
             r: c.radius,
         });
+    }
+    out
+}
+
+/// A group of static shapes (a wall, a box's four edges, a cylinder) inside one circle.
+#[derive(Clone, Copy, Debug)]
+struct Obstacle {
+    c: Vec2,
+    r: f64,
+    first: u32,
+    end: u32,
+}
+
+/// The obstacle groups of [`static_shapes`], in the same order, without the arena walls.
+fn obstacle_groups(s: &Scenario, statics: &[Shape]) -> Vec<Obstacle> {
+    let mut out = Vec::new();
+    let mut k = 4;
+    let mut push = |first: usize, n: usize, c: Vec2, r: f64| {
+        out.push(Obstacle {
+            c,
+            r: r + 1e-9,
+            first: first as u32,
+            end: (first + n) as u32,
+        });
+    };
+    for _ in &s.world.wall {
+        if let Shape::Segment { a, b } = statics[k] {
+            push(k, 1, (a + b) * 0.5, (b - a).len() * 0.5);
+        }
+        k += 1;
+    }
+    for b in &s.world.boxes {
+        let half = Vec2::new(b.size[0], b.size[1]).len() * 0.5;
+        push(k, 4, Vec2::new(b.center[0], b.center[1]), half);
+        k += 4;
+    }
+    for c in &s.world.cylinder {
+        push(k, 1, Vec2::new(c.center[0], c.center[1]), c.radius);
+        k += 1;
     }
     out
 }
@@ -439,8 +480,13 @@ impl World {
         }
         let pad = Vec2::new(p.radius, p.radius);
         let (lo, hi) = (lo - pad, hi + pad);
+        let obstacles = obstacle_groups(scenario, &statics);
         let mut static_grid = Grid::new(lo, hi, 25.0);
-        static_grid.rebuild_boxes(&boxes);
+        let group_boxes: Vec<(Vec2, Vec2)> = obstacles
+            .iter()
+            .map(|o| (o.c - Vec2::new(o.r, o.r), o.c + Vec2::new(o.r, o.r)))
+            .collect();
+        static_grid.rebuild_boxes(&group_boxes);
         // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
         // in that cell: one lookup per robot, no de-duplication.
         let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
@@ -459,6 +505,7 @@ impl World {
             statics,
             static_grid,
             static_near,
+            obstacles,
             robots,
             noise: Vec::new(),
             near_pairs: Vec::new(),
@@ -865,6 +912,26 @@ impl World {
         out
     }
 
+    /// Whether a wall or an obstacle cuts the segment `p → q`. The arena walls are left out
+    /// (the arena is convex and robots are inside it); every other obstacle is one bounding
+    /// circle around its shapes, tested before them. Few obstacles are tested one by one;
+    /// many through the grid cells the segment crosses.
+    fn sight_blocked(&self, p: Vec2, q: Vec2) -> bool {
+        let statics = &self.statics;
+        let group = |o: &Obstacle| {
+            geom::segment_hits_circle(p, q, o.c, o.r)
+                && statics[o.first as usize..o.end as usize]
+                    .iter()
+                    .any(|s| s.blocks(p, q))
+        };
+        if self.obstacles.len() <= 16 {
+            self.obstacles.iter().any(group)
+        } else {
+            self.static_grid
+                .any_on_segment(p, q, |k| group(&self.obstacles[k as usize]))
+        }
+    }
+
     /// Find every robot pair within IR range with a clear line of sight (each pair once,
     /// `i < j`: sight is symmetric), then list each robot's visible transmitters.
     fn ir_links(&mut self) {
@@ -904,10 +971,7 @@ impl World {
                 if by_robot {
                     continue;
                 }
-                let statics = &self.statics;
-                let by_static = self
-                    .static_grid
-                    .any_on_segment(pos, q, |s| statics[s as usize].blocks(pos, q));
+                let by_static = self.sight_blocked(pos, q);
                 if !by_static {
                     self.links.push((i as u32, j));
                 }
