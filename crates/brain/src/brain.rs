@@ -242,6 +242,9 @@ struct Prev {
     action: u8,
     advised: bool,
     dwell: u8,
+    /// Whether the action is an answer to this segment's state: false while a teacher's
+    /// button carried over from the previous state is still held unchanged within the grace.
+    fresh: bool,
 }
 
 impl Prev {
@@ -443,7 +446,8 @@ impl ChaserBrain {
         rng: &mut XorShift32,
     ) -> Output {
         let mut captured_now = None;
-        let (behaviour, state, action, advised, reward, dwell, motor) = match percept.target {
+        let (behaviour, state, action, advised, reward, dwell, fresh, motor) = match percept.target
+        {
             Some(view) => {
                 let s = view.state;
                 let state = s.index() as u8;
@@ -484,6 +488,18 @@ impl ChaserBrain {
                         (a, advised, reward, 0)
                     }
                 };
+                // A button carried over unchanged from the previous segment is not yet the
+                // teacher's answer to this state.
+                let fresh = match (held, relabel) {
+                    (Some(p), _) => p.fresh || p.dwell.saturating_add(1) >= cfg.advice_grace_steps,
+                    (None, Some(_)) => true,
+                    (None, None) => {
+                        !(advised
+                            && self
+                                .prev
+                                .is_some_and(|p| p.advised && p.action == a.index() as u8))
+                    }
+                };
                 captured_now = self.hold(now_ms, &view, cfg);
                 let motor = cfg.drive.follow(a);
                 (
@@ -493,6 +509,7 @@ impl ChaserBrain {
                     advised,
                     reward,
                     dwell,
+                    fresh,
                     motor,
                 )
             }
@@ -510,6 +527,7 @@ impl ChaserBrain {
                     false,
                     reward,
                     dwell,
+                    true,
                     motor,
                 )
             }
@@ -520,6 +538,7 @@ impl ChaserBrain {
             action,
             advised,
             dwell,
+            fresh,
         });
         Output {
             motor,
@@ -550,7 +569,8 @@ impl ChaserBrain {
     /// Reward the previous follow transition with the state reached and update the table.
     fn learn_follow(&mut self, s: FollowState, cfg: &Config) -> Option<i8> {
         let p = self.prev.filter(|p| p.behaviour == Behaviour::Follow)?;
-        if !self.mode.learn_follow {
+        if !self.mode.learn_follow || !p.fresh {
+            // A segment that ended before the teacher answered its state teaches nothing.
             return None;
         }
         let r = follow_reward(cfg.follow_reward, s);
@@ -674,6 +694,7 @@ impl TargetBrain {
             action: action.index() as u8,
             advised: false,
             dwell,
+            fresh: true,
         });
         Output {
             motor,
