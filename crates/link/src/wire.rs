@@ -1,0 +1,934 @@
+//! The bytes on the wire: frames ↔ checked messages (`core` only, no allocation, no panics).
+//!
+//! This is the half a firmware build links (smoltcp's `wire`): it turns a [`Frame`] into bytes
+//! and bytes into a checked [`Frame`] or a small [`DecodeError`], and decides nothing. The
+//! layout is specified in `PROTOCOL.md`; in short, on the wire a frame is
+//!
+//! ```text
+//! 00 | COBS( type · seq · len · payload[len] · crc16_be ) | 00
+//! ```
+//!
+//! * COBS, so that `00` only ever appears as a delimiter: a receiver that lost its place (line
+//!   noise, a reset mid-frame) is back in step at the next `00`, with no escape sequences and
+//!   no searching for a start byte that may also occur inside the data.
+//! * A delimiter before *and* after each frame, so that garbage on the line before a frame is
+//!   cut off by the frame's own leading `00` and never glued to it.
+//! * CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor) over
+//!   `type · seq · len · payload`: all 1-, 2- and 3-bit errors of a frame are caught.
+//! * Every length is fixed by the message type and checked, and every field's range is
+//!   checked, so a decoded [`Frame`] is valid through and through.
+//!
+//! Decoding never panics on any input: the module denies indexing, unchecked arithmetic,
+//! `unwrap` and `panic!` (clippy), and `checks/nostd` links it into a program whose panic
+//! handler does not exist.
+#![deny(
+    clippy::indexing_slicing,
+    clippy::arithmetic_side_effects,
+    clippy::panic,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::unreachable,
+    clippy::todo,
+    clippy::unimplemented
+)]
+
+use core::fmt;
+
+use teachbots_brain::{AvoidTable, Behaviour, FollowAction, FollowTable, Lights, Mode, Q_MAX};
+use teachbots_brain::{MotorCommand, QTable};
+
+/// The protocol version this codec speaks (sent in [`Message::Hello`]).
+pub const PROTOCOL_VERSION: u8 = 1;
+/// Header bytes: type, sequence number, payload length.
+pub const HEADER_LEN: usize = 3;
+/// CRC bytes at the end of a frame.
+pub const CRC_LEN: usize = 2;
+/// The largest payload (a table image: 16×3 + 9×4 bytes).
+pub const MAX_PAYLOAD: usize = TABLE_IMAGE_LEN;
+/// The largest frame before COBS: header, payload, CRC.
+pub const MAX_RAW: usize = HEADER_LEN + MAX_PAYLOAD + CRC_LEN;
+/// The largest COBS-encoded frame (one code byte per 254 data bytes; frames are shorter).
+pub const MAX_COBS: usize = MAX_RAW + 1;
+/// The largest frame on the wire, both delimiters included.
+pub const MAX_WIRE: usize = MAX_COBS + 2;
+
+/// The CRC of every frame: CRC-16/CCITT-FALSE (a.k.a. CRC-16/IBM-3740).
+pub const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
+
+/// Bytes in a [`TableImage`].
+pub const TABLE_IMAGE_LEN: usize = 16 * 3 + 9 * 4;
+/// Bytes in a [`StateReport`].
+pub const STATE_LEN: usize = 14;
+/// Bytes in a [`RobotInfo`].
+pub const INFO_LEN: usize = 6;
+
+/// "No action" / "no robot" in a one-byte field.
+pub const NONE: u8 = 0xFF;
+
+/// Message type codes. Requests (host → robot) are below 0x80, replies have the top bit set.
+pub mod ty {
+    /// Hello: protocol version.
+    pub const HELLO: u8 = 0x01;
+    /// Set the mode.
+    pub const SET_MODE: u8 = 0x02;
+    /// Teacher advice.
+    pub const ADVISE: u8 = 0x03;
+    /// Ask for a state report.
+    pub const GET_STATE: u8 = 0x04;
+    /// Ask for the tables.
+    pub const READ_TABLES: u8 = 0x05;
+    /// Write the tables.
+    pub const WRITE_TABLES: u8 = 0x06;
+    /// Acknowledgement.
+    pub const ACK: u8 = 0x80;
+    /// Reply to hello.
+    pub const HELLO_REPLY: u8 = 0x81;
+    /// State and lights report.
+    pub const STATE: u8 = 0x84;
+    /// The tables.
+    pub const TABLES: u8 = 0x85;
+    /// Error.
+    pub const ERROR: u8 = 0xFF;
+}
+
+/// Both Q-tables as they travel: avoid 16 × 3 then follow 9 × 4, state-major, each ≤ 240.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TableImage {
+    /// Avoidance rows.
+    pub avoid: [[u8; 3]; 16],
+    /// Follow rows.
+    pub follow: [[u8; 4]; 9],
+}
+
+impl TableImage {
+    /// The image of two tables.
+    pub fn of(avoid: &AvoidTable, follow: &FollowTable) -> Self {
+        Self {
+            avoid: *avoid.rows(),
+            follow: *follow.rows(),
+        }
+    }
+
+    /// The tables of the image.
+    pub fn tables(&self) -> (AvoidTable, FollowTable) {
+        (
+            QTable::from_rows(self.avoid),
+            QTable::from_rows(self.follow),
+        )
+    }
+
+    fn bytes(&self) -> impl Iterator<Item = u8> + '_ {
+        let a = self.avoid.iter().flat_map(|r| r.iter().copied());
+        a.chain(self.follow.iter().flat_map(|r| r.iter().copied()))
+    }
+}
+
+/// What a robot says about itself in [`Message::HelloReply`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RobotInfo {
+    /// Its protocol version.
+    pub version: u8,
+    /// Its ID (= IR carrier).
+    pub robot_id: u8,
+    /// Its mode now.
+    pub mode: Mode,
+}
+
+/// A state and lights report: what one control step did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateReport {
+    /// The control step this report is of (counted from power-on, one per 32 ms).
+    pub step: u32,
+    /// Which tables learn.
+    pub mode: Mode,
+    /// The behaviour that drove the wheels.
+    pub behaviour: Behaviour,
+    /// Its state index (avoidance < 16, follow < 9).
+    pub state: u8,
+    /// Its action index (avoidance < 3, follow < 4).
+    pub action: u8,
+    /// Whether the action was the teacher's.
+    pub advised: bool,
+    /// The reward of the previous transition, if one was learned from.
+    pub reward: Option<i8>,
+    /// A target captured in this step.
+    pub captured: Option<u8>,
+    /// The light system.
+    pub lights: Lights,
+    /// Wheel speeds, −100..=100.
+    pub motor: MotorCommand,
+}
+
+/// Error codes a robot sends back in [`Message::Error`] (for frames that arrived intact but
+/// cannot be obeyed; corrupt frames are dropped without a reply and the host retries).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum ErrorCode {
+    /// Unknown message type (detail: the type).
+    UnknownType = 1,
+    /// Wrong payload length for the type (detail: the type).
+    BadLength = 2,
+    /// A field out of range (detail: its byte offset in the payload).
+    BadValue = 3,
+    /// Protocol version not spoken (detail: the robot's version).
+    BadVersion = 4,
+    /// A reply type sent to the robot (detail: the type).
+    NotARequest = 5,
+}
+
+impl ErrorCode {
+    /// The code of a byte.
+    pub const fn from_u8(b: u8) -> Option<Self> {
+        match b {
+            1 => Some(Self::UnknownType),
+            2 => Some(Self::BadLength),
+            3 => Some(Self::BadValue),
+            4 => Some(Self::BadVersion),
+            5 => Some(Self::NotARequest),
+            _ => None,
+        }
+    }
+
+    /// A short description.
+    pub const fn describe(self) -> &'static str {
+        match self {
+            Self::UnknownType => "unknown message type",
+            Self::BadLength => "wrong payload length",
+            Self::BadValue => "field out of range",
+            Self::BadVersion => "protocol version not supported",
+            Self::NotARequest => "not a request",
+        }
+    }
+}
+
+impl fmt::Display for ErrorCode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.describe())
+    }
+}
+
+/// A message, checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Message {
+    /// Host → robot: who are you? (the host's protocol version)
+    Hello {
+        /// The host's protocol version.
+        version: u8,
+    },
+    /// Host → robot: learning or test mode.
+    SetMode(Mode),
+    /// Host → robot: the teacher's action (None withdraws advice).
+    Advise {
+        /// The action, or none.
+        action: Option<FollowAction>,
+        /// How long the advice holds in ms; 0 = until the next advice.
+        hold_ms: u16,
+    },
+    /// Host → robot: send a state report.
+    GetState,
+    /// Host → robot: send both tables.
+    ReadTables,
+    /// Host → robot: replace both tables.
+    WriteTables(TableImage),
+    /// Robot → host: request `of` done, at control step `step`.
+    Ack {
+        /// The type of the request acknowledged.
+        of: u8,
+        /// The robot's control step when it was done.
+        step: u32,
+    },
+    /// Robot → host: reply to hello.
+    HelloReply(RobotInfo),
+    /// Robot → host: the last control step.
+    State(StateReport),
+    /// Robot → host: both tables.
+    Tables(TableImage),
+    /// Robot → host: the request could not be obeyed.
+    Error {
+        /// What is wrong.
+        code: ErrorCode,
+        /// Which byte or type (see [`ErrorCode`]).
+        detail: u8,
+    },
+}
+
+impl Message {
+    /// The type code.
+    pub const fn ty(&self) -> u8 {
+        match self {
+            Self::Hello { .. } => ty::HELLO,
+            Self::SetMode(_) => ty::SET_MODE,
+            Self::Advise { .. } => ty::ADVISE,
+            Self::GetState => ty::GET_STATE,
+            Self::ReadTables => ty::READ_TABLES,
+            Self::WriteTables(_) => ty::WRITE_TABLES,
+            Self::Ack { .. } => ty::ACK,
+            Self::HelloReply(_) => ty::HELLO_REPLY,
+            Self::State(_) => ty::STATE,
+            Self::Tables(_) => ty::TABLES,
+            Self::Error { .. } => ty::ERROR,
+        }
+    }
+
+    /// Whether this is a request (host → robot).
+    pub const fn is_request(&self) -> bool {
+        self.ty() < 0x80
+    }
+}
+
+/// The name of a message type, for errors and logs.
+pub const fn type_name(t: u8) -> &'static str {
+    match t {
+        ty::HELLO => "hello",
+        ty::SET_MODE => "set-mode",
+        ty::ADVISE => "advise",
+        ty::GET_STATE => "get-state",
+        ty::READ_TABLES => "read-tables",
+        ty::WRITE_TABLES => "write-tables",
+        ty::ACK => "ack",
+        ty::HELLO_REPLY => "hello-reply",
+        ty::STATE => "state",
+        ty::TABLES => "tables",
+        ty::ERROR => "error",
+        _ => "unknown",
+    }
+}
+
+/// The payload length of each type, None for unknown types.
+pub const fn payload_len(t: u8) -> Option<usize> {
+    match t {
+        ty::HELLO | ty::SET_MODE => Some(1),
+        ty::ADVISE => Some(3),
+        ty::GET_STATE | ty::READ_TABLES => Some(0),
+        ty::WRITE_TABLES | ty::TABLES => Some(TABLE_IMAGE_LEN),
+        ty::ACK => Some(5),
+        ty::HELLO_REPLY => Some(INFO_LEN),
+        ty::STATE => Some(STATE_LEN),
+        ty::ERROR => Some(2),
+        _ => None,
+    }
+}
+
+/// A message with its sequence number.
+///
+/// The host numbers its requests; the robot answers with the request's number, so a late or
+/// duplicated reply is recognised and dropped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Frame {
+    /// Sequence number.
+    pub seq: u8,
+    /// The message.
+    pub msg: Message,
+}
+
+/// Why bytes did not decode into a [`Frame`]. Offsets are 0-based.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DecodeError {
+    /// More than [`MAX_COBS`] bytes between two delimiters (they were discarded).
+    Oversized,
+    /// The COBS encoding is broken at this byte of the encoded frame.
+    Cobs {
+        /// Byte offset in the encoded frame (after the leading delimiter).
+        offset: u8,
+    },
+    /// The frame is shorter than a header and a CRC.
+    Short {
+        /// Its decoded length.
+        len: u8,
+    },
+    /// The length byte disagrees with the bytes received.
+    LengthField {
+        /// What the length byte says.
+        declared: u8,
+        /// The payload bytes actually present.
+        actual: u8,
+    },
+    /// The CRC does not match.
+    Crc {
+        /// The CRC of the bytes received.
+        computed: u16,
+        /// The CRC in the frame.
+        received: u16,
+    },
+    /// Unknown message type.
+    UnknownType {
+        /// The type byte.
+        ty: u8,
+    },
+    /// Wrong payload length for the type.
+    PayloadLength {
+        /// The type byte.
+        ty: u8,
+        /// The length of that type.
+        expected: u8,
+        /// The length received.
+        found: u8,
+    },
+    /// A field out of range.
+    Value {
+        /// The type byte.
+        ty: u8,
+        /// Byte offset of the field in the payload.
+        offset: u8,
+        /// The byte found there.
+        value: u8,
+    },
+}
+
+impl DecodeError {
+    /// The error code a robot answers with, for errors in frames that arrived intact (the CRC
+    /// matched); None for corrupt frames, which are dropped without a reply.
+    pub const fn reply(&self) -> Option<(ErrorCode, u8)> {
+        match *self {
+            Self::UnknownType { ty } => Some((ErrorCode::UnknownType, ty)),
+            Self::PayloadLength { ty, .. } => Some((ErrorCode::BadLength, ty)),
+            Self::Value { offset, .. } => Some((ErrorCode::BadValue, offset)),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Oversized => write!(f, "frame longer than {MAX_COBS} bytes"),
+            Self::Cobs { offset } => write!(f, "broken COBS encoding at byte {offset}"),
+            Self::Short { len } => write!(f, "frame of {len} bytes is shorter than 5"),
+            Self::LengthField { declared, actual } => write!(
+                f,
+                "length byte (offset 2) says {declared} payload bytes, {actual} received"
+            ),
+            Self::Crc { computed, received } => write!(
+                f,
+                "CRC mismatch: frame says {received:#06x}, bytes give {computed:#06x}"
+            ),
+            Self::UnknownType { ty } => write!(f, "unknown message type {ty:#04x} (offset 0)"),
+            Self::PayloadLength {
+                ty,
+                expected,
+                found,
+            } => write!(
+                f,
+                "{} payload must be {expected} bytes, not {found}",
+                type_name(ty)
+            ),
+            Self::Value { ty, offset, value } => write!(
+                f,
+                "{} field at payload offset {offset} has bad value {value:#04x}",
+                type_name(ty)
+            ),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// COBS
+
+/// COBS-encode `src` into `dst`; the length written, or None if `dst` is too small.
+///
+/// The output contains no zero byte. It is at most `src.len() + 1 + src.len() / 254` bytes.
+pub fn cobs_encode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
+    let mut code_at = 0_usize;
+    let mut out = 1_usize;
+    let mut code = 1_u8;
+    for &b in src {
+        if b == 0 {
+            *dst.get_mut(code_at)? = code;
+            code_at = out;
+            out = out.checked_add(1)?;
+            code = 1;
+        } else {
+            *dst.get_mut(out)? = b;
+            out = out.checked_add(1)?;
+            code = code.checked_add(1)?;
+            if code == 0xFF {
+                *dst.get_mut(code_at)? = code;
+                code_at = out;
+                out = out.checked_add(1)?;
+                code = 1;
+            }
+        }
+    }
+    *dst.get_mut(code_at)? = code;
+    Some(out)
+}
+
+/// COBS-decode `src` (no delimiters) into `dst`; the length written.
+pub fn cobs_decode(src: &[u8], dst: &mut [u8]) -> Result<usize, DecodeError> {
+    let cobs = |i: usize| DecodeError::Cobs {
+        offset: u8::try_from(i).unwrap_or(u8::MAX),
+    };
+    let mut out = 0_usize;
+    let mut bytes = src.iter().copied().enumerate();
+    while let Some((at, code)) = bytes.next() {
+        if code == 0 {
+            return Err(cobs(at));
+        }
+        for _ in 1..code {
+            let (i, b) = bytes.next().ok_or(cobs(src.len()))?;
+            if b == 0 {
+                return Err(cobs(i));
+            }
+            *dst.get_mut(out).ok_or(DecodeError::Oversized)? = b;
+            out = out.saturating_add(1);
+        }
+        if code != 0xFF && bytes.len() > 0 {
+            *dst.get_mut(out).ok_or(DecodeError::Oversized)? = 0;
+            out = out.saturating_add(1);
+        }
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Payloads
+
+/// Writes into a fixed buffer; the buffers are sized for the largest payload, so it never
+/// overflows (the fixture tests check every type's length).
+struct Writer<'a> {
+    buf: &'a mut [u8],
+    len: usize,
+}
+
+impl Writer<'_> {
+    fn u8(&mut self, b: u8) {
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = b;
+            self.len = self.len.saturating_add(1);
+        }
+    }
+    fn u16(&mut self, v: u16) {
+        v.to_be_bytes().into_iter().for_each(|b| self.u8(b));
+    }
+    fn u32(&mut self, v: u32) {
+        v.to_be_bytes().into_iter().for_each(|b| self.u8(b));
+    }
+}
+
+fn mode_byte(m: Mode) -> u8 {
+    u8::from(m.learn_avoid) | u8::from(m.learn_follow) << 1
+}
+
+fn action_byte(a: Option<FollowAction>) -> u8 {
+    a.map_or(NONE, |a| a.index() as u8)
+}
+
+fn write_payload(msg: &Message, w: &mut Writer<'_>) {
+    match *msg {
+        Message::Hello { version } => w.u8(version),
+        Message::SetMode(m) => w.u8(mode_byte(m)),
+        Message::Advise { action, hold_ms } => {
+            w.u8(action_byte(action));
+            w.u16(hold_ms);
+        }
+        Message::GetState | Message::ReadTables => {}
+        Message::WriteTables(img) | Message::Tables(img) => img.bytes().for_each(|b| w.u8(b)),
+        Message::Ack { of, step } => {
+            w.u8(of);
+            w.u32(step);
+        }
+        Message::HelloReply(i) => {
+            w.u8(i.version);
+            w.u8(i.robot_id);
+            w.u8(mode_byte(i.mode));
+            w.u8(16);
+            w.u8(9);
+            w.u8(Q_MAX);
+        }
+        Message::State(s) => {
+            w.u32(s.step);
+            w.u8(mode_byte(s.mode));
+            w.u8(s.behaviour as u8);
+            w.u8(s.state);
+            w.u8(s.action);
+            w.u8(u8::from(s.advised) | u8::from(s.reward.is_some()) << 1);
+            w.u8(s.reward.unwrap_or(0) as u8);
+            w.u8(s.captured.unwrap_or(NONE));
+            w.u8(s.lights.0);
+            w.u8(s.motor.left as u8);
+            w.u8(s.motor.right as u8);
+        }
+        Message::Error { code, detail } => {
+            w.u8(code as u8);
+            w.u8(detail);
+        }
+    }
+}
+
+/// Reads a payload whose length was checked against the type, with each field's range.
+struct Reader<'a> {
+    ty: u8,
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn bad(&self, offset: usize, value: u8) -> DecodeError {
+        DecodeError::Value {
+            ty: self.ty,
+            offset: u8::try_from(offset).unwrap_or(u8::MAX),
+            value,
+        }
+    }
+    /// The next byte and its offset (a checked length makes "missing" impossible; it is
+    /// reported as a length error all the same rather than trusted).
+    fn next(&mut self) -> Result<(usize, u8), DecodeError> {
+        let at = self.at;
+        let b = *self.bytes.get(at).ok_or(DecodeError::PayloadLength {
+            ty: self.ty,
+            expected: u8::try_from(at.saturating_add(1)).unwrap_or(u8::MAX),
+            found: u8::try_from(self.bytes.len()).unwrap_or(u8::MAX),
+        })?;
+        self.at = at.saturating_add(1);
+        Ok((at, b))
+    }
+    fn u8(&mut self) -> Result<u8, DecodeError> {
+        self.next().map(|(_, b)| b)
+    }
+    /// A byte that must be at most `max`.
+    fn upto(&mut self, max: u8) -> Result<u8, DecodeError> {
+        let (at, b) = self.next()?;
+        if b > max { Err(self.bad(at, b)) } else { Ok(b) }
+    }
+    fn u16(&mut self) -> Result<u16, DecodeError> {
+        Ok(u16::from_be_bytes([self.u8()?, self.u8()?]))
+    }
+    fn u32(&mut self) -> Result<u32, DecodeError> {
+        Ok(u32::from_be_bytes([
+            self.u8()?,
+            self.u8()?,
+            self.u8()?,
+            self.u8()?,
+        ]))
+    }
+    fn mode(&mut self) -> Result<Mode, DecodeError> {
+        let m = self.upto(0b11)?;
+        Ok(Mode {
+            learn_avoid: m & 1 != 0,
+            learn_follow: m & 2 != 0,
+        })
+    }
+    /// A byte that must equal `want`.
+    fn exactly(&mut self, want: u8) -> Result<(), DecodeError> {
+        let (at, b) = self.next()?;
+        if b == want {
+            Ok(())
+        } else {
+            Err(self.bad(at, b))
+        }
+    }
+    fn wheel(&mut self) -> Result<i8, DecodeError> {
+        let (at, b) = self.next()?;
+        let v = b as i8;
+        if (-100..=100).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.bad(at, b))
+        }
+    }
+    fn table_image(&mut self) -> Result<TableImage, DecodeError> {
+        let mut img = TableImage {
+            avoid: [[0; 3]; 16],
+            follow: [[0; 4]; 9],
+        };
+        for v in img.avoid.iter_mut().flat_map(|r| r.iter_mut()) {
+            *v = self.upto(Q_MAX)?;
+        }
+        for v in img.follow.iter_mut().flat_map(|r| r.iter_mut()) {
+            *v = self.upto(Q_MAX)?;
+        }
+        Ok(img)
+    }
+    fn state(&mut self) -> Result<StateReport, DecodeError> {
+        let step = self.u32()?;
+        let mode = self.mode()?;
+        let (at, b) = self.next()?;
+        let behaviour = match b {
+            0 => Behaviour::Avoid,
+            1 => Behaviour::Follow,
+            2 => Behaviour::Captured,
+            _ => return Err(self.bad(at, b)),
+        };
+        let (max_state, max_action) = match behaviour {
+            Behaviour::Follow => (8, 3),
+            _ => (15, 2),
+        };
+        let state = self.upto(max_state)?;
+        let action = self.upto(max_action)?;
+        let flags = self.upto(0b11)?;
+        let (at, r) = self.next()?;
+        let reward = if flags & 2 != 0 {
+            Some(r as i8)
+        } else if r == 0 {
+            None
+        } else {
+            return Err(self.bad(at, r));
+        };
+        let (at, c) = self.next()?;
+        let captured = match c {
+            NONE => None,
+            0..=15 => Some(c),
+            _ => return Err(self.bad(at, c)),
+        };
+        let lights = Lights(self.upto(0x3F)?);
+        let motor = MotorCommand {
+            left: self.wheel()?,
+            right: self.wheel()?,
+        };
+        Ok(StateReport {
+            step,
+            mode,
+            behaviour,
+            state,
+            action,
+            advised: flags & 1 != 0,
+            reward,
+            captured,
+            lights,
+            motor,
+        })
+    }
+}
+
+fn read_payload(t: u8, payload: &[u8]) -> Result<Message, DecodeError> {
+    let mut r = Reader {
+        ty: t,
+        bytes: payload,
+        at: 0,
+    };
+    let msg = match t {
+        ty::HELLO => Message::Hello { version: r.u8()? },
+        ty::SET_MODE => Message::SetMode(r.mode()?),
+        ty::ADVISE => {
+            let (at, a) = r.next()?;
+            let action = match a {
+                NONE => None,
+                _ => Some(FollowAction::from_index(usize::from(a)).ok_or(r.bad(at, a))?),
+            };
+            Message::Advise {
+                action,
+                hold_ms: r.u16()?,
+            }
+        }
+        ty::GET_STATE => Message::GetState,
+        ty::READ_TABLES => Message::ReadTables,
+        ty::WRITE_TABLES => Message::WriteTables(r.table_image()?),
+        ty::TABLES => Message::Tables(r.table_image()?),
+        ty::ACK => Message::Ack {
+            of: r.u8()?,
+            step: r.u32()?,
+        },
+        ty::HELLO_REPLY => {
+            let version = r.u8()?;
+            let robot_id = r.u8()?;
+            let mode = r.mode()?;
+            r.exactly(16)?;
+            r.exactly(9)?;
+            r.exactly(Q_MAX)?;
+            Message::HelloReply(RobotInfo {
+                version,
+                robot_id,
+                mode,
+            })
+        }
+        ty::STATE => Message::State(r.state()?),
+        ty::ERROR => {
+            let (at, c) = r.next()?;
+            Message::Error {
+                code: ErrorCode::from_u8(c).ok_or(r.bad(at, c))?,
+                detail: r.u8()?,
+            }
+        }
+        _ => return Err(DecodeError::UnknownType { ty: t }),
+    };
+    Ok(msg)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Frames
+
+/// One encoded frame, ready to send: both delimiters included.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Encoded {
+    buf: [u8; MAX_WIRE],
+    len: u8,
+}
+
+impl Encoded {
+    /// The bytes to send.
+    pub fn as_bytes(&self) -> &[u8] {
+        self.buf.get(..usize::from(self.len)).unwrap_or(&[])
+    }
+}
+
+impl Frame {
+    /// A frame.
+    pub const fn new(seq: u8, msg: Message) -> Self {
+        Self { seq, msg }
+    }
+
+    /// The frame before COBS: header, payload, CRC (big-endian); its length.
+    pub fn to_raw(&self, raw: &mut [u8; MAX_RAW]) -> usize {
+        let mut payload = [0_u8; MAX_PAYLOAD];
+        let mut w = Writer {
+            buf: &mut payload,
+            len: 0,
+        };
+        write_payload(&self.msg, &mut w);
+        let plen = w.len;
+        let mut w = Writer { buf: raw, len: 0 };
+        w.u8(self.msg.ty());
+        w.u8(self.seq);
+        w.u8(u8::try_from(plen).unwrap_or(u8::MAX));
+        payload.iter().take(plen).for_each(|&b| w.u8(b));
+        let body = w.len;
+        let crc = CRC16.checksum(w.buf.get(..body).unwrap_or(&[]));
+        w.u16(crc);
+        w.len
+    }
+
+    /// The frame as sent on the wire: `00 COBS(raw) 00`.
+    pub fn encode(&self) -> Encoded {
+        let mut raw = [0_u8; MAX_RAW];
+        let n = self.to_raw(&mut raw);
+        let mut buf = [0_u8; MAX_WIRE];
+        let cobs = buf
+            .get_mut(1..MAX_WIRE.saturating_sub(1))
+            .and_then(|dst| cobs_encode(raw.get(..n).unwrap_or(&[]), dst))
+            .unwrap_or(0);
+        // buf[0] and buf[cobs + 1] are already the zero delimiters.
+        let len = cobs.saturating_add(2);
+        Encoded {
+            buf,
+            len: u8::try_from(len).unwrap_or(0),
+        }
+    }
+
+    /// Decode a frame from its bytes before COBS.
+    pub fn from_raw(raw: &[u8]) -> Result<Self, DecodeError> {
+        let short = DecodeError::Short {
+            len: u8::try_from(raw.len()).unwrap_or(u8::MAX),
+        };
+        let body_len = raw.len().checked_sub(CRC_LEN).ok_or(short)?;
+        let (body, crc) = raw.split_at_checked(body_len).ok_or(short)?;
+        let (header, payload) = body.split_at_checked(HEADER_LEN).ok_or(short)?;
+        let [t, seq, declared] = *header else {
+            return Err(short);
+        };
+        let [c0, c1] = *crc else {
+            return Err(short);
+        };
+        let actual = u8::try_from(payload.len()).unwrap_or(u8::MAX);
+        if declared != actual {
+            return Err(DecodeError::LengthField { declared, actual });
+        }
+        let received = u16::from_be_bytes([c0, c1]);
+        let computed = CRC16.checksum(body);
+        if computed != received {
+            return Err(DecodeError::Crc { computed, received });
+        }
+        let expected = payload_len(t).ok_or(DecodeError::UnknownType { ty: t })?;
+        if payload.len() != expected {
+            return Err(DecodeError::PayloadLength {
+                ty: t,
+                expected: u8::try_from(expected).unwrap_or(u8::MAX),
+                found: actual,
+            });
+        }
+        Ok(Self {
+            seq,
+            msg: read_payload(t, payload)?,
+        })
+    }
+
+    /// Decode a frame from its COBS bytes (between the delimiters).
+    pub fn decode(cobs: &[u8]) -> Result<Self, DecodeError> {
+        if cobs.len() > MAX_COBS {
+            return Err(DecodeError::Oversized);
+        }
+        let mut raw = [0_u8; MAX_RAW];
+        let n = cobs_decode(cobs, &mut raw)?;
+        Self::from_raw(raw.get(..n).unwrap_or(&[]))
+    }
+
+    /// The sequence number of a frame that arrived intact (its CRC matched) but was refused,
+    /// so that the refusal can be answered; None for corrupt frames.
+    fn intact_seq(cobs: &[u8], err: &DecodeError) -> Option<u8> {
+        err.reply()?;
+        let mut raw = [0_u8; MAX_RAW];
+        cobs_decode(cobs, &mut raw).ok()?;
+        raw.get(1).copied()
+    }
+}
+
+/// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
+/// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
+///
+/// Empty frames (two delimiters in a row) are skipped silently; a run longer than
+/// [`MAX_COBS`] is discarded and reported once, as [`DecodeError::Oversized`], at its end.
+#[derive(Clone, Debug)]
+pub struct Receiver {
+    buf: [u8; MAX_COBS],
+    len: u8,
+    overflow: bool,
+    refused_seq: Option<u8>,
+}
+
+impl Default for Receiver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Receiver {
+    /// An empty receiver.
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; MAX_COBS],
+            len: 0,
+            overflow: false,
+            refused_seq: None,
+        }
+    }
+
+    /// Feed one byte; at a delimiter, the frame it ends (None for an empty one).
+    pub fn push(&mut self, byte: u8) -> Option<Result<Frame, DecodeError>> {
+        if byte == 0 {
+            let out = if self.overflow {
+                Some(Err(DecodeError::Oversized))
+            } else if self.len == 0 {
+                None
+            } else {
+                let bytes = self.buf.get(..usize::from(self.len)).unwrap_or(&[]);
+                let r = Frame::decode(bytes);
+                self.refused_seq = r.as_ref().err().and_then(|e| Frame::intact_seq(bytes, e));
+                Some(r)
+            };
+            self.len = 0;
+            self.overflow = false;
+            return out;
+        }
+        if !self.overflow {
+            match self.buf.get_mut(usize::from(self.len)) {
+                Some(slot) => {
+                    *slot = byte;
+                    self.len = self.len.saturating_add(1);
+                }
+                None => self.overflow = true,
+            }
+        }
+        None
+    }
+
+    /// The sequence number of the last frame, if it arrived intact but was refused (a
+    /// [`DecodeError`] with a [`reply`](DecodeError::reply)): the robot answers it with an
+    /// error frame of that number.
+    pub const fn refused_seq(&self) -> Option<u8> {
+        self.refused_seq
+    }
+
+    /// Whether bytes of an unfinished frame are held.
+    pub const fn busy(&self) -> bool {
+        self.len > 0 || self.overflow
+    }
+}
