@@ -51,6 +51,7 @@ pub struct Emulator<B> {
     advice_until: Option<u32>,
     last: Output,
     last_step: u32,
+    trace: Option<Vec<StateReport>>,
 }
 
 impl<B: Body> Emulator<B> {
@@ -78,9 +79,22 @@ impl<B: Body> Emulator<B> {
                 },
             },
             last_step: 0,
+            trace: None,
         };
         e.control_step();
         e
+    }
+
+    /// Record the report of every step, the latest one and all from now on (for tests and
+    /// logs).
+    pub fn record(&mut self) {
+        let r = self.report();
+        self.trace.get_or_insert_with(Vec::new).push(r);
+    }
+
+    /// The reports recorded since [`record`](Self::record), one per step.
+    pub fn recorded(&self) -> &[StateReport] {
+        self.trace.as_deref().unwrap_or(&[])
     }
 
     /// The brain.
@@ -122,6 +136,12 @@ impl<B: Body> Emulator<B> {
         self.last = out;
         self.last_step = self.steps;
         self.steps = self.steps.wrapping_add(1);
+        if self.trace.is_some() {
+            let r = self.report();
+            if let Some(t) = self.trace.as_mut() {
+                t.push(r);
+            }
+        }
     }
 
     /// The report of the latest step.

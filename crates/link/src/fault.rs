@@ -1,5 +1,5 @@
 //! A fault-injecting transport, like smoltcp's `FaultInjector`: wraps any `Read + Write` and
-//! damages the bytes it reads (the robot → host direction) with set probabilities.
+//! damages the bytes it reads (`rx`) and writes (`tx`) with set probabilities.
 //!
 //! Deterministic for a seed (xorshift32), so a failing run can be repeated.
 
@@ -47,19 +47,22 @@ impl FaultCounts {
 pub struct FaultInjector<T> {
     inner: T,
     rng: XorShift32,
-    /// The rates in force (may be changed between reads).
-    pub rates: FaultRates,
+    /// The rates for bytes read (may be changed between calls).
+    pub rx: FaultRates,
+    /// The rates for bytes written.
+    pub tx: FaultRates,
     counts: FaultCounts,
     held: Vec<u8>,
 }
 
 impl<T> FaultInjector<T> {
     /// Wrap a transport.
-    pub fn new(inner: T, rates: FaultRates, seed: u32) -> Self {
+    pub fn new(inner: T, rx: FaultRates, tx: FaultRates, seed: u32) -> Self {
         Self {
             inner,
             rng: XorShift32::new(seed),
-            rates,
+            rx,
+            tx,
             counts: FaultCounts::default(),
             held: Vec::new(),
         }
@@ -79,25 +82,25 @@ impl<T> FaultInjector<T> {
         rate > 0 && self.rng.next_u16() < rate
     }
 
-    /// Damage `bytes` as they would arrive.
-    pub fn damage(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
+    /// Damage `bytes` with `rates`, appending what arrives to `out`.
+    pub fn damage(&mut self, rates: FaultRates, bytes: &[u8], out: &mut Vec<u8>) {
         for &b in bytes {
             self.counts.bytes += 1;
-            if self.hit(self.rates.garbage) {
+            if self.hit(rates.garbage) {
                 out.push(self.rng.next_u32() as u8);
                 self.counts.inserted += 1;
             }
-            if self.hit(self.rates.drop) {
+            if self.hit(rates.drop) {
                 self.counts.dropped += 1;
                 continue;
             }
             let mut b = b;
-            if self.hit(self.rates.flip) {
+            if self.hit(rates.flip) {
                 b ^= 1 << self.rng.below(8);
                 self.counts.flipped += 1;
             }
             out.push(b);
-            if self.hit(self.rates.duplicate) {
+            if self.hit(rates.duplicate) {
                 out.push(b);
                 self.counts.duplicated += 1;
             }
@@ -111,7 +114,7 @@ impl<T: Read> Read for FaultInjector<T> {
             let mut tmp = vec![0_u8; buf.len().max(1)];
             let n = self.inner.read(&mut tmp)?;
             let mut out = Vec::with_capacity(n + 4);
-            self.damage(tmp.get(..n).unwrap_or(&[]), &mut out);
+            self.damage(self.rx, tmp.get(..n).unwrap_or(&[]), &mut out);
             self.held = out;
             if self.held.is_empty() {
                 // Everything read was dropped: look like a quiet line, not an end of file.
@@ -132,7 +135,10 @@ impl<T: Read> Read for FaultInjector<T> {
 
 impl<T: Write> Write for FaultInjector<T> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.inner.write(buf)
+        let mut out = Vec::with_capacity(buf.len() + 4);
+        self.damage(self.tx, buf, &mut out);
+        self.inner.write_all(&out)?;
+        Ok(buf.len())
     }
     fn flush(&mut self) -> io::Result<()> {
         self.inner.flush()
