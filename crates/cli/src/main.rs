@@ -2,7 +2,9 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+mod emulate;
 mod export;
+mod robot;
 
 use std::process::ExitCode;
 
@@ -33,6 +35,13 @@ enum Command {
     /// The file is checked (format, version, shape, range, checksum) before anything is
     /// written.
     Export(export::Args),
+    /// Run the robot's firmware (the brain) on an emulated body behind a pseudo-terminal.
+    ///
+    /// Prints the pseudo-terminal's path; `teachbots robot --port PATH ...` talks to it as
+    /// to a real robot on a serial port.
+    Emulate(emulate::Args),
+    /// Talk to a robot over a serial port: hello, mode, advice, state, Q-tables, teaching.
+    Robot(robot::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,5 +58,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Export(a) => export::run(a),
+        Command::Emulate(a) => emulate::run(a),
+        Command::Robot(a) => robot::run(a),
     }
 }
