@@ -2,9 +2,12 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+mod bench;
 mod emulate;
 mod export;
 mod robot;
+mod run;
+mod scenario;
 
 use std::process::ExitCode;
 
@@ -35,6 +38,14 @@ enum Command {
     /// The file is checked (format, version, shape, range, checksum) before anything is
     /// written.
     Export(export::Args),
+    /// The built-in scenarios: list them, or print one's TOML to copy and edit.
+    #[command(subcommand)]
+    Scenario(scenario::Command),
+    /// Run a scenario and write its trails (CSV), a summary (JSON) and pictures (PNG, SVG).
+    Run(run::Args),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(bench::Command),
     /// Run the robot's firmware (the brain) on an emulated body behind a pseudo-terminal.
     ///
     /// Prints the pseudo-terminal's path; `teachbots robot --port PATH ...` talks to it as
@@ -58,6 +69,9 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Export(a) => export::run(a),
+        Command::Scenario(c) => scenario::run(c),
+        Command::Run(a) => run::run(a),
+        Command::Bench(c) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),
     }
