@@ -1,4 +1,5 @@
-//! Builds only if teachbots-brain is really `no_std` and has no panic path.
+//! Builds only if teachbots-brain and the teachbots-link codec (`wire`, built with
+//! `default-features = false`) are really `no_std` and have no panic path.
 //!
 //! * `#![no_std]`: if the brain (or anything it depends on) pulled in `std`, this crate would
 //!   have two panic handlers / a missing `std` for the target and fail to build.
@@ -14,6 +15,7 @@ use teachbots_brain::{
     ChaserBrain, DEFAULT_CONFIG, FollowAction, FollowTable, IrChannel, Mode, Payload, QTable, Raw,
     TargetBrain, XorShift32,
 };
+use teachbots_link::wire::{Frame, Message, Receiver, StateReport, TableImage};
 
 unsafe extern "C" {
     /// Defined nowhere: any reference to it is a panic path left in the brain.
@@ -78,6 +80,53 @@ pub extern "C" fn teachbots_check_main() -> ! {
             .wrapping_add(i32::from(out.motor.left))
             .wrapping_add(i32::from(out2.motor.right))
             .wrapping_add(i32::from(chaser.follow_table().max(t as usize % 9)));
+    }
+    // The link codec as a firmware runs it: bytes in through a receiver, replies encoded.
+    let mut rx = Receiver::new();
+    for t in 0..2000_u32 {
+        let byte = (input(12) ^ t.wrapping_mul(2_654_435_761)) as u8;
+        if let Some(r) = rx.push(byte) {
+            let reply = match r {
+                Ok(f) => match f.msg {
+                    Message::ReadTables => Message::Tables(TableImage::of(
+                        chaser.avoid_table(),
+                        chaser.follow_table(),
+                    )),
+                    Message::WriteTables(img) => {
+                        let (a, f) = img.tables();
+                        chaser.load_tables(a, f);
+                        Message::Ack { of: 6, step: t }
+                    }
+                    Message::SetMode(m) => {
+                        chaser.mode = m;
+                        Message::Ack { of: 2, step: t }
+                    }
+                    _ => {
+                        let out = chaser.step(t, &raw, None, &DEFAULT_CONFIG, &mut rng);
+                        Message::State(StateReport {
+                            step: t,
+                            mode: chaser.mode,
+                            behaviour: out.report.behaviour,
+                            state: out.report.state,
+                            action: out.report.action,
+                            advised: out.report.advised,
+                            reward: out.report.reward,
+                            captured: out.report.captured,
+                            lights: out.lights,
+                            motor: out.motor,
+                        })
+                    }
+                },
+                Err(e) => match e.reply() {
+                    Some((code, detail)) => Message::Error { code, detail },
+                    None => continue,
+                },
+            };
+            let enc = Frame::new(rx.refused_seq().unwrap_or(0), reply).encode();
+            for &b in enc.as_bytes() {
+                sum = sum.wrapping_add(i32::from(b));
+            }
+        }
     }
     unsafe {
         write_volatile(addr_of_mut!(OUTPUT).cast::<i32>(), sum);
