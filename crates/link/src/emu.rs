@@ -161,7 +161,7 @@ impl<B: Body> Emulator<B> {
         }
     }
 
-    /// Answer one request (None for frames that are not answered).
+    /// Answer one decoded frame (a reply type sent to the robot gets error not-a-request).
     pub fn handle(&mut self, frame: Frame) -> Frame {
         let ack = |of: u8, step: u32| Message::Ack { of, step };
         let ty = frame.msg.ty();
@@ -232,6 +232,12 @@ impl<B: Body> Emulator<B> {
         stop: &AtomicBool,
         max_steps: Option<u32>,
     ) -> io::Result<()> {
+        if !(speed.is_finite() && (0.001..=1000.0).contains(&speed)) {
+            return Err(io::Error::new(
+                ErrorKind::InvalidInput,
+                format!("speed {speed} is outside 0.001..=1000"),
+            ));
+        }
         let period = Duration::from_secs_f64(f64::from(STEP_MS) / 1000.0 / speed);
         let mut next = Instant::now() + period;
         let mut rx = Receiver::new();
