@@ -103,14 +103,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let r = command(&mut c, &a.port, a.command);
     let stats = c.stats();
     r.with_context(|| {
-        let bad = stats
-            .last_bad
-            .map(|e| format!("; last bad frame: {e}"))
-            .unwrap_or_default();
-        format!(
-            "robot on {name} ({} bad frame(s), {} retries{bad})",
-            stats.bad_frames, stats.retries
-        )
+        if stats.bad_frames == 0 && stats.retries == 0 {
+            format!("robot on {name}")
+        } else {
+            format!(
+                "robot on {name} ({} bad frame(s), {} retries)",
+                stats.bad_frames, stats.retries
+            )
+        }
     })
 }
 

@@ -23,7 +23,7 @@ use crate::wire::{
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
     /// The transport failed.
-    #[error("{request}: i/o error: {source}")]
+    #[error("{request}: i/o error")]
     Io {
         /// The request.
         request: &'static str,
