@@ -375,3 +375,11 @@ fn errors_name_the_byte_and_field() {
         "CRC mismatch: frame says 0xe655, bytes give 0xe654"
     );
 }
+
+#[test]
+fn a_receiver_and_a_frame_fit_a_small_firmware() {
+    // PROTOCOL.md section 9: one receiver per port in RAM, one encoded frame on the stack.
+    assert_eq!(std::mem::size_of::<Receiver>(), 94);
+    assert!(std::mem::size_of::<wire::Encoded>() <= MAX_WIRE + 1);
+    assert_eq!((wire::MAX_RAW, MAX_COBS, MAX_WIRE), (89, 90, 92));
+}
