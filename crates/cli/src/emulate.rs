@@ -33,10 +33,11 @@ pub struct Args {
     /// Pace: real time × S (0.1..=100).
     #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
     speed: f64,
-    /// Seed of the brain's random generator and of the initial tables (values 0..9).
+    /// Seed of the brain's random generator (and, with --stand-in, of its starting tables,
+    /// values 0..9; a world's chaser starts with the world's tables).
     #[arg(long, default_value_t = 1)]
     seed: u32,
-    /// Start from the tables of this Q-table file instead (a missing table stays random).
+    /// Start from the tables of this Q-table file (a table it lacks stays as it was).
     #[arg(long)]
     tables: Option<PathBuf>,
     /// The robot's ID (= IR carrier), 0..=3 (stand-in body only: a world's chaser keeps its ID).
