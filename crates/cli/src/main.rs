@@ -3,6 +3,7 @@
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
 mod bench;
+mod bench_brain;
 mod emulate;
 mod export;
 mod robot;
@@ -43,9 +44,9 @@ enum Command {
     Scenario(scenario::Command),
     /// Run a scenario and write its trails (CSV), a summary (JSON) and pictures (PNG, SVG).
     Run(run::Args),
-    /// Benchmarks.
+    /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
-    Bench(bench::Command),
+    Bench(BenchTarget),
     /// Run the robot's firmware (the brain) on an emulated body behind a pseudo-terminal.
     ///
     /// Prints the pseudo-terminal's path; `teachbots robot --port PATH ...` talks to it as
@@ -53,6 +54,14 @@ enum Command {
     Emulate(emulate::Args),
     /// Talk to a robot over a serial port: hello, mode, advice, state, Q-tables, teaching.
     Robot(robot::Args),
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchTarget {
+    /// One chaser control step: wall time and callgrind instruction count, RAM state.
+    Brain(bench_brain::Args),
+    #[command(flatten)]
+    Sim(bench::Command),
 }
 
 fn main() -> ExitCode {
@@ -71,7 +80,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export(a) => export::run(a),
         Command::Scenario(c) => scenario::run(c),
         Command::Run(a) => run::run(a),
-        Command::Bench(c) => bench::run(c),
+        Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
+        Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),
     }
