@@ -210,6 +210,8 @@ pub struct IrSpec {
     pub tone_angles_deg: [f64; 3],
     /// Tone model: distance of the detectors from the centre, cm.
     pub tone_radius: f64,
+    /// Tone model: half-angle of each detector's aperture around its facing, degrees.
+    pub tone_aperture_deg: f64,
 }
 
 /// Pens.
@@ -318,6 +320,8 @@ struct FileBrain {
     avoid_gain: u8,
     follow_gain: u8,
     capture_hold_ms: u16,
+    hold_steps: u8,
+    advice_grace_steps: u8,
     drive: FileDrive,
     sense: FileSense,
 }
@@ -683,6 +687,7 @@ impl Checker<'_> {
         self.range("ir.floor", ir.floor, 1.0, 4e9)?;
         self.range("ir.noise", ir.noise, 0.0, 0.5)?;
         self.range("ir.tone_radius", ir.tone_radius, 0.0, f.body.radius)?;
+        self.range("ir.tone_aperture_deg", ir.tone_aperture_deg, 1.0, 180.0)?;
         self.range("pen.min_step", f.pen.min_step, 0.01, 1000.0)?;
         if f.pen.max_points < 16 {
             return Err(self.err("pen.max_points", "must be at least 16"));
@@ -779,6 +784,8 @@ impl Checker<'_> {
             avoid_gain: b.avoid_gain,
             follow_gain: b.follow_gain,
             capture_hold_ms: b.capture_hold_ms,
+            hold_steps: b.hold_steps,
+            advice_grace_steps: b.advice_grace_steps,
             drive: Drive {
                 forward: b.drive.forward,
                 turn: b.drive.turn,

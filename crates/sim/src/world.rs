@@ -55,7 +55,8 @@
 //! any receiver hears becomes one `IrChannel` with the payload of its strongest transmitter;
 //! the 8 loudest are kept (ties to the lower carrier). Chasers carry the pair model (two
 //! receivers at ±`half_sep` on the left–right axis facing forward, `strength = [left, right,
-//! 0]`) or the tone model (three detectors on the rim, `[left, middle, right]`); targets carry
+//! 0]`) or the tone model (three detectors on the rim facing `ir.tone_angles_deg`, each with the
+//! half-angle `ir.tone_aperture_deg`, `[left, middle, right]`); targets carry
 //! one omnidirectional receiver (`[S, 0, 0]`), enough to hear that they are captured.
 
 use teachbots_brain::{
@@ -266,6 +267,7 @@ struct Params {
     radius: f64,
     wheel_base: f64,
     rays: Vec<[Vec2; 4]>,
+    sensor_dirs: [Vec2; 4],
     ds_range: f64,
     ds_c: f64,
     ds_max: f64,
@@ -278,6 +280,7 @@ struct Params {
     half_sep: f64,
     tones: Option<[Vec2; 3]>,
     tone_radius: f64,
+    tone_cos_ap: f64,
     margin: f64,
 }
 
@@ -292,8 +295,10 @@ pub struct World {
     cfg: Config,
     p: Params,
     statics: Vec<Shape>,
+    /// Obstacle groups (bounding circles) for line of sight, in a grid.
     static_grid: Grid,
     static_near: Grid,
+    obstacles: Vec<Obstacle>,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
     robot_grid: Grid,
@@ -304,6 +309,8 @@ pub struct World {
     scratch_static: Vec<u32>,
     pos: Vec<Vec2>,
     near: Vec<(u32, Vec2, f64)>,
+    cand_static: Vec<u32>,
+    cand_robots: Vec<u32>,
     ir_acc: Vec<IrAcc>,
     ir_heard: Vec<(u64, u8, IrChannel)>,
     links: Vec<(u32, u32)>,
@@ -361,6 +368,45 @@ pub fn static_shapes(s: &Scenario) -> Vec<Shape> {
     out
 }
 
+/// A group of static shapes (a wall, a box's four edges, a cylinder) inside one circle.
+#[derive(Clone, Copy, Debug)]
+struct Obstacle {
+    c: Vec2,
+    r: f64,
+    first: u32,
+    end: u32,
+}
+
+/// The obstacle groups of [`static_shapes`], in the same order, without the arena walls.
+fn obstacle_groups(s: &Scenario, statics: &[Shape]) -> Vec<Obstacle> {
+    let mut out = Vec::new();
+    let mut k = 4;
+    let mut push = |first: usize, n: usize, c: Vec2, r: f64| {
+        out.push(Obstacle {
+            c,
+            r: r + 1e-9,
+            first: first as u32,
+            end: (first + n) as u32,
+        });
+    };
+    for _ in &s.world.wall {
+        if let Shape::Segment { a, b } = statics[k] {
+            push(k, 1, (a + b) * 0.5, (b - a).len() * 0.5);
+        }
+        k += 1;
+    }
+    for b in &s.world.boxes {
+        let half = Vec2::new(b.size[0], b.size[1]).len() * 0.5;
+        push(k, 4, Vec2::new(b.center[0], b.center[1]), half);
+        k += 4;
+    }
+    for c in &s.world.cylinder {
+        push(k, 1, Vec2::new(c.center[0], c.center[1]), c.radius);
+        k += 1;
+    }
+    out
+}
+
 /// The corners of a box, counter-clockwise.
 pub fn box_corners(center: [f64; 2], size: [f64; 2], angle_deg: f64) -> [Vec2; 4] {
     let r = geom::unit(angle_deg.to_radians());
@@ -389,7 +435,9 @@ fn params(s: &Scenario) -> Params {
     let ir_k = f64::from(k);
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
+    let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
     Params {
+        sensor_dirs,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
@@ -413,6 +461,7 @@ fn params(s: &Scenario) -> Params {
         half_sep: f64::from(half_sep),
         tones,
         tone_radius: s.ir.tone_radius,
+        tone_cos_ap: libm::cos(s.ir.tone_aperture_deg.to_radians()),
         margin: s.placement.margin,
     }
 }
@@ -431,8 +480,13 @@ impl World {
         }
         let pad = Vec2::new(p.radius, p.radius);
         let (lo, hi) = (lo - pad, hi + pad);
+        let obstacles = obstacle_groups(scenario, &statics);
         let mut static_grid = Grid::new(lo, hi, 25.0);
-        static_grid.rebuild_boxes(&boxes);
+        let group_boxes: Vec<(Vec2, Vec2)> = obstacles
+            .iter()
+            .map(|o| (o.c - Vec2::new(o.r, o.r), o.c + Vec2::new(o.r, o.r)))
+            .collect();
+        static_grid.rebuild_boxes(&group_boxes);
         // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
         // in that cell: one lookup per robot, no de-duplication.
         let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
@@ -451,6 +505,7 @@ impl World {
             statics,
             static_grid,
             static_near,
+            obstacles,
             robots,
             noise: Vec::new(),
             near_pairs: Vec::new(),
@@ -459,6 +514,8 @@ impl World {
             scratch_static: Vec::new(),
             pos: Vec::new(),
             near: Vec::new(),
+            cand_static: Vec::new(),
+            cand_robots: Vec::new(),
             ir_acc: Vec::new(),
             ir_heard: Vec::new(),
             links: Vec::new(),
@@ -781,21 +838,55 @@ impl World {
                 self.near_pairs.push((i as u32, j));
             }
         }
-        let anything_near = !self.scratch.is_empty() || !self.scratch_static.is_empty();
-        let rays: &[[Vec2; 4]] = if anything_near { &p.rays } else { &[] };
-        for ray in rays {
-            for (s, body_dir) in ray.iter().enumerate() {
-                let d = body_dir.rotate(dir);
+        // Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep
+        // the sector between its first and last ray: a shape wholly outside one of the
+        // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
+        let last = p.rays.len() - 1;
+        for s in 0..4 {
+            if self.scratch.is_empty() && self.scratch_static.is_empty() {
+                break;
+            }
+            let d_lo = p.rays[0][s].rotate(dir);
+            let d_hi = p.rays[last][s].rotate(dir);
+            let d_mid = p.sensor_dirs[s].rotate(dir);
+            let misses =
+                |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
+            self.cand_static.clear();
+            for &k in &self.scratch_static {
+                let hit_possible = match self.statics[k as usize] {
+                    Shape::Segment { a, b } => {
+                        let (a, b) = (a - pos, b - pos);
+                        !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
+                            || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
+                            || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
+                    }
+                    Shape::Circle { c, r } => !misses(c - pos, r),
+                };
+                if hit_possible {
+                    self.cand_static.push(k);
+                }
+            }
+            self.cand_robots.clear();
+            for &j in &self.scratch {
+                if !misses(self.pos[j as usize] - pos, p.radius) {
+                    self.cand_robots.push(j);
+                }
+            }
+            if self.cand_static.is_empty() && self.cand_robots.is_empty() {
+                continue;
+            }
+            for ray in &p.rays {
+                let d = ray[s].rotate(dir);
                 let o = pos + d * p.radius;
                 let mut t = f64::INFINITY;
                 let mut tmax = p.ds_range;
-                for &k in &self.scratch_static {
+                for &k in &self.cand_static {
                     if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
                         t = h;
                         tmax = h;
                     }
                 }
-                for &j in &self.scratch {
+                for &j in &self.cand_robots {
                     if let Some(h) = geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax) {
                         t = h;
                         tmax = h;
@@ -819,6 +910,26 @@ impl World {
             *o = (v * inv_n + n + 0.5) as u8;
         }
         out
+    }
+
+    /// Whether a wall or an obstacle cuts the segment `p → q`. The arena walls are left out
+    /// (the arena is convex and robots are inside it); every other obstacle is one bounding
+    /// circle around its shapes, tested before them. Few obstacles are tested one by one;
+    /// many through the grid cells the segment crosses.
+    fn sight_blocked(&self, p: Vec2, q: Vec2) -> bool {
+        let statics = &self.statics;
+        let group = |o: &Obstacle| {
+            geom::segment_hits_circle(p, q, o.c, o.r)
+                && statics[o.first as usize..o.end as usize]
+                    .iter()
+                    .any(|s| s.blocks(p, q))
+        };
+        if self.obstacles.len() <= 16 {
+            self.obstacles.iter().any(group)
+        } else {
+            self.static_grid
+                .any_on_segment(p, q, |k| group(&self.obstacles[k as usize]))
+        }
     }
 
     /// Find every robot pair within IR range with a clear line of sight (each pair once,
@@ -860,10 +971,7 @@ impl World {
                 if by_robot {
                     continue;
                 }
-                let statics = &self.statics;
-                let by_static = self
-                    .static_grid
-                    .any_on_segment(pos, q, |s| statics[s as usize].blocks(pos, q));
+                let by_static = self.sight_blocked(pos, q);
                 if !by_static {
                     self.links.push((i as u32, j));
                 }
@@ -898,18 +1006,18 @@ impl World {
         let kind = self.robots[i].kind;
         // Receivers: (position, facing) in the world; facing None = omnidirectional.
         let left = dir.perp();
-        let mut rx: [(Vec2, Option<Vec2>); 3] = [(pos, None); 3];
+        let mut rx: [(Vec2, Option<(Vec2, f64)>); 3] = [(pos, None); 3];
         let nrx = match (kind, p.tones) {
             (Kind::Target, _) => 1,
             (Kind::Chaser, None) => {
-                rx[0] = (pos + left * p.half_sep, Some(dir));
-                rx[1] = (pos - left * p.half_sep, Some(dir));
+                rx[0] = (pos + left * p.half_sep, Some((dir, p.ir_cos_ap)));
+                rx[1] = (pos - left * p.half_sep, Some((dir, p.ir_cos_ap)));
                 2
             }
             (Kind::Chaser, Some(t)) => {
                 for (slot, f) in rx.iter_mut().zip(t) {
                     let facing = f.rotate(dir);
-                    *slot = (pos + facing * p.tone_radius, Some(facing));
+                    *slot = (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)));
                 }
                 3
             }
@@ -928,11 +1036,11 @@ impl World {
             for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
                 let v = tx.pos - rp;
                 let d2 = v.len_sq().max(1e-6);
-                if let Some(f) = facing {
+                if let Some((f, cos_ap)) = facing {
                     // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
                     let dot = v.dot(f);
-                    let c2 = p.ir_cos_ap * p.ir_cos_ap * d2;
-                    let inside = if p.ir_cos_ap >= 0.0 {
+                    let c2 = cos_ap * cos_ap * d2;
+                    let inside = if cos_ap >= 0.0 {
                         dot >= 0.0 && dot * dot >= c2
                     } else {
                         dot >= 0.0 || dot * dot <= c2
