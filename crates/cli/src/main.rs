@@ -5,8 +5,10 @@
 mod bench;
 mod bench_brain;
 mod bench_lab;
+mod emulate;
 mod export;
 mod reproduce;
+mod robot;
 mod run;
 mod scenario;
 
@@ -54,6 +56,13 @@ enum Command {
     /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
+    /// Run the robot's firmware (the brain) on an emulated body behind a pseudo-terminal.
+    ///
+    /// Prints the pseudo-terminal's path; `teachbots robot --port PATH ...` talks to it as
+    /// to a real robot on a serial port.
+    Emulate(emulate::Args),
+    /// Talk to a robot over a serial port: hello, mode, advice, state, Q-tables, teaching.
+    Robot(robot::Args),
 }
 
 #[derive(Subcommand, Debug)]
@@ -87,5 +96,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
+        Command::Emulate(a) => emulate::run(a),
+        Command::Robot(a) => robot::run(a),
     }
 }

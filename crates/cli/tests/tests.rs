@@ -2,6 +2,8 @@
 
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
+// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
+mod robot_link;
 
 use std::process::{Command, Output};
 
