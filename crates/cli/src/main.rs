@@ -11,6 +11,7 @@ mod reproduce;
 mod robot;
 mod run;
 mod scenario;
+mod teach;
 
 use std::process::ExitCode;
 
@@ -63,6 +64,11 @@ enum Command {
     Emulate(emulate::Args),
     /// Talk to a robot over a serial port: hello, mode, advice, state, Q-tables, teaching.
     Robot(robot::Args),
+    /// Teach the chaser yourself in the browser: serves a local page and prints its URL.
+    ///
+    /// The session (a log of every step and a Q-table checkpoint) is written to --session
+    /// continuously; --resume continues it exactly. Ctrl-C writes learned.json there.
+    Teach(teach::Args),
 }
 
 #[derive(Subcommand, Debug)]
@@ -98,5 +104,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),
+        Command::Teach(a) => teach::run(a),
     }
 }

@@ -1,0 +1,84 @@
+//! `teachbots teach`: the teaching page (crate `teachbots-web`): parse, validate, serve.
+
+use std::net::IpAddr;
+use std::path::PathBuf;
+
+use anyhow::bail;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// A built-in scenario or a scenario file.
+    #[arg(long, default_value = "follow-training")]
+    scenario: String,
+    /// Port to listen on (0: any free port).
+    #[arg(long, default_value_t = 8765)]
+    port: u16,
+    /// Simulation speed × real time, 0.25 to 4 (the page changes it too).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// The session folder: log, Q-table checkpoint, learned table
+    /// [default: teach-session-<unix time>].
+    #[arg(long)]
+    session: Option<PathBuf>,
+    /// Continue the session in --session exactly where it stopped.
+    #[arg(long, requires = "session")]
+    resume: bool,
+    /// Open the page in the default browser.
+    #[arg(long)]
+    open: bool,
+    /// Listen on this address instead of 127.0.0.1. Anything but the loopback makes the
+    /// server print a token that every request must carry.
+    #[arg(long, default_value = "127.0.0.1")]
+    bind: IpAddr,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    if !(0.25..=4.0).contains(&a.speed) {
+        bail!("--speed {} is outside 0.25..=4", a.speed);
+    }
+    let session = a.session.unwrap_or_else(|| {
+        let secs = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        PathBuf::from(format!("teach-session-{secs}"))
+    });
+    let opts = teachbots_web::Options {
+        scenario: a.scenario,
+        bind: a.bind,
+        port: a.port,
+        speed: a.speed,
+        session,
+        resume: a.resume,
+    };
+    let open = a.open;
+    teachbots_web::run(opts, |r| {
+        if let Some(res) = &r.resumed {
+            println!(
+                "resumed {}: {} log lines replayed, simulated {:.1} s{}",
+                r.session.display(),
+                res.lines,
+                res.t_ms as f64 / 1000.0,
+                if res.dropped_bytes > 0 {
+                    format!(" ({} bytes of a torn last line dropped)", res.dropped_bytes)
+                } else {
+                    String::new()
+                }
+            );
+        } else {
+            println!("session: {}", r.session.display());
+        }
+        if r.token.is_some() {
+            println!("not on the loopback: the page needs the token in this URL");
+        }
+        println!("teach at {}", r.url);
+        println!("(Ctrl-C saves and stops)");
+        if open {
+            let _ = std::process::Command::new("xdg-open")
+                .arg(&r.url)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn();
+        }
+    })
+}

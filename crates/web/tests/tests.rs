@@ -1,0 +1,12 @@
+//! teachbots-web integration tests: one binary, one module per concern.
+
+// Shared helpers: temporary session folders, an in-process server, a WebSocket client.
+mod common;
+// Protocol: parsing, replies, refusals (no server).
+mod protocol;
+// The server over real sockets: roles, refusals, safety, frames, latency.
+mod server;
+// The session: log and checkpoint, exact resume, SIGKILL loses at most a second.
+mod session;
+// The page in real headless Chromium (CDP): keys, movement, table, test mode, screenshot.
+mod browser;
