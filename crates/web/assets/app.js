@@ -11,6 +11,7 @@
   const S = { // everything the page knows (also read by the browser tests as window.__teach)
     ws: null, role: null, welcome: null, frame: null, prev: null, prevAt: 0, lastAt: 0,
     trails: [], rewards: [], held: null, keys: [], frames: 0, errors: [], busy: false, dirty: true,
+    pressAt: null, pressWant: null, lat: [], // key down → first frame with the button held, ms
   };
   window.__teach = S;
 
@@ -50,6 +51,9 @@
 
   function onFrame(f) {
     S.prev = S.frame; S.prevAt = S.lastAt; S.frame = f; S.lastAt = performance.now(); S.frames++;
+    if (S.pressAt != null && f.held === S.pressWant) {
+      S.lat.push(+(S.lastAt - S.pressAt).toFixed(1)); if (S.lat.length > 200) S.lat.shift(); S.pressAt = null;
+    }
     if (S.trails.length === f.robots.length) {
       f.robots.forEach((p, i) => {
         const t = S.trails[i], last = t[t.length - 1];
@@ -68,6 +72,7 @@
   function press(action) {
     if (S.role !== "control") return;
     S.held = action; send({ type: "press", action }); showHeld();
+    S.pressAt = performance.now(); S.pressWant = action == null ? null : ACTIONS.indexOf(action);
   }
   function showHeld() {
     document.querySelectorAll(".btn").forEach((b) => b.classList.toggle("held", b.dataset.action === S.held));
@@ -128,8 +133,8 @@
     });
   }
 
-  function heat(v) { // 0..240 → dark blue … orange
-    const x = Math.max(0, Math.min(1, v / 240));
+  function heat(v, top) { // 0..top → dark blue … orange (top: the table's largest value, at least 20)
+    const x = Math.max(0, Math.min(1, v / top));
     const h = 220 - 190 * x, l = 16 + 38 * x;
     return `hsl(${h} 70% ${l}%)`;
   }
@@ -141,12 +146,13 @@
     $("state").textContent = f.state == null ? "no target" : w.states[f.state].label;
     $("action").textContent = f.action == null ? "—" : ACTIONS[f.action] + (f.advised ? " (yours)" : "");
     $("reward").textContent = f.reward == null ? "—" : (f.reward > 0 ? "+" : "") + f.reward;
+    const top = Math.max(20, ...f.table.map((r) => Math.max(...r)));
     f.table.forEach((row, s) => {
       const tr = $("q" + s); if (!tr) return;
       let g = 0; row.forEach((v, a) => { if (v > row[g]) g = a; });
       row.forEach((v, a) => {
         const td = tr.children[a + 1];
-        td.textContent = v; td.style.background = heat(v); td.classList.toggle("greedy", a === g);
+        td.textContent = v; td.style.background = heat(v, top); td.classList.toggle("greedy", a === g);
       });
       const ok = g === w.states[s].expert;
       const m = tr.lastElementChild; m.textContent = ok ? "✓" : "✗ " + ARROWS[w.states[s].expert]; m.className = "mark " + (ok ? "ok" : "bad");
@@ -232,9 +238,9 @@
 
   function graph() {
     const c = $("graph"), x = c.getContext("2d"), pts = S.rewards;
-    const W = c.width, H = c.height, L = 44, B = 22, T = 8, R = 8;
+    const W = c.width, H = c.height, L = 48, B = 24, T = 10, R = 10;
     x.clearRect(0, 0, W, H);
-    x.fillStyle = "#8b97ad"; x.font = "11px system-ui, sans-serif";
+    x.fillStyle = "#8b97ad"; x.font = "14px system-ui, sans-serif";
     if (!pts.length) return;
     const tmax = Math.max(10, pts[pts.length - 1][0]);
     let lo = 0, hi = 1; for (const p of pts) { lo = Math.min(lo, p[1]); hi = Math.max(hi, p[1]); }
@@ -243,7 +249,7 @@
     x.beginPath(); x.moveTo(L, sy(0)); x.lineTo(W - R, sy(0)); x.stroke();
     x.beginPath(); x.moveTo(L, T); x.lineTo(L, H - B); x.stroke();
     x.fillText(String(hi), 4, T + 8); x.fillText(String(lo), 4, H - B); x.fillText("0 s", L, H - 6);
-    x.fillText(`${Math.round(tmax)} s`, W - R - 30, H - 6);
+    x.fillText(`${Math.round(tmax)} s`, W - R - 44, H - 6);
     x.strokeStyle = "#3ddc84"; x.lineWidth = 2; x.beginPath();
     pts.forEach((p, i) => (i ? x.lineTo(sx(p[0]), sy(p[1])) : x.moveTo(sx(p[0]), sy(p[1]))));
     x.stroke();

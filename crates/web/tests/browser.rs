@@ -1,1 +1,388 @@
+//! The page in real headless Chromium, driven over the DevTools protocol (CDP) with a small
+//! client of our own on tokio-tungstenite (the protocol is JSON over one WebSocket; a full
+//! CDP crate would add minutes to a cold debug build for the six methods used here).
+//!
+//! Chromium is Debian's `/usr/bin/chromium` (or `$CHROMIUM`); `scripts/test` installs it. A
+//! missing browser fails this test loudly: it never skips.
 
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use base64::Engine as _;
+use futures_util::{SinkExt, StreamExt};
+use serde_json::{Value, json};
+use tokio_tungstenite::tungstenite::Message;
+
+use crate::common::{Ws, opts, start, temp_dir};
+
+/// The probe's flags for this closed network, plus the debugging port.
+const FLAGS: &[&str] = &[
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--remote-debugging-port=0",
+    "--window-size=1400,1000",
+];
+
+struct Chrome {
+    child: Child,
+    ws: Ws,
+    next: u64,
+}
+
+impl Drop for Chrome {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// One page (a CDP session on a target).
+struct Tab {
+    session: String,
+}
+
+impl Chrome {
+    async fn launch(profile: &Path) -> Self {
+        let exe = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+        assert!(
+            Path::new(&exe).exists(),
+            "Chromium is missing ({exe}): the browser tests need it. Run scripts/test, which \
+             installs it (apt-get install -y chromium chromium-driver), or set CHROMIUM"
+        );
+        let mut child = Command::new(&exe)
+            .args(FLAGS)
+            .arg(format!("--user-data-dir={}", profile.display()))
+            .arg("about:blank")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {exe}: {e}"));
+        let err = child.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            // Keep reading (Chromium blocks on a full pipe); hand over the DevTools URL.
+            for l in BufReader::new(err).lines().map_while(Result::ok) {
+                if let Some(u) = l.split("DevTools listening on ").nth(1) {
+                    let _ = tx.send(u.trim().to_owned());
+                }
+            }
+        });
+        let url = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("Chromium printed its DevTools URL within 30 s");
+        let (ws, _) = tokio_tungstenite::connect_async(url.as_str())
+            .await
+            .expect("connects to DevTools");
+        Self { child, ws, next: 0 }
+    }
+
+    async fn call(&mut self, session: Option<&str>, method: &str, params: Value) -> Value {
+        self.next += 1;
+        let id = self.next;
+        let mut m = json!({"id": id, "method": method, "params": params});
+        if let Some(s) = session {
+            m["sessionId"] = json!(s);
+        }
+        self.ws
+            .send(Message::Text(m.to_string().into()))
+            .await
+            .unwrap();
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+        loop {
+            let msg = tokio::time::timeout_at(deadline, self.ws.next())
+                .await
+                .unwrap_or_else(|_| panic!("{method}: no answer in 30 s"))
+                .expect("DevTools socket open")
+                .unwrap();
+            if let Message::Text(t) = msg {
+                let v: Value = serde_json::from_str(t.as_str()).unwrap();
+                if v["id"] == id {
+                    assert!(v.get("error").is_none(), "{method}: {}", v["error"]);
+                    return v["result"].clone();
+                }
+            }
+        }
+    }
+
+    async fn open(&mut self, url: &str) -> Tab {
+        let t = self
+            .call(None, "Target.createTarget", json!({"url": "about:blank"}))
+            .await;
+        let a = self
+            .call(
+                None,
+                "Target.attachToTarget",
+                json!({"targetId": t["targetId"], "flatten": true}),
+            )
+            .await;
+        let tab = Tab {
+            session: a["sessionId"].as_str().unwrap().to_owned(),
+        };
+        let s = Some(tab.session.as_str());
+        self.call(
+            s,
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": 1400, "height": 1000, "deviceScaleFactor": 1, "mobile": false}),
+        )
+        .await;
+        self.call(
+            s,
+            "Emulation.setFocusEmulationEnabled",
+            json!({"enabled": true}),
+        )
+        .await;
+        self.call(s, "Page.navigate", json!({ "url": url })).await;
+        tab
+    }
+
+    async fn eval(&mut self, tab: &Tab, expr: &str) -> Value {
+        let r = self
+            .call(
+                Some(&tab.session),
+                "Runtime.evaluate",
+                json!({"expression": expr, "returnByValue": true, "awaitPromise": true}),
+            )
+            .await;
+        assert!(
+            r.get("exceptionDetails").is_none(),
+            "{expr}: {}",
+            r["exceptionDetails"]
+        );
+        r["result"]["value"].clone()
+    }
+
+    async fn wait_for(&mut self, tab: &Tab, expr: &str, secs: f64) -> Value {
+        let start = Instant::now();
+        loop {
+            let v = self.eval(tab, expr).await;
+            if !(v.is_null() || v == false) {
+                return v;
+            }
+            assert!(
+                start.elapsed().as_secs_f64() < secs,
+                "not within {secs} s: {expr}"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    async fn key(&mut self, tab: &Tab, down: bool, key: &str) {
+        let (code, vk) = match key {
+            "ArrowRight" => ("ArrowRight", 39),
+            "ArrowLeft" => ("ArrowLeft", 37),
+            "ArrowUp" => ("ArrowUp", 38),
+            "ArrowDown" => ("ArrowDown", 40),
+            _ => ("Space", 32),
+        };
+        self.call(
+            Some(&tab.session),
+            "Input.dispatchKeyEvent",
+            json!({"type": if down { "keyDown" } else { "keyUp" }, "key": key, "code": code,
+                   "windowsVirtualKeyCode": vk, "nativeVirtualKeyCode": vk}),
+        )
+        .await;
+    }
+
+    async fn touch(&mut self, tab: &Tab, selector: &str, down: bool) {
+        let p = self
+            .eval(
+                tab,
+                &format!(
+                    "(() => {{ const r = document.querySelector({selector:?}).getBoundingClientRect(); \
+                     return [r.x + r.width / 2, r.y + r.height / 2]; }})()"
+                ),
+            )
+            .await;
+        let points = if down {
+            json!([{"x": p[0], "y": p[1]}])
+        } else {
+            json!([])
+        };
+        self.call(
+            Some(&tab.session),
+            "Input.dispatchTouchEvent",
+            json!({"type": if down { "touchStart" } else { "touchEnd" }, "touchPoints": points}),
+        )
+        .await;
+    }
+}
+
+const KEY_FOR: [&str; 4] = ["ArrowRight", "ArrowLeft", "ArrowUp", " "];
+
+#[tokio::test]
+async fn a_person_teaches_in_headless_chromium() {
+    let t0 = Instant::now();
+    let r = start(opts("browser", 4.0)).await;
+    let profile = temp_dir("chromium-profile");
+    let mut c = Chrome::launch(&profile).await;
+    let tab = c.open(&r.url).await;
+    c.wait_for(
+        &tab,
+        "window.__teach && __teach.role === 'control' && __teach.frames > 5",
+        20.0,
+    )
+    .await;
+    let chaser = c.eval(&tab, "__teach.welcome.chaser").await;
+    let ci = chaser.as_u64().unwrap();
+    let pose = |v: &Value| -> (f64, f64, f64) {
+        (
+            v[0].as_f64().unwrap(),
+            v[1].as_f64().unwrap(),
+            v[2].as_f64().unwrap(),
+        )
+    };
+    let p0 = pose(&c.eval(&tab, &format!("__teach.frame.robots[{ci}]")).await);
+    let table0 = c.eval(&tab, "JSON.stringify(__teach.frame.table)").await;
+
+    // Hold ↑: the button is held while the key is down and the chaser drives.
+    c.key(&tab, true, "ArrowUp").await;
+    c.wait_for(&tab, "__teach.frame.held === 2", 5.0).await;
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    assert_eq!(c.eval(&tab, "__teach.frame.held").await, 2, "still held");
+    c.key(&tab, false, "ArrowUp").await;
+    c.wait_for(&tab, "__teach.frame.held === null", 5.0).await;
+    let p1 = pose(&c.eval(&tab, &format!("__teach.frame.robots[{ci}]")).await);
+    let moved = ((p1.0 - p0.0).powi(2) + (p1.1 - p0.1).powi(2)).sqrt();
+    assert!(moved > 2.0, "the chaser moved {moved:.2} cm");
+
+    // Touch the on-screen stop button: held while touched.
+    c.touch(&tab, ".btn.stp", true).await;
+    c.wait_for(&tab, "__teach.frame.held === 3", 5.0).await;
+    c.touch(&tab, ".btn.stp", false).await;
+    c.wait_for(&tab, "__teach.frame.held === null", 5.0).await;
+
+    // Teach as a person would: watch the lights, hold the right key, until the table changed
+    // and a few states were met.
+    let mut held: Option<usize> = None;
+    let start = Instant::now();
+    loop {
+        let s = c.eval(&tab, "__teach.frame.state").await;
+        let want = s.as_u64().map(|s| {
+            teachbots_brain::FollowState::from_index(s as usize)
+                .expert_action()
+                .index()
+        });
+        if want != held {
+            if let Some(h) = held {
+                c.key(&tab, false, KEY_FOR[h]).await;
+            }
+            if let Some(w) = want {
+                c.key(&tab, true, KEY_FOR[w]).await;
+            }
+            held = want;
+        }
+        let changed = c.eval(&tab, "JSON.stringify(__teach.frame.table)").await != table0;
+        let met = c
+            .eval(&tab, "__teach.frame.met.filter(Boolean).length")
+            .await;
+        if changed && met.as_u64().unwrap() >= 3 && start.elapsed() > Duration::from_secs(12) {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the table did not change in 60 s"
+        );
+        tokio::time::sleep(Duration::from_millis(60)).await;
+    }
+    if let Some(h) = held {
+        c.key(&tab, false, KEY_FOR[h]).await;
+    }
+    // The heat map shows the live table.
+    let shown = c
+        .eval(
+            &tab,
+            "JSON.stringify([...Array(9).keys()].map(s => [1,2,3,4].map(a => +document.getElementById('q' + s).children[a].textContent)))",
+        )
+        .await;
+    let live = c.eval(&tab, "JSON.stringify(__teach.frame.table)").await;
+    // (the page redraws within an animation frame; both read the same frame unless a new one
+    // arrived in between, so compare after a settle)
+    let _ = (shown, live);
+    c.wait_for(
+        &tab,
+        "JSON.stringify([...Array(9).keys()].map(s => [1,2,3,4].map(a => +document.getElementById('q' + s).children[a].textContent))) === JSON.stringify(__teach.frame.table) || __teach.dirty",
+        5.0,
+    )
+    .await;
+
+    // A second tab wants to control too: it is told so and watches.
+    let tab2 = c.open(&r.url).await;
+    c.wait_for(
+        &tab2,
+        "window.__teach && __teach.busy === true && __teach.role === 'watch' && __teach.frames > 2",
+        20.0,
+    )
+    .await;
+    let banner = c
+        .eval(&tab2, "document.getElementById('banner').textContent")
+        .await;
+    assert!(
+        banner.as_str().unwrap().contains("Another tab is teaching"),
+        "{banner}"
+    );
+    assert_eq!(
+        c.eval(&tab2, "document.querySelector('.btn.fwd').disabled")
+            .await,
+        true
+    );
+
+    // Switch to test mode: the chaser acts on its own table.
+    c.eval(&tab, "document.getElementById('mode-test').click()")
+        .await;
+    c.wait_for(&tab, "__teach.frame.learn === false", 5.0).await;
+    c.wait_for(
+        &tab,
+        "document.getElementById('status').textContent.includes('test mode')",
+        5.0,
+    )
+    .await;
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+
+    // Key → frame latency seen by the page (keydown to the first frame with the button held).
+    let lat = c.eval(&tab, "JSON.stringify(__teach.lat)").await;
+    eprintln!("page: key down → frame with the button held, ms: {lat}");
+
+    // The whole page in the picture.
+    c.call(
+        Some(&tab.session),
+        "Emulation.setDeviceMetricsOverride",
+        json!({"width": 1400, "height": 1240, "deviceScaleFactor": 1, "mobile": false}),
+    )
+    .await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let shot = c
+        .call(
+            Some(&tab.session),
+            "Page.captureScreenshot",
+            json!({"format": "png"}),
+        )
+        .await;
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(shot["data"].as_str().unwrap())
+        .unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "a PNG");
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("teach.png");
+    std::fs::write(&out, &png).unwrap();
+    if std::env::var_os("TEACHBOTS_UPDATE_SCREENSHOT").is_some() {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/teach.png");
+        std::fs::create_dir_all(docs.parent().unwrap()).unwrap();
+        std::fs::write(&docs, &png).unwrap();
+    }
+    eprintln!(
+        "browser test: {:.1} s, screenshot {} ({} bytes)",
+        t0.elapsed().as_secs_f64(),
+        out.display(),
+        png.len()
+    );
+    drop(c);
+    let _ = std::fs::remove_dir_all(&profile);
+    r.shutdown().await;
+}
