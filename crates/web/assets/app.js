@@ -32,13 +32,13 @@
     switch (m.type) {
       case "welcome":
         S.welcome = m; S.role = m.role || S.role; // a reset's welcome is broadcast without a role
-        S.trails = m.robots.map((r) => r.trail.slice());
+        S.trails = m.robots.map((r) => r.trail.slice()); S.trailsReset = true;
         S.rewards = m.rewards.slice();
         if (m.role === "control") S.busy = false;
         buildTable(); setRole(); S.dirty = true;
         break;
       case "frame": onFrame(m); break;
-      case "reset": S.trails = []; S.rewards = [[0, 0]]; break;
+      case "reset": S.trails = []; S.rewards = [[0, 0]]; S.trailsReset = true; break;
       case "saved": $("saved").textContent = "saved: " + m.path; break;
       case "error":
         S.errors.push(m);
@@ -58,7 +58,7 @@
       f.robots.forEach((p, i) => {
         const t = S.trails[i], last = t[t.length - 1];
         if (!last || Math.hypot(p[0] - last[0], p[1] - last[1]) >= 0.5) t.push([p[0], p[1]]);
-        if (t.length > 20000) t.splice(0, t.length - 20000);
+        if (t.length > 20000) { t.splice(0, t.length - 10000); S.trailsReset = true; }
       });
     }
     if (f.t % 1000 < (S.welcome ? S.welcome.step_ms : 32)) {
@@ -168,12 +168,12 @@
     $("mode-learn").classList.toggle("on", f.learn); $("mode-test").classList.toggle("on", !f.learn);
     $("pause").textContent = f.paused ? "go on" : "pause";
     const si = SPEEDS.indexOf(f.speed); if (si >= 0 && document.activeElement !== $("speed")) { $("speed").value = si; $("speed-out").textContent = f.speed + "×"; }
-    if (S.role === "control" && f.held == null && S.held != null && S.keys.length === 0 && !pointerHeld()) { S.held = null; showHeld(); }
+    if (S.role !== "control") // a watching tab shows the button the teacher holds
+      document.querySelectorAll(".btn").forEach((b) => b.classList.toggle("held", f.held != null && ACTIONS[f.held] === b.dataset.action));
     const l = f.latency_us;
     $("foot").textContent = `sim ${(f.t / 1000).toFixed(1)} s · key → brain latency: last ${(l.last / 1000).toFixed(1)} ms, mean ${(l.mean / 1000).toFixed(1)} ms, max ${(l.max / 1000).toFixed(1)} ms over ${l.n} presses` +
       (f.controlled ? "" : " · no tab is teaching");
   }
-  function pointerHeld() { return false; }
 
   // ---- drawing ----------------------------------------------------------------------------
   const cv = $("arena"), g = cv.getContext("2d");
@@ -185,30 +185,55 @@
     if (cv.width !== W || cv.height !== H) { cv.width = W; cv.height = H; }
   }
 
+  // The walls, the floor grid and the pens live on a layer of their own: drawn once, then each
+  // new pen point adds one segment, so a frame costs the same after an hour as after a second.
+  const layer = document.createElement("canvas"), lg = layer.getContext("2d");
+  let layerKey = "", drawnTo = [];
+  function toWorld(c) {
+    const b = S.welcome.world.bounds, k = cv.width / (b[2] - b[0]);
+    c.setTransform(k, 0, 0, -k, -b[0] * k, b[3] * k); // world cm, y up
+  }
+  function penStyle(i) {
+    lg.strokeStyle = S.welcome.robots[i].kind === "chaser" ? "rgba(255,138,61,.6)" : "rgba(77,163,255,.6)";
+    lg.lineWidth = 0.5; lg.lineJoin = "round"; lg.lineCap = "round";
+  }
+  function redrawLayer() {
+    const w = S.welcome, b = w.world.bounds;
+    layer.width = cv.width; layer.height = cv.height;
+    lg.setTransform(1, 0, 0, 1, 0, 0);
+    lg.fillStyle = "#101723"; lg.fillRect(0, 0, layer.width, layer.height);
+    toWorld(lg);
+    lg.lineWidth = 0.15; lg.strokeStyle = "#1b2536";
+    for (let x = Math.ceil(b[0] / 10) * 10; x <= b[2]; x += 10) { lg.beginPath(); lg.moveTo(x, b[1]); lg.lineTo(x, b[3]); lg.stroke(); }
+    for (let y = Math.ceil(b[1] / 10) * 10; y <= b[3]; y += 10) { lg.beginPath(); lg.moveTo(b[0], y); lg.lineTo(b[2], y); lg.stroke(); }
+    lg.strokeStyle = "#c8d2e6"; lg.lineWidth = 1.0; lg.lineCap = "round"; lg.fillStyle = "#3a4660";
+    for (const s of w.statics) {
+      if (s.seg) { lg.beginPath(); lg.moveTo(s.seg[0], s.seg[1]); lg.lineTo(s.seg[2], s.seg[3]); lg.stroke(); }
+      else if (s.circle) { lg.beginPath(); lg.arc(s.circle[0], s.circle[1], s.circle[2], 0, 2 * Math.PI); lg.fill(); lg.stroke(); }
+    }
+    drawnTo = S.trails.map(() => 0);
+    S.trailsReset = false;
+  }
+  function extendPens() {
+    S.trails.forEach((t, i) => {
+      const from = Math.max(0, (drawnTo[i] || 0) - 1);
+      if (t.length - from < 2) { drawnTo[i] = t.length; return; }
+      penStyle(i); lg.beginPath(); lg.moveTo(t[from][0], t[from][1]);
+      for (let j = from + 1; j < t.length; j++) lg.lineTo(t[j][0], t[j][1]);
+      lg.stroke(); drawnTo[i] = t.length;
+    });
+  }
+
   function draw(now) {
     const w = S.welcome, f = S.frame;
     fit();
     g.setTransform(1, 0, 0, 1, 0, 0);
-    g.fillStyle = "#101723"; g.fillRect(0, 0, cv.width, cv.height);
-    if (!w) return;
-    const b = w.world.bounds, k = cv.width / (b[2] - b[0]);
-    g.setTransform(k, 0, 0, -k, -b[0] * k, b[3] * k); // world cm, y up
-    // floor grid every 10 cm
-    g.lineWidth = 0.15; g.strokeStyle = "#1b2536";
-    for (let x = Math.ceil(b[0] / 10) * 10; x <= b[2]; x += 10) { g.beginPath(); g.moveTo(x, b[1]); g.lineTo(x, b[3]); g.stroke(); }
-    for (let y = Math.ceil(b[1] / 10) * 10; y <= b[3]; y += 10) { g.beginPath(); g.moveTo(b[0], y); g.lineTo(b[2], y); g.stroke(); }
-    // walls and obstacles
-    g.strokeStyle = "#c8d2e6"; g.lineWidth = 1.0; g.lineCap = "round"; g.fillStyle = "#3a4660";
-    for (const s of w.statics) {
-      if (s.seg) { g.beginPath(); g.moveTo(s.seg[0], s.seg[1]); g.lineTo(s.seg[2], s.seg[3]); g.stroke(); }
-      else if (s.circle) { g.beginPath(); g.arc(s.circle[0], s.circle[1], s.circle[2], 0, 2 * Math.PI); g.fill(); g.stroke(); }
-    }
-    // pens
-    w.robots.forEach((r, i) => {
-      const t = S.trails[i]; if (!t || t.length < 2) return;
-      g.strokeStyle = r.kind === "chaser" ? "rgba(255,138,61,.55)" : "rgba(77,163,255,.55)"; g.lineWidth = 0.5;
-      g.beginPath(); g.moveTo(t[0][0], t[0][1]); for (const p of t) g.lineTo(p[0], p[1]); g.stroke();
-    });
+    if (!w) { g.fillStyle = "#101723"; g.fillRect(0, 0, cv.width, cv.height); return; }
+    const key = cv.width + "x" + cv.height + ":" + w.t0;
+    if (key !== layerKey || S.trailsReset) { layerKey = key; redrawLayer(); }
+    extendPens();
+    g.drawImage(layer, 0, 0);
+    toWorld(g);
     if (!f) return;
     // robots, interpolated between the last two frames
     const span = S.lastAt - S.prevAt, a = S.prev && span > 0 ? Math.min(1, (now - S.lastAt) / span) : 1;

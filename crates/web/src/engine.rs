@@ -312,6 +312,9 @@ fn round2(v: f64) -> f64 {
     (v * 100.0).round() / 100.0
 }
 
+/// The shortest wall time between two frames sent to the tabs (about 60 per second).
+pub const FRAME_EVERY: Duration = Duration::from_millis(15);
+
 /// A command to the engine thread.
 pub enum Cmd {
     /// Hold a button (None releases); when the server received it.
@@ -390,6 +393,9 @@ fn run(
     let mut last_checkpoint = Instant::now();
     let mut checkpointed_line = usize::MAX;
     let mut saved: Option<String> = None;
+    // At 4× a step comes every 8 ms: the tabs get at most one frame per FRAME_EVERY, except
+    // the frame right after a press, which is always sent (it shows the press acted on).
+    let mut last_frame = Instant::now();
     let checkpoint = |core: &Core| {
         let t = core.tables(session::checkpoint_note(core.lines, core.world().time_ms()));
         let _ = writer.send(Job::Checkpoint(Box::new(t)));
@@ -522,9 +528,11 @@ fn run(
                 .map(|o| o.lights)
                 .unwrap_or_default();
             let adv = remote.advise(now, lights);
+            let mut urgent = false;
             match core.step(adv) {
                 Ok(line) => {
                     if let Some(at) = pending.take() {
+                        urgent = true;
                         let us = at.elapsed().as_micros() as u64;
                         latency.n += 1;
                         latency.last_us = us;
@@ -537,9 +545,13 @@ fn run(
                 Err(e) => {
                     eprintln!("teachbots teach: step: {e:#}");
                     paused = true;
+                    urgent = true;
                 }
             }
-            send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
+            if urgent || last_frame.elapsed() >= FRAME_EVERY {
+                send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
+                last_frame = Instant::now();
+            }
         }
         if last_flush.elapsed() >= session::FLUSH_EVERY {
             flush(&writer, &mut buf);

@@ -166,10 +166,15 @@ impl Chrome {
             if !(v.is_null() || v == false) {
                 return v;
             }
-            assert!(
-                start.elapsed().as_secs_f64() < secs,
-                "not within {secs} s: {expr}"
-            );
+            if start.elapsed().as_secs_f64() > secs {
+                let seen = self
+                    .eval(
+                        tab,
+                        "JSON.stringify(window.__teach && {frames: __teach.frames, held: __teach.frame && __teach.frame.held, t: __teach.frame && __teach.frame.t, errors: __teach.errors, role: __teach.role})",
+                    )
+                    .await;
+                panic!("not within {secs} s: {expr}; the page has {seen}");
+            }
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
     }
@@ -219,6 +224,7 @@ const KEY_FOR: [&str; 4] = ["ArrowRight", "ArrowLeft", "ArrowUp", " "];
 
 #[tokio::test]
 async fn a_person_teaches_in_headless_chromium() {
+    let _heavy = crate::common::HEAVY.lock().await;
     let t0 = Instant::now();
     let r = start(opts("browser", 4.0)).await;
     let profile = temp_dir("chromium-profile");

@@ -102,3 +102,7 @@ impl Client {
         self.next_of("welcome", 10.0).await
     }
 }
+
+/// Taken by the tests that measure time or load the machine (latency, SIGKILL, Chromium), so
+/// they do not run beside one another on the 2 cores.
+pub static HEAVY: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());

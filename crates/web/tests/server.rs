@@ -198,6 +198,7 @@ async fn the_loopback_needs_no_token() {
 /// measures to the end of the control step that used it (the frame's `latency_us`).
 #[tokio::test]
 async fn a_press_is_acted_on_within_one_control_step() {
+    let _heavy = crate::common::HEAVY.lock().await;
     let r = start(opts("latency", 1.0)).await;
     let mut a = Client::connect(r.addr).await;
     a.hello("control").await;

@@ -137,6 +137,7 @@ fn child_server() {
 
 #[tokio::test]
 async fn sigkill_loses_at_most_one_second_of_teaching() {
+    let _heavy = crate::common::HEAVY.lock().await;
     for speed in [1.0, 4.0] {
         let dir = crate::common::temp_dir(&format!("sigkill-{speed}"));
         let mut child = Command::new(std::env::current_exe().unwrap())
