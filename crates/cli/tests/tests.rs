@@ -4,6 +4,8 @@
 mod export;
 // `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
 mod robot_link;
+// `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.
+mod teach;
 
 use std::process::{Command, Output};
 
