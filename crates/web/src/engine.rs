@@ -430,10 +430,19 @@ fn run(
         };
         match rx.recv_timeout(timeout) {
             Ok(cmd) => {
+                let mut step_now = false;
                 match cmd {
                     Cmd::Press(a, at) => {
                         if remote.held() != a {
                             pending = Some(at);
+                            // Act on a new button at once rather than at the next scheduled
+                            // step: the step is pulled forward, and the pacer then waits the
+                            // longer for the one after, so the simulation is never more than
+                            // one step ahead of the clock (and never early twice in a row).
+                            let step_wall =
+                                Duration::from_secs_f64(step_ms as f64 / 1000.0 / speed);
+                            step_now = !paused
+                                && pacer.due_in(core.world().time_ms() + step_ms) <= step_wall;
                         }
                         remote.press(a);
                     }
@@ -509,10 +518,12 @@ fn run(
                         return;
                     }
                 }
-                if paused {
-                    send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
+                if !step_now {
+                    if paused {
+                        send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
+                    }
+                    continue;
                 }
-                continue;
             }
             Err(RecvTimeoutError::Disconnected) => {
                 flush(&writer, &mut buf);

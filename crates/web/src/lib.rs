@@ -7,8 +7,8 @@
 //!
 //! Why this shape:
 //! * **One engine thread** owns the world ([`engine`]); sockets only send it commands. A
-//!   pressed key reaches the brain at the next control step (measured: `latency_us` in every
-//!   frame).
+//!   new button pulls the next control step forward, so the brain acts on it about a
+//!   millisecond after it arrives (measured: `latency_us` in every frame).
 //! * **Nothing lost** ([`session`]): a log of every step's inputs, appended at least every
 //!   100 ms, and an atomic table checkpoint; the simulator is deterministic, so `--resume`
 //!   replays the log to the exact state.

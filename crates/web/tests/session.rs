@@ -191,3 +191,36 @@ async fn sigkill_loses_at_most_one_second_of_teaching() {
         assert!(lost_ms <= 1000, "lost {lost_ms} ms of simulated teaching");
     }
 }
+
+#[tokio::test]
+async fn a_reset_is_logged_and_replayed() {
+    let o = opts("reset", 4.0);
+    let r = start(o.clone()).await;
+    let mut c = Client::connect(r.addr).await;
+    c.hello("control").await;
+    let before = teach(&mut c, 0.7).await;
+    assert!(before["t"].as_u64().unwrap() > 0);
+    c.send(r#"{"type":"reset"}"#).await;
+    c.next_of("reset", 5.0).await;
+    let w = c.next_of("welcome", 5.0).await;
+    assert!(
+        w["robots"][0]["trail"].as_array().unwrap().len() <= 2,
+        "fresh trails"
+    );
+    teach(&mut c, 0.7).await;
+    c.send(r#"{"type":"pause","paused":true}"#).await;
+    let mut f = c.next_of("frame", 5.0).await;
+    while f["paused"] != true {
+        f = c.next_of("frame", 5.0).await;
+    }
+    r.shutdown().await;
+    let log = std::fs::read_to_string(Paths::new(&o.session).log()).unwrap();
+    assert_eq!(log.matches(r#"{"ev":"reset"}"#).count(), 1);
+    let mut o2 = o;
+    o2.resume = true;
+    let (core, _, _, _) = teachbots_web::open_session(&o2).unwrap();
+    let g = core.frame();
+    for k in ["t", "hash", "table", "met", "taught_ms", "cum_reward"] {
+        assert_eq!(g[k], f[k], "{k} after resume");
+    }
+}
