@@ -221,12 +221,14 @@ impl Chrome {
 }
 
 const KEY_FOR: [&str; 4] = ["ArrowRight", "ArrowLeft", "ArrowUp", " "];
+/// Wall seconds of teaching by the lights (at 2×).
+const TEACH_S: u64 = 20;
 
 #[tokio::test]
 async fn a_person_teaches_in_headless_chromium() {
     let _heavy = crate::common::HEAVY.lock().await;
     let t0 = Instant::now();
-    let r = start(opts("browser", 4.0)).await;
+    let r = start(opts("browser", 2.0)).await;
     let profile = temp_dir("chromium-profile");
     let mut c = Chrome::launch(&profile).await;
     let tab = c.open(&r.url).await;
@@ -270,8 +272,13 @@ async fn a_person_teaches_in_headless_chromium() {
     let mut held: Option<usize> = None;
     let start = Instant::now();
     loop {
-        let s = c.eval(&tab, "__teach.frame.state").await;
-        let want = s.as_u64().map(|s| {
+        let v = c
+            .eval(
+                &tab,
+                "[__teach.frame.state, JSON.stringify(__teach.frame.table), __teach.frame.met.filter(Boolean).length]",
+            )
+            .await;
+        let want = v[0].as_u64().map(|s| {
             teachbots_brain::FollowState::from_index(s as usize)
                 .expert_action()
                 .index()
@@ -285,18 +292,16 @@ async fn a_person_teaches_in_headless_chromium() {
             }
             held = want;
         }
-        let changed = c.eval(&tab, "JSON.stringify(__teach.frame.table)").await != table0;
-        let met = c
-            .eval(&tab, "__teach.frame.met.filter(Boolean).length")
-            .await;
-        if changed && met.as_u64().unwrap() >= 3 && start.elapsed() > Duration::from_secs(12) {
+        let changed = v[1] != table0;
+        if changed && v[2].as_u64().unwrap() >= 3 && start.elapsed() > Duration::from_secs(TEACH_S)
+        {
             break;
         }
         assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the table did not change in 60 s"
+            start.elapsed() < Duration::from_secs(TEACH_S + 60),
+            "the table did not change"
         );
-        tokio::time::sleep(Duration::from_millis(60)).await;
+        tokio::time::sleep(Duration::from_millis(20)).await;
     }
     if let Some(h) = held {
         c.key(&tab, false, KEY_FOR[h]).await;
