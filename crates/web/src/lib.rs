@@ -82,6 +82,10 @@ pub struct Resumed {
 pub fn open_session(opts: &Options) -> Result<(Core, Paths, u64, Option<Resumed>)> {
     let paths = Paths::new(&opts.session);
     if opts.resume {
+        if paths.dir.join("lock").exists() {
+            // Refuse a folder that a live server is using (the lock is taken in `start`).
+            drop(session::lock(&paths)?);
+        }
         let h = session::read_header(&paths)?;
         let text = std::fs::read_to_string(paths.scenario())
             .with_context(|| format!("reading {}", paths.scenario().display()))?;
@@ -160,6 +164,7 @@ pub struct Running {
     cmds: mpsc::Sender<Cmd>,
     server: tokio::task::JoinHandle<()>,
     stop: Option<oneshot::Sender<()>>,
+    lock: Option<session::Lock>,
 }
 
 impl Running {
@@ -173,6 +178,7 @@ impl Running {
             let _ = s.send(());
         }
         let _ = (&mut self.server).await;
+        drop(self.lock.take());
     }
 }
 
@@ -209,6 +215,7 @@ pub async fn start(opts: Options) -> Result<Running> {
         .with_context(|| format!("listening on {}:{}", opts.bind, opts.port))?;
     let addr = listener.local_addr()?;
     let (core, paths, good, resumed) = open_session(&opts)?;
+    let lock = session::lock(&paths)?;
     let writer = session::start_writer(&paths, good)?;
     let (frames, _) = broadcast::channel(256);
     let cmds = engine::spawn(
@@ -253,6 +260,7 @@ pub async fn start(opts: Options) -> Result<Running> {
         cmds,
         server,
         stop: Some(stop),
+        lock: Some(lock),
     })
 }
 

@@ -131,6 +131,51 @@ impl Paths {
     }
 }
 
+/// The session is in use by this process while this lives: `DIR/lock` holds our process ID,
+/// so a second server on the same folder is refused (two writers would interleave the log).
+/// A lock left by a killed server names a process that is gone and is taken over.
+pub struct Lock {
+    path: PathBuf,
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Take the session folder's lock (the folder must exist).
+pub fn lock(p: &Paths) -> Result<Lock> {
+    let path = p.dir.join("lock");
+    let me = std::process::id();
+    for _ in 0..2 {
+        match OpenOptions::new().write(true).create_new(true).open(&path) {
+            Ok(mut f) => {
+                writeln!(f, "{me}")?;
+                return Ok(Lock { path });
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let pid: Option<u32> = std::fs::read_to_string(&path)
+                    .ok()
+                    .and_then(|t| t.trim().parse().ok());
+                let alive =
+                    pid.is_some_and(|pid| pid != me && Path::new(&format!("/proc/{pid}")).exists());
+                if alive {
+                    bail!(
+                        "{}: a teaching server (process {}) is using this session; stop it first",
+                        p.dir.display(),
+                        pid.unwrap_or(0)
+                    );
+                }
+                // Left by a server that is gone (killed): take it over.
+                let _ = std::fs::remove_file(&path);
+            }
+            Err(e) => return Err(e).with_context(|| format!("creating {}", path.display())),
+        }
+    }
+    bail!("{}: could not take the session lock", path.display())
+}
+
 /// Create a new session folder (refuses one that already holds a session).
 pub fn create(
     p: &Paths,

@@ -166,6 +166,12 @@ async fn sigkill_loses_at_most_one_second_of_teaching() {
         };
         let mut c = Client::connect(addr).await;
         c.hello("control").await;
+        // While the child serves, nobody else may take its session.
+        let mut busy = opts("unused", speed);
+        busy.session = dir.clone();
+        busy.resume = true;
+        let e = teachbots_web::open_session(&busy).err().expect("refused");
+        assert!(format!("{e:#}").contains("is using this session"), "{e:#}");
         let mut last = teach(&mut c, 2.5).await;
         // Read what is already on the socket, so `last` is the newest frame sent.
         while let Some(f) = c.try_next_of("frame", 0.005).await {
