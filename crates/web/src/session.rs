@@ -6,6 +6,7 @@
 //! DIR/log.jsonl        one line per control step: {"t","adv","learn","s","a","r"}; {"ev":"reset"}
 //! DIR/checkpoint.json  the Q-tables (teachbots-tables JSON, atomic), note "... line N ..."
 //! DIR/learned.json     the learned tables, written on "save" and at exit (teachbots-tables)
+//! DIR/lock             the process ID of the server using the folder (while it runs)
 //! ```
 //!
 //! Why a log of inputs rather than a snapshot of the world: the simulator is deterministic,
