@@ -308,6 +308,8 @@ pub struct World {
     scratch: Vec<u32>,
     scratch_static: Vec<u32>,
     pos: Vec<Vec2>,
+    /// Each robot's carrier and payload, compact (read for every IR link).
+    tx: Vec<(u8, Payload)>,
     near: Vec<(u32, Vec2, f64)>,
     cand_static: Vec<u32>,
     cand_robots: Vec<u32>,
@@ -513,6 +515,7 @@ impl World {
             scratch: Vec::new(),
             scratch_static: Vec::new(),
             pos: Vec::new(),
+            tx: Vec::new(),
             near: Vec::new(),
             cand_static: Vec::new(),
             cand_robots: Vec::new(),
@@ -777,6 +780,9 @@ impl World {
         // whole `Robot` (this keeps 1 000-robot worlds in cache).
         self.pos.clear();
         self.pos.extend(self.robots.iter().map(|r| r.pos));
+        self.tx.clear();
+        self.tx
+            .extend(self.robots.iter().map(|r| (r.id, r.payload)));
         self.robot_grid.rebuild_points(self.pos.iter().copied());
         self.ir_grid.rebuild_points(self.pos.iter().copied());
         self.ir_links();
@@ -1027,14 +1033,14 @@ impl World {
         acc.clear();
         let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
-            let tx = &self.robots[j as usize];
-            if tx.id as usize >= 16 {
+            let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
+            if tx_id as usize >= 16 {
                 continue;
             }
             let mut s = [0.0f64; 3];
             let noise = &mut self.noise[i];
             for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
-                let v = tx.pos - rp;
+                let v = tx_pos - rp;
                 let d2 = v.len_sq().max(1e-6);
                 if let Some((f, cos_ap)) = facing {
                     // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
@@ -1057,14 +1063,14 @@ impl World {
                 *slot = (p.ir_k / d2 * n).max(0.0);
             }
             let best = s.iter().copied().fold(0.0, f64::max);
-            let k = match acc.iter().position(|e| e.carrier == tx.id) {
+            let k = match acc.iter().position(|e| e.carrier == tx_id) {
                 Some(k) => k,
                 None => {
                     acc.push(IrAcc {
-                        carrier: tx.id,
+                        carrier: tx_id,
                         s: [0.0; 3],
                         best: -1.0,
-                        payload: tx.payload,
+                        payload: tx_payload,
                     });
                     acc.len() - 1
                 }
@@ -1075,7 +1081,7 @@ impl World {
             }
             if best > e.best {
                 e.best = best;
-                e.payload = tx.payload;
+                e.payload = tx_payload;
             }
         }
         let mut heard = std::mem::take(&mut self.ir_heard);
