@@ -76,5 +76,6 @@ fn chasers_capture_targets_in_multi_target() {
         ids.dedup();
         assert_eq!(ids.len(), caps.len());
     }
-    assert!(total >= 2, "{total} captures in 2 trials of 4 minutes");
+    // Measured: 4 + 4 (all targets, both trials).
+    assert!(total >= 6, "{total} captures in 2 trials of 4 minutes");
 }

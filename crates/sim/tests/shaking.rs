@@ -1,4 +1,4 @@
-use teachbots_brain::{Behaviour, Config, Levels, SensorModel};
+use teachbots_brain::{Behaviour, Config, SensorModel};
 use teachbots_sim::render::{Series, plot_png, plot_svg};
 use teachbots_sim::{Kind, Pose};
 
@@ -139,7 +139,6 @@ fn schmitt_triggers_flip_clearly_less_after_a_stop() {
     let cfg = teachbots_sim::Scenario::builtin("multi-target")
         .unwrap()
         .brain;
-    let _: Levels = cfg.sense.too_close;
     const TRIALS: u32 = 20;
     let schmitt = flips(cfg, TRIALS);
     let single = flips(without_hysteresis(cfg), TRIALS);
