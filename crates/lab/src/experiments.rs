@@ -207,6 +207,8 @@ pub struct TeachResult {
     pub criterion_s: Option<f64>,
     /// States met out of 9.
     pub states_met: usize,
+    /// Which states were met (row indices).
+    pub met: Vec<u8>,
     /// Seconds until all 9 had been met.
     pub all_met_s: Option<f64>,
     /// States whose greedy action is the expert's at the end.
@@ -286,6 +288,7 @@ pub fn teach(
         teach_s: arm.teach_s,
         criterion_s: run.criterion_s,
         states_met: run.met.iter().filter(|&&m| m).count(),
+        met: (0..9).filter(|&i| run.met[i as usize]).collect(),
         all_met_s: run.all_met_s,
         like_expert: states_like_expert(&t),
         double_error_like_expert: [0, 2, 6, 8]

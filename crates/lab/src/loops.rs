@@ -300,8 +300,10 @@ pub struct TargetDrive {
     pub stop_ms: [u32; 2],
     /// Turn phases, ms (min, max).
     pub turn_ms: [u32; 2],
-    /// Wheel speed while driving, % of the target's max speed.
+    /// Wheel speed while cruising, % of the target's max speed.
     pub drive_pct: i8,
+    /// Wheel speed in a sprint (one drive phase in three), % of the target's max speed.
+    pub sprint_pct: i8,
     /// Wheel speed while turning, %.
     pub turn_pct: i8,
 }
@@ -312,7 +314,8 @@ impl Default for TargetDrive {
             drive_ms: [1000, 3000],
             stop_ms: [500, 2000],
             turn_ms: [300, 900],
-            drive_pct: 100,
+            drive_pct: 50,
+            sprint_pct: 100,
             turn_pct: 40,
         }
     }
@@ -356,7 +359,6 @@ impl TargetDriver {
                     },
                     self.p.drive_ms,
                 ),
-                2 => (M::default(), self.p.stop_ms),
                 _ => {
                     let t = self.p.turn_pct;
                     let c = if self.rng.below(2) == 0 {
