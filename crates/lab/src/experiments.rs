@@ -539,6 +539,85 @@ pub fn summarize_e4(trials: &[Trial], limit_s: f64) -> Option<E4Summary> {
 
 // ---------------------------------------------------------------- E5: ablations
 
+/// The paper's shaking case, controlled: the chaser drives at a standing target at full speed
+/// until its lights say "too close", and the teacher holds stop at once (the right action).
+/// Over `stops` repetitions (each from a slightly different start), counts follow-state flips
+/// and punishments of the stop action in the two seconds after the stop, while the chaser
+/// learns (Algorithm 2, the scenario's reward). Returns (flips per stop, punishments per stop).
+pub fn stop_test(base: &Scenario, seed: u32, stops: u32) -> Result<(f64, f64), SimError> {
+    use teachbots_brain::{FollowAction, Mode};
+    let mut s = with_seed(base, seed);
+    s.world.boxes.clear();
+    s.world.cylinder.clear();
+    s.world.wall.clear();
+    s.world.width = s.world.width.max(160.0);
+    s.world.height = s.world.height.max(100.0);
+    s.placement.random = false;
+    let y = s.world.height / 2.0;
+    let chaser = s
+        .robots
+        .iter()
+        .position(|r| r.kind == Kind::Chaser)
+        .ok_or(SimError::NotAChaser(0))?;
+    let target = s
+        .robots
+        .iter()
+        .position(|r| r.kind == Kind::Target)
+        .ok_or(SimError::NotAChaser(1))?;
+    s.robots[target].pose = Some([110.0, y, 0.0]);
+    s.robots[chaser].pose = Some([30.0, y, 0.0]);
+    let mut w = World::new(&s)?;
+    let (mut flips, mut punished) = (0_u32, 0_u32);
+    for k in 0..stops {
+        w.reset_trial(k)?;
+        w.set_manual(target, Some(MotorCommand::default()))?;
+        w.place(
+            chaser,
+            teachbots_sim::Pose {
+                x: 30.0 + f64::from(k % 7) * 0.61,
+                y,
+                heading: 0.0,
+            },
+        )?;
+        w.set_mode(
+            chaser,
+            Mode {
+                learn_avoid: false,
+                learn_follow: true,
+            },
+        )?;
+        w.set_advice(chaser, Some(FollowAction::Forward))?;
+        let mut guard = 0;
+        loop {
+            w.step();
+            let o = w.robots()[chaser].output().copied();
+            if o.is_some_and(|o| o.report.behaviour == Behaviour::Follow && o.report.state % 3 == 0)
+                || guard > 2000
+            {
+                break;
+            }
+            guard += 1;
+        }
+        w.set_advice(chaser, Some(FollowAction::Stop))?;
+        let mut last = w.robots()[chaser].output().map(|o| o.report.state);
+        for _ in 0..(2000 / w.step_ms()) {
+            w.step();
+            let Some(o) = w.robots()[chaser].output().copied() else {
+                continue;
+            };
+            if Some(o.report.state) != last {
+                flips += 1;
+            }
+            last = Some(o.report.state);
+            if o.report.reward.is_some_and(|r| r < 0) {
+                punished += 1;
+            }
+        }
+    }
+    let n = f64::from(stops.max(1));
+    Ok((f64::from(flips) / n, f64::from(punished) / n))
+}
+
 /// One E5 comparison: a measure under the paper's fix and with the fix switched off.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Ablation {
@@ -610,17 +689,21 @@ pub fn ablations(
     sense.proximity = sense.proximity.without_hysteresis();
     let a = run(follow_training, TeacherKind::Scripted, short, false, true)?;
     let b = run(&single, TeacherKind::Scripted, short, false, true)?;
+    let stops = |sc: &Scenario| -> Result<Vec<(f64, f64)>, SimError> {
+        seeds.par_iter().map(|&sd| stop_test(sc, sd, 20)).collect()
+    };
+    let (sa, sb) = (stops(follow_training)?, stops(&single)?);
     out.push(ablation(
         "schmitt-trigger",
-        "follow-state flips per stop",
-        col(&a, &|r| r.flips_per_stop),
-        col(&b, &|r| r.flips_per_stop),
+        "follow-state flips in the 2 s after a sudden stop (per stop)",
+        sa.iter().map(|x| x.0).collect(),
+        sb.iter().map(|x| x.0).collect(),
     ));
     out.push(ablation(
         "schmitt-trigger",
-        "punishments of the expert action per minute",
-        col(&a, &|r| r.false_punishments_per_min),
-        col(&b, &|r| r.false_punishments_per_min),
+        "punishments of the (right) stop action after a sudden stop (per stop)",
+        sa.iter().map(|x| x.1).collect(),
+        sb.iter().map(|x| x.1).collect(),
     ));
     out.push(ablation(
         "schmitt-trigger",
