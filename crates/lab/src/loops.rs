@@ -351,14 +351,15 @@ impl TargetDriver {
         let now = world.time_ms();
         if now >= self.phase_end {
             use teachbots_brain::MotorCommand as M;
-            let (cmd, span) = match self.rng.below(4) {
-                0 | 1 => (
-                    M {
-                        left: self.p.drive_pct,
-                        right: self.p.drive_pct,
-                    },
-                    self.p.drive_ms,
-                ),
+            let drive = |pct: i8| M {
+                left: pct,
+                right: pct,
+            };
+            // Phases: cruise 2/6, sprint 1/6, stop 1/6, turn on the spot 2/6.
+            let (cmd, span) = match self.rng.below(6) {
+                0 | 1 => (drive(self.p.drive_pct), self.p.drive_ms),
+                2 => (drive(self.p.sprint_pct), self.p.drive_ms),
+                3 => (M::default(), self.p.stop_ms),
                 _ => {
                     let t = self.p.turn_pct;
                     let c = if self.rng.below(2) == 0 {

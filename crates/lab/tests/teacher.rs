@@ -138,3 +138,31 @@ fn remote_holds_what_was_pressed() {
 fn nobody_never_advises() {
     assert_eq!(Nobody.advise(0, Lights(Lights::TARGET)), None);
 }
+
+/// follow-training with the lab's training target motion: the scripted teacher's chaser meets
+/// all nine follow states within two minutes in at least 9 seeds of 10, typically within 30 s.
+#[test]
+fn follow_training_shows_every_state() {
+    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
+    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
+    let set = Settings::quick(1);
+    let mut times = Vec::new();
+    for seed in 1..=10 {
+        let arm = Arm {
+            scenario: &ft,
+            teacher: TeacherKind::Scripted,
+            teach_s: 120.0,
+            stop_at_criterion: false,
+            drive: Some(set.drive),
+        };
+        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
+        times.push(r.all_met_s.unwrap_or(f64::INFINITY));
+    }
+    times.sort_by(f64::total_cmp);
+    println!("seconds until all 9 states were met, 10 seeds: {times:?}");
+    assert!(
+        times[8].is_finite(),
+        "fewer than 9 seeds met all states: {times:?}"
+    );
+    assert!(times[5] < 30.0, "median {:?}", times[5]);
+}

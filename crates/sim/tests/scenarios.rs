@@ -36,9 +36,12 @@ fn expert_chaser_keeps_up_with_its_target_in_follow_training() {
     );
 }
 
-/// The follow states the expert chaser meets in follow-training in 2 minutes: all nine, the
-/// point of the environment (see the design notes in `scenarios/follow-training.toml`).
-const MIN_STATES: usize = 9;
+/// The follow states the expert chaser meets in follow-training in 2 minutes when the target
+/// only wanders by its own avoidance: the six near and in-band states (a good chaser keeps up
+/// with a target slower than itself). The far states come from the training target's motion,
+/// which the lab adds while teaching (`teachbots_lab::loops::TargetDrive`: cruise, sprint, stop,
+/// turn); the lab's tests check that all nine occur then.
+const MIN_STATES: usize = 6;
 
 /// multi-target: chasers capture targets, and a captured target stops.
 #[test]
