@@ -3,8 +3,7 @@
 //! * [`train_avoidance`]: robots learn avoidance by themselves (roulette + Algorithm 1).
 //! * [`teach_follow`]: a [`Teacher`] holds the remote while the chaser learns to follow
 //!   (Algorithm 2), in `follow-training` or any scenario with a chaser and a target.
-//! * [`capture_trial`]: chasers with given tables track and capture the targets of one random
-//!   placement; the time until every target is captured, or None past the limit.
+//! * [`TargetDrive`]: the training target's motion while a chaser is taught.
 //!
 //! Tables can be read out at any time: every loop hands back the brains' tables as they were
 //! at the end, and [`teach_follow`] also records when the greedy policy first matched the
@@ -265,25 +264,6 @@ fn chaser_table(world: &World, i: usize) -> &FollowTable {
 /// The index of the first robot of `kind`.
 pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
     world.robots().iter().position(|r| r.kind() == kind)
-}
-
-/// Run trial `trial` of `world` (a fresh random placement) until every target is captured or
-/// `limit_s` passes; the capture time in seconds, or None if unfinished.
-pub fn capture_trial(world: &mut World, trial: u32, limit_s: f64) -> Result<Option<f64>, SimError> {
-    world.reset_trial(trial)?;
-    let limit_ms = (limit_s * 1000.0) as u64;
-    while world.time_ms() < limit_ms {
-        world.step();
-        if world.all_captured() {
-            return Ok(Some(world.time_ms() as f64 / 1000.0));
-        }
-    }
-    Ok(None)
-}
-
-/// A held action, for tests and the CLI: the remote's button as a follow action name.
-pub fn action_name(a: Option<FollowAction>) -> &'static str {
-    a.map(FollowAction::name).unwrap_or("none")
 }
 
 /// How the training target moves while a chaser is taught (the "special training

@@ -13,7 +13,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use teachbots_brain::{AvoidTable, FollowState, FollowTable, QTable};
-use teachbots_sim::{Scenario, World, render};
+use teachbots_sim::{Scenario, render};
 use teachbots_tables::{Tables, to_c_header, write_atomic};
 
 use crate::experiments::{
@@ -631,23 +631,4 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
         );
     }
     m
-}
-
-/// Load the learned tables of a run (for `teachbots run`, the teaching page and the robot).
-pub fn learned_tables(dir: &Path) -> Result<Tables, LabError> {
-    Ok(teachbots_tables::load(&dir.join("tables/learned.json"))?)
-}
-
-/// A world of the multi-target scenario with a run's tables (for pictures in the README).
-pub fn world_with(
-    s: &Scenario,
-    avoid: &AvoidTable,
-    follow: &FollowTable,
-) -> Result<World, LabError> {
-    let mut s = s.clone();
-    for r in &mut s.robots {
-        r.avoid = *avoid;
-        r.follow = *follow;
-    }
-    Ok(World::new(&s)?)
 }
