@@ -27,8 +27,8 @@
 //! # Accuracy
 //! With noise-free strengths the formulas are exact geometry, so the only errors are integer
 //! rounding. Rounding `S` to an integer moves `L²` by up to `L⁴/(2K)`, which moves `cos×100` by
-//! up to about `25·D³/(K·d)`; the 1/16-unit² fixed point adds below `1.6/(d·D)`, and the final
-//! rounding ½. The built-in calibration (`K = 2^26`, `d = 3` cm) therefore keeps
+//! up to about `25·D³/(K·d)`; the 1/16-unit fixed point adds about `3.2/(d·D)` (the squared
+//! lengths) and `6.3/D` (the interpolated `D`), and the final rounding ½. The built-in calibration (`K = 2^26`, `d = 3` cm) therefore keeps
 //! `|D error| ≤ 1` cm and `|cos×100 error| ≤ 3` wherever `3d ≤ D ≤ 250` cm (measured worst case
 //! over a dense sweep: 0.5 cm and 2.2); a smaller `K·d` loosens the angle bound at long range as
 //! the formula says. The property tests in `tests/locator.rs` check both against float

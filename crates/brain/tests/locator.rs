@@ -66,7 +66,7 @@ proptest! {
     }
 
     /// Weaker calibrations (small K, receivers close together): the angle error grows as the
-    /// strengths' integer rounding predicts, `|Δcos×100| ≤ 25·D³/(K·d) + 4/(d·D) + 1.5` (see the
+    /// strengths' integer rounding predicts, `|Δcos×100| ≤ 25·D³/(K·d) + 4/(d·D) + 8/D + 1` (see the
     /// `locator` module docs); D stays within 1 unit.
     #[test]
     fn error_bound_for_any_calibration(dist in 0.0_f64..1.0, phi in 0.0_f64..std::f64::consts::PI,
@@ -76,7 +76,7 @@ proptest! {
         let dist = lo + dist * (250.0 - lo);
         let (ed, ec) = errors(&cal, dist, phi);
         let d = f64::from(half_sep);
-        let bound = 25.0 * dist.powi(3) / (f64::from(cal.k) * d) + 4.0 / (d * dist) + 1.5;
+        let bound = 25.0 * dist.powi(3) / (f64::from(cal.k) * d) + 4.0 / (d * dist) + 8.0 / dist + 1.0;
         prop_assert!(ec <= bound, "cos error {ec} > bound {bound} at D {dist} d {half_sep} K 2^{k_shift}");
         prop_assert!(ed <= 1.0 + 0.5 * dist.powi(2) / f64::from(cal.k) * dist,
             "D error {ed} at D {dist} d {half_sep} K 2^{k_shift}");
