@@ -3,8 +3,7 @@
 //! * [`train_avoidance`]: robots learn avoidance by themselves (roulette + Algorithm 1).
 //! * [`teach_follow`]: a [`Teacher`] holds the remote while the chaser learns to follow
 //!   (Algorithm 2), in `follow-training` or any scenario with a chaser and a target.
-//! * [`capture_trial`]: chasers with given tables track and capture the targets of one random
-//!   placement; the time until every target is captured, or None past the limit.
+//! * [`TargetDrive`]: the training target's motion while a chaser is taught.
 //!
 //! Tables can be read out at any time: every loop hands back the brains' tables as they were
 //! at the end, and [`teach_follow`] also records when the greedy policy first matched the
@@ -267,25 +266,6 @@ pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
     world.robots().iter().position(|r| r.kind() == kind)
 }
 
-/// Run trial `trial` of `world` (a fresh random placement) until every target is captured or
-/// `limit_s` passes; the capture time in seconds, or None if unfinished.
-pub fn capture_trial(world: &mut World, trial: u32, limit_s: f64) -> Result<Option<f64>, SimError> {
-    world.reset_trial(trial)?;
-    let limit_ms = (limit_s * 1000.0) as u64;
-    while world.time_ms() < limit_ms {
-        world.step();
-        if world.all_captured() {
-            return Ok(Some(world.time_ms() as f64 / 1000.0));
-        }
-    }
-    Ok(None)
-}
-
-/// A held action, for tests and the CLI: the remote's button as a follow action name.
-pub fn action_name(a: Option<FollowAction>) -> &'static str {
-    a.map(FollowAction::name).unwrap_or("none")
-}
-
 /// How the training target moves while a chaser is taught (the "special training
 /// environment" of the paper, as motion rather than walls): it alternates drives, stops and
 /// turns on the spot, so a chaser that follows it meets every follow state — too close when it
@@ -300,8 +280,10 @@ pub struct TargetDrive {
     pub stop_ms: [u32; 2],
     /// Turn phases, ms (min, max).
     pub turn_ms: [u32; 2],
-    /// Wheel speed while driving, % of the target's max speed.
+    /// Wheel speed while cruising, % of the target's max speed.
     pub drive_pct: i8,
+    /// Wheel speed in a sprint (one drive phase in three), % of the target's max speed.
+    pub sprint_pct: i8,
     /// Wheel speed while turning, %.
     pub turn_pct: i8,
 }
@@ -312,7 +294,8 @@ impl Default for TargetDrive {
             drive_ms: [1000, 3000],
             stop_ms: [500, 2000],
             turn_ms: [300, 900],
-            drive_pct: 100,
+            drive_pct: 50,
+            sprint_pct: 100,
             turn_pct: 40,
         }
     }
@@ -348,15 +331,15 @@ impl TargetDriver {
         let now = world.time_ms();
         if now >= self.phase_end {
             use teachbots_brain::MotorCommand as M;
-            let (cmd, span) = match self.rng.below(4) {
-                0 | 1 => (
-                    M {
-                        left: self.p.drive_pct,
-                        right: self.p.drive_pct,
-                    },
-                    self.p.drive_ms,
-                ),
-                2 => (M::default(), self.p.stop_ms),
+            let drive = |pct: i8| M {
+                left: pct,
+                right: pct,
+            };
+            // Phases: cruise 2/6, sprint 1/6, stop 1/6, turn on the spot 2/6.
+            let (cmd, span) = match self.rng.below(6) {
+                0 | 1 => (drive(self.p.drive_pct), self.p.drive_ms),
+                2 => (drive(self.p.sprint_pct), self.p.drive_ms),
+                3 => (M::default(), self.p.stop_ms),
                 _ => {
                     let t = self.p.turn_pct;
                     let c = if self.rng.below(2) == 0 {
