@@ -9,7 +9,10 @@
 //! * **Determinism first.** Same scenario and seed → same trajectories bit for bit on any
 //!   machine: only IEEE-exact arithmetic (`+ − × ÷ √`) in the step, `libm` for the few
 //!   trigonometric values (set-up, output), our own seeded noise streams per robot, robots in
-//!   a `Vec` with fixed iteration order, no hash-map iteration, no threads inside a world.
+//!   a `Vec` with fixed iteration order, no hash-map iteration. Worlds of
+//!   [`world::PARALLEL_MIN_ROBOTS`] robots or more run their per-robot sense and brain work
+//!   on rayon's pool, where each robot writes only its own results with the serial path's
+//!   operations in the serial order (no parallel reductions), so the bits do not change.
 //! * **Speed.** Hand-written circle/segment geometry ([`geom`]) and a uniform grid
 //!   ([`grid`]) for range culling, so cost grows with robots, not robots².
 //! * **Data, not code.** Every parameter is in a TOML scenario ([`scenario`]); the built-ins

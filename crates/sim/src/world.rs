@@ -64,6 +64,8 @@ use teachbots_brain::{
     MotorCommand, Output, Payload, Raw, SensorModel, TargetBrain, XorShift32,
 };
 
+use rayon::prelude::*;
+
 use crate::geom::{self, Shape, Vec2};
 use crate::grid::Grid;
 use crate::pen::Trail;
@@ -143,6 +145,8 @@ pub struct Robot {
     dir: Vec2,
     wheels: [Wheel; 2],
     slip: [f64; 2],
+    /// Wheel targets of this control step, cm/s (from `command`, set in the act phase).
+    target: [f64; 2],
     max_speed: f64,
     brain: Brain,
     rng: XorShift32,
@@ -284,6 +288,14 @@ struct Params {
     margin: f64,
 }
 
+/// Worlds with at least this many robots run their per-robot sense and control work on
+/// rayon's thread pool (unless [`World::set_parallel`] forbids it). Each robot's readings and
+/// brain step depend only on shared read-only state and write only its own robot, with the
+/// same floating-point operations in the same order and its own noise stream, so the result
+/// is bit-for-bit the serial one. Smaller worlds stay serial: there the thread hand-offs would
+/// cost more than they save.
+pub const PARALLEL_MIN_ROBOTS: usize = 128;
+
 const PURPOSE_PLACE: u32 = 1;
 const PURPOSE_NOISE: u32 = 2;
 const PURPOSE_BRAIN: u32 = 3;
@@ -295,27 +307,25 @@ pub struct World {
     cfg: Config,
     p: Params,
     statics: Vec<Shape>,
-    /// Obstacle groups (bounding circles) for line of sight, in a grid.
-    static_grid: Grid,
+    /// Obstacle groups (their centres) for line of sight, in a grid of cells at least IR
+    /// range plus the largest group radius.
+    obst_grid: Grid,
     static_near: Grid,
     obstacles: Vec<Obstacle>,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
-    robot_grid: Grid,
     ir_grid: Grid,
     near_pairs: Vec<(u32, u32)>,
     near_static: Vec<(u32, u32)>,
     scratch: Vec<u32>,
-    scratch_static: Vec<u32>,
     pos: Vec<Vec2>,
     /// Each robot's carrier and payload, compact (read for every IR link).
     tx: Vec<(u8, Payload)>,
-    near: Vec<(u32, Vec2, f64)>,
-    cand_static: Vec<u32>,
-    cand_robots: Vec<u32>,
-    ir_acc: Vec<IrAcc>,
-    ir_heard: Vec<(u64, u8, IrChannel)>,
-    links: Vec<(u32, u32)>,
+    /// Per-robot results of the sense work, and per-chunk scratch buffers.
+    found: Vec<Found>,
+    scratches: Vec<Scratch>,
+    /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
+    parallel: bool,
     adj_start: Vec<u32>,
     adj: Vec<u32>,
     steps: u64,
@@ -483,29 +493,28 @@ impl World {
         let pad = Vec2::new(p.radius, p.radius);
         let (lo, hi) = (lo - pad, hi + pad);
         let obstacles = obstacle_groups(scenario, &statics);
-        let mut static_grid = Grid::new(lo, hi, 25.0);
-        let group_boxes: Vec<(Vec2, Vec2)> = obstacles
-            .iter()
-            .map(|o| (o.c - Vec2::new(o.r, o.r), o.c + Vec2::new(o.r, o.r)))
-            .collect();
-        static_grid.rebuild_boxes(&group_boxes);
+        // Obstacle centres in cells of IR range plus the largest radius: every obstacle that
+        // can cut a line of sight from a point is in the 3×3 cells around it.
+        let max_r = obstacles.iter().map(|o| o.r).fold(0.0, f64::max);
+        let mut obst_grid = Grid::new(lo, hi, p.ir_range + max_r + 1.0);
+        obst_grid.rebuild_points(obstacles.iter().map(|o| o.c));
         // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
         // in that cell: one lookup per robot, no de-duplication.
         let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
         let inflated: Vec<(Vec2, Vec2)> = boxes.iter().map(|(a, b)| (*a - m, *b + m)).collect();
         let mut static_near = Grid::new(lo, hi, 20.0);
         static_near.rebuild_boxes(&inflated);
-        // Robot grid: a cell holds every robot a distance ray or a collision can reach.
+        // Robot grid: the 3×3 cells around a robot hold every robot it can hear, and every
+        // robot a distance ray or a collision can reach.
         let reach = 2.0 * p.radius + p.ds_range + 2.0;
         let robots = Vec::new();
         let mut w = Self {
             scenario: scenario.clone(),
             cfg: scenario.brain,
-            robot_grid: Grid::new(lo, hi, reach),
-            ir_grid: Grid::new(lo, hi, p.ir_range),
+            ir_grid: Grid::new(lo, hi, p.ir_range.max(reach)),
             p,
             statics,
-            static_grid,
+            obst_grid,
             static_near,
             obstacles,
             robots,
@@ -513,15 +522,11 @@ impl World {
             near_pairs: Vec::new(),
             near_static: Vec::new(),
             scratch: Vec::new(),
-            scratch_static: Vec::new(),
             pos: Vec::new(),
             tx: Vec::new(),
-            near: Vec::new(),
-            cand_static: Vec::new(),
-            cand_robots: Vec::new(),
-            ir_acc: Vec::new(),
-            ir_heard: Vec::new(),
-            links: Vec::new(),
+            found: Vec::new(),
+            scratches: Vec::new(),
+            parallel: true,
             adj_start: Vec::new(),
             adj: Vec::new(),
             steps: 0,
@@ -555,6 +560,7 @@ impl World {
                     dir: Vec2::new(1.0, 0.0),
                     wheels: [Wheel::default(); 2],
                     slip: [1.0; 2],
+                    target: [0.0; 2],
                     max_speed: r.max_speed.unwrap_or(s.dynamics.max_speed),
                     brain,
                     rng: XorShift32::new(1),
@@ -713,6 +719,8 @@ impl World {
             } else {
                 [1.0; 2]
             };
+            let cmd = [r.command.left, r.command.right];
+            r.target = cmd.map(|c| f64::from(c.clamp(-100, 100)) * 0.01 * r.max_speed);
             r.touched = false;
         }
     }
@@ -732,9 +740,8 @@ impl World {
         let dt = p.dt;
         for r in &mut self.robots {
             let mut ground = [0.0; 2];
-            let cmd = [r.command.left, r.command.right];
-            for k in 0..2 {
-                let u = f64::from(cmd[k].clamp(-100, 100)) * 0.01 * r.max_speed;
+            for (k, g) in ground.iter_mut().enumerate() {
+                let u = r.target[k];
                 let w = &mut r.wheels[k];
                 let jerk = p.wn2 * (u - w.v) - p.two_zeta_wn * w.a;
                 w.a = (w.a + jerk * dt).clamp(-p.max_accel, p.max_accel);
@@ -744,7 +751,7 @@ impl World {
                 if u == 0.0 && w.v.abs() < 1e-9 && w.a.abs() < 1e-9 {
                     *w = Wheel::default();
                 }
-                ground[k] = w.v * r.slip[k];
+                *g = w.v * r.slip[k];
             }
             let lin = (ground[0] + ground[1]) * 0.5;
             let omega = (ground[1] - ground[0]) / p.wheel_base;
@@ -775,6 +782,13 @@ impl World {
 
     // ---- sense ------------------------------------------------------------------------
 
+    /// Whether this world runs its per-robot sense and control work on rayon's pool.
+    fn parallel_now(&self) -> bool {
+        self.parallel
+            && self.robots.len() >= PARALLEL_MIN_ROBOTS
+            && rayon::current_num_threads() > 1
+    }
+
     fn sense(&mut self) {
         // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a
         // whole `Robot` (this keeps 1 000-robot worlds in cache).
@@ -783,128 +797,379 @@ impl World {
         self.tx.clear();
         self.tx
             .extend(self.robots.iter().map(|r| (r.id, r.payload)));
-        self.robot_grid.rebuild_points(self.pos.iter().copied());
         self.ir_grid.rebuild_points(self.pos.iter().copied());
-        self.ir_links();
-        self.near_pairs.clear();
-        self.near_static.clear();
-        for i in 0..self.robots.len() {
-            let distance = self.distance_readings(i);
-            let ir = self.ir_frame(i);
-            let r = &mut self.robots[i];
-            r.raw = Raw { distance, ir };
+        let n = self.robots.len();
+        let parallel = self.parallel_now();
+        // Work is split into chunks of robots, each with its own scratch buffers; a robot's
+        // readings depend only on the shared positions and its own noise stream, never on
+        // the chunking, so serial and parallel runs give the same bits.
+        let chunks = if parallel {
+            rayon::current_num_threads() * 8
+        } else {
+            1
+        };
+        let cs = n.div_ceil(chunks).max(1);
+        if self.scratches.len() < chunks {
+            self.scratches.resize_with(chunks, Scratch::default);
         }
-        // Collisions are resolved in (robot, other) order.
-        self.near_pairs.sort_unstable();
-        self.near_static.sort_unstable();
-    }
-
-    fn distance_readings(&mut self, i: usize) -> [u8; 4] {
-        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
-        let (radius, reach) = (self.p.radius, self.p.radius + self.p.ds_range);
-        let (sx, sy) = self.static_near.coords(pos);
-        self.scratch_static.clear();
-        self.scratch_static
-            .extend_from_slice(self.static_near.cell(sx, sy));
-        // Nearby robots.
-        self.scratch.clear();
-        let (cx, cy) = self.robot_grid.coords(pos);
-        let lim = (reach + radius) * (reach + radius);
-        for y in cy.saturating_sub(1)..=(cy + 1) {
-            for x in cx.saturating_sub(1)..=(cx + 1) {
-                if !grid_has(&self.robot_grid, x, y) {
-                    continue;
+        if self.found.len() != n {
+            self.found.resize_with(n, Found::default);
+        }
+        let World {
+            p,
+            statics,
+            obstacles,
+            obst_grid,
+            static_near,
+            ir_grid,
+            pos,
+            tx,
+            robots,
+            noise,
+            found,
+            scratches,
+            adj_start,
+            adj,
+            near_pairs,
+            near_static,
+            scratch,
+            ..
+        } = self;
+        let ctx = SenseCtx {
+            p,
+            statics,
+            obstacles,
+            obst_grid,
+            static_near,
+            ir_grid,
+            pos,
+            tx,
+            adj_start: &[],
+            adj: &[],
+        };
+        // Phase 1: neighbours, IR links to higher-index robots, distance readings, collision
+        // candidates for the next step.
+        let near_phase =
+            |c: usize, rs: &mut [Robot], ns: &mut [Noise], fs: &mut [Found], sc: &mut Scratch| {
+                for (k, ((r, nz), f)) in rs.iter_mut().zip(ns).zip(fs).enumerate() {
+                    r.raw.distance = ctx.near_and_distance(c * cs + k, r.pos, r.dir, nz, sc, f);
                 }
-                for &j in self.robot_grid.cell(x, y) {
-                    if j as usize != i && (self.pos[j as usize] - pos).len_sq() < lim {
-                        self.scratch.push(j);
+            };
+        if parallel {
+            robots
+                .par_chunks_mut(cs)
+                .zip(noise.par_chunks_mut(cs))
+                .zip(found.par_chunks_mut(cs))
+                .zip(scratches.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, (((rs, ns), fs), sc))| near_phase(c, rs, ns, fs, sc));
+        } else {
+            near_phase(0, robots, noise, found, &mut scratches[0]);
+        }
+        // Adjacency lists (both directions) by counting sort, in link order: robot i's list
+        // is its lower-index partners (ascending), then its higher ones in scan order.
+        adj_start.clear();
+        adj_start.resize(n + 1, 0);
+        for (i, f) in found.iter().enumerate() {
+            adj_start[i + 1] += f.links.len() as u32;
+            for &j in &f.links {
+                adj_start[j as usize + 1] += 1;
+            }
+        }
+        for k in 1..=n {
+            adj_start[k] += adj_start[k - 1];
+        }
+        adj.clear();
+        adj.resize(adj_start[n] as usize, 0);
+        scratch.clear();
+        scratch.extend_from_slice(&adj_start[..n]);
+        for (i, f) in found.iter().enumerate() {
+            for &j in &f.links {
+                adj[scratch[i] as usize] = j;
+                scratch[i] += 1;
+                adj[scratch[j as usize] as usize] = i as u32;
+                scratch[j as usize] += 1;
+            }
+        }
+        // Phase 2: IR frames.
+        let ctx = SenseCtx {
+            adj_start,
+            adj,
+            ..ctx
+        };
+        let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
+            for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
+                r.raw.ir = ctx.ir_frame(c * cs + k, r.pos, r.dir, r.kind, nz, sc);
+            }
+        };
+        if parallel {
+            robots
+                .par_chunks_mut(cs)
+                .zip(noise.par_chunks_mut(cs))
+                .zip(scratches.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((rs, ns), sc))| ir_phase(c, rs, ns, sc));
+        } else {
+            ir_phase(0, robots, noise, &mut scratches[0]);
+        }
+        // Collision candidates in (robot, other) order.
+        near_pairs.clear();
+        near_static.clear();
+        for (i, f) in found.iter().enumerate() {
+            near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
+            near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+        }
+    }
+}
+
+/// The read-only state every robot's sense work shares in one step.
+#[derive(Clone, Copy)]
+struct SenseCtx<'a> {
+    p: &'a Params,
+    statics: &'a [Shape],
+    obstacles: &'a [Obstacle],
+    obst_grid: &'a Grid,
+    static_near: &'a Grid,
+    ir_grid: &'a Grid,
+    pos: &'a [Vec2],
+    tx: &'a [(u8, Payload)],
+    adj_start: &'a [u32],
+    adj: &'a [u32],
+}
+
+/// Scratch buffers for the sense work of a run of robots (one per chunk).
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    near: Vec<(u32, Vec2, f64)>,
+    ray_robots: Vec<u32>,
+    ray_statics: Vec<u32>,
+    cand_static: Vec<u32>,
+    cand_robots: Vec<u32>,
+    obst: Vec<u32>,
+    ir_acc: Vec<IrAcc>,
+    ir_heard: Vec<(u64, u8, IrChannel)>,
+}
+
+/// What one robot's sense work found besides its readings.
+#[derive(Clone, Debug, Default)]
+struct Found {
+    /// Visible transmitters with a higher index, in scan order.
+    links: Vec<u32>,
+    /// Collision candidates for the next step: robots with a higher index (ascending) …
+    pairs: Vec<u32>,
+    /// … and static shapes.
+    statics: Vec<u32>,
+}
+
+impl SenseCtx<'_> {
+    /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
+    /// (into `f`), and its distance readings.
+    fn near_and_distance(
+        &self,
+        i: usize,
+        pos: Vec2,
+        dir: Vec2,
+        noise: &mut Noise,
+        sc: &mut Scratch,
+        f: &mut Found,
+    ) -> [u8; 4] {
+        let p = self.p;
+        let (radius, range) = (p.radius, p.ir_range);
+        let reach = radius + p.ds_range;
+        let ray_lim = (reach + radius) * (reach + radius);
+        // Everything within IR range (plus a radius, for blockers), and within ray reach.
+        sc.near.clear();
+        sc.ray_robots.clear();
+        let (cx, cy) = self.ir_grid.coords(pos);
+        let lim = ((range + radius) * (range + radius)).max(ray_lim);
+        let (nx, ny) = self.ir_grid.dims();
+        for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                for &j in self.ir_grid.cell(x, y) {
+                    let v = self.pos[j as usize] - pos;
+                    let l2 = v.len_sq();
+                    if j as usize != i && l2 < lim {
+                        sc.near.push((j, v, l2));
+                        if l2 < ray_lim {
+                            sc.ray_robots.push(j);
+                        }
                     }
                 }
             }
         }
-        let p = &self.p;
-        let mut sum = [0.0f64; 4];
+        self.links(i, pos, sc, &mut f.links);
+        self.distance_readings(i, pos, dir, noise, sc, f)
+    }
+
+    /// IR links from robot `i` to every higher-index robot within range with a clear line of
+    /// sight (each pair is found once, from its lower index: sight is symmetric).
+    fn links(&self, i: usize, pos: Vec2, sc: &mut Scratch, links: &mut Vec<u32>) {
+        links.clear();
+        let p = self.p;
+        let range2 = p.ir_range * p.ir_range;
+        let rad2 = p.radius * p.radius;
+        // Obstacles that can cut a segment from here of length ≤ range, listed on first need.
+        let many = self.obstacles.len() > 16;
+        let mut listed = false;
+        for &(j, w, l2) in &sc.near {
+            if (j as usize) < i || l2 > range2 {
+                continue;
+            }
+            // Other robots: a blocker's centre projects inside the segment, within r of it
+            // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
+            let by_robot = sc.near.iter().any(|&(k, v, v2)| {
+                let t = v.dot(w);
+                k != j && t > 0.0 && t < l2 && v2 * l2 - t * t < rad2 * l2
+            });
+            if by_robot {
+                continue;
+            }
+            let q = self.pos[j as usize];
+            let blocked = if many {
+                if !listed {
+                    self.obstacles_near(pos, &mut sc.obst);
+                    listed = true;
+                }
+                sc.obst
+                    .iter()
+                    .any(|&k| self.group_blocks(&self.obstacles[k as usize], pos, q))
+            } else {
+                self.obstacles.iter().any(|o| self.group_blocks(o, pos, q))
+            };
+            if !blocked {
+                links.push(j);
+            }
+        }
+    }
+
+    /// The obstacles whose bounding circle comes within IR range of `pos`: the only ones that
+    /// can cut a line of sight from there (its closest point to the circle's centre is within
+    /// `r` of it and within `range` of `pos`).
+    fn obstacles_near(&self, pos: Vec2, out: &mut Vec<u32>) {
+        out.clear();
+        let range = self.p.ir_range;
+        let (cx, cy) = self.obst_grid.coords(pos);
+        let (nx, ny) = self.obst_grid.dims();
+        for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                for &k in self.obst_grid.cell(x, y) {
+                    let o = &self.obstacles[k as usize];
+                    let lim = range + o.r;
+                    if (o.c - pos).len_sq() < lim * lim {
+                        out.push(k);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether an obstacle group cuts the segment `p → q` (its bounding circle first). The
+    /// arena walls are never tested: the arena is convex and robots are inside it.
+    fn group_blocks(&self, o: &Obstacle, p: Vec2, q: Vec2) -> bool {
+        geom::segment_hits_circle(p, q, o.c, o.r)
+            && self.statics[o.first as usize..o.end as usize]
+                .iter()
+                .any(|s| s.blocks(p, q))
+    }
+
+    fn distance_readings(
+        &self,
+        i: usize,
+        pos: Vec2,
+        dir: Vec2,
+        noise: &mut Noise,
+        sc: &mut Scratch,
+        f: &mut Found,
+    ) -> [u8; 4] {
+        let p = self.p;
+        let (radius, reach) = (p.radius, p.radius + p.ds_range);
+        let (sx, sy) = self.static_near.coords(pos);
         // Keep only the shapes a ray can reach (a wall's box spans many cells).
-        let statics = &self.statics;
         let touch = (radius + 1.0) * (radius + 1.0);
-        let near_static = &mut self.near_static;
-        self.scratch_static.retain(|&k| {
-            let s = &statics[k as usize];
+        f.statics.clear();
+        sc.ray_statics.clear();
+        for &k in self.static_near.cell(sx, sy) {
+            let s = &self.statics[k as usize];
             let d2 = (s.closest(pos) - pos).len_sq();
             let inside = inside(s, pos);
             if d2 < touch || inside {
                 // A collision candidate for the next control step.
-                near_static.push((i as u32, k));
+                f.statics.push(k);
             }
-            d2 < reach * reach || inside
-        });
-        let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
-        for &j in &self.scratch {
-            if j as usize > i && (self.pos[j as usize] - pos).len_sq() < pair_reach {
-                self.near_pairs.push((i as u32, j));
+            if d2 < reach * reach || inside {
+                sc.ray_statics.push(k);
             }
         }
+        let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
+        f.pairs.clear();
+        for &j in &sc.ray_robots {
+            if j as usize > i && (self.pos[j as usize] - pos).len_sq() < pair_reach {
+                f.pairs.push(j);
+            }
+        }
+        f.pairs.sort_unstable();
+        let mut sum = [0.0f64; 4];
         // Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep
         // the sector between its first and last ray: a shape wholly outside one of the
         // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
         let last = p.rays.len() - 1;
-        for s in 0..4 {
-            if self.scratch.is_empty() && self.scratch_static.is_empty() {
-                break;
-            }
-            let d_lo = p.rays[0][s].rotate(dir);
-            let d_hi = p.rays[last][s].rotate(dir);
-            let d_mid = p.sensor_dirs[s].rotate(dir);
-            let misses =
-                |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
-            self.cand_static.clear();
-            for &k in &self.scratch_static {
-                let hit_possible = match self.statics[k as usize] {
-                    Shape::Segment { a, b } => {
-                        let (a, b) = (a - pos, b - pos);
-                        !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
-                            || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
-                            || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
-                    }
-                    Shape::Circle { c, r } => !misses(c - pos, r),
-                };
-                if hit_possible {
-                    self.cand_static.push(k);
-                }
-            }
-            self.cand_robots.clear();
-            for &j in &self.scratch {
-                if !misses(self.pos[j as usize] - pos, p.radius) {
-                    self.cand_robots.push(j);
-                }
-            }
-            if self.cand_static.is_empty() && self.cand_robots.is_empty() {
-                continue;
-            }
-            for ray in &p.rays {
-                let d = ray[s].rotate(dir);
-                let o = pos + d * p.radius;
-                let mut t = f64::INFINITY;
-                let mut tmax = p.ds_range;
-                for &k in &self.cand_static {
-                    if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
-                        t = h;
-                        tmax = h;
+        if !(sc.ray_robots.is_empty() && sc.ray_statics.is_empty()) {
+            for s in 0..4 {
+                let d_lo = p.rays[0][s].rotate(dir);
+                let d_hi = p.rays[last][s].rotate(dir);
+                let d_mid = p.sensor_dirs[s].rotate(dir);
+                let misses =
+                    |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
+                sc.cand_static.clear();
+                for &k in &sc.ray_statics {
+                    let hit_possible = match self.statics[k as usize] {
+                        Shape::Segment { a, b } => {
+                            let (a, b) = (a - pos, b - pos);
+                            !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
+                                || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
+                                || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
+                        }
+                        Shape::Circle { c, r } => !misses(c - pos, r),
+                    };
+                    if hit_possible {
+                        sc.cand_static.push(k);
                     }
                 }
-                for &j in &self.cand_robots {
-                    if let Some(h) = geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax) {
-                        t = h;
-                        tmax = h;
+                sc.cand_robots.clear();
+                for &j in &sc.ray_robots {
+                    if !misses(self.pos[j as usize] - pos, p.radius) {
+                        sc.cand_robots.push(j);
                     }
                 }
-                if t.is_finite() {
-                    sum[s] += distance_response(t, p.ds_c, p.ds_max);
+                if sc.cand_static.is_empty() && sc.cand_robots.is_empty() {
+                    continue;
+                }
+                for ray in &p.rays {
+                    let d = ray[s].rotate(dir);
+                    let o = pos + d * p.radius;
+                    let mut t = f64::INFINITY;
+                    let mut tmax = p.ds_range;
+                    for &k in &sc.cand_static {
+                        if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
+                            t = h;
+                            tmax = h;
+                        }
+                    }
+                    for &j in &sc.cand_robots {
+                        if let Some(h) =
+                            geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax)
+                        {
+                            t = h;
+                            tmax = h;
+                        }
+                    }
+                    if t.is_finite() {
+                        sum[s] += distance_response(t, p.ds_c, p.ds_max);
+                    }
                 }
             }
         }
         let inv_n = 1.0 / p.rays.len() as f64;
-        let noise = &mut self.noise[i];
         let mut out = [0u8; 4];
         for (o, v) in out.iter_mut().zip(sum) {
             let n = if p.ds_noise > 0.0 {
@@ -918,98 +1183,16 @@ impl World {
         out
     }
 
-    /// Whether a wall or an obstacle cuts the segment `p → q`. The arena walls are left out
-    /// (the arena is convex and robots are inside it); every other obstacle is one bounding
-    /// circle around its shapes, tested before them. Few obstacles are tested one by one;
-    /// many through the grid cells the segment crosses.
-    fn sight_blocked(&self, p: Vec2, q: Vec2) -> bool {
-        let statics = &self.statics;
-        let group = |o: &Obstacle| {
-            geom::segment_hits_circle(p, q, o.c, o.r)
-                && statics[o.first as usize..o.end as usize]
-                    .iter()
-                    .any(|s| s.blocks(p, q))
-        };
-        if self.obstacles.len() <= 16 {
-            self.obstacles.iter().any(group)
-        } else {
-            self.static_grid
-                .any_on_segment(p, q, |k| group(&self.obstacles[k as usize]))
-        }
-    }
-
-    /// Find every robot pair within IR range with a clear line of sight (each pair once,
-    /// `i < j`: sight is symmetric), then list each robot's visible transmitters.
-    fn ir_links(&mut self) {
-        self.links.clear();
-        let (radius, range) = (self.p.radius, self.p.ir_range);
-        let rad2 = radius * radius;
-        for i in 0..self.robots.len() {
-            let pos = self.pos[i];
-            self.near.clear();
-            let (cx, cy) = self.ir_grid.coords(pos);
-            let lim = (range + radius) * (range + radius);
-            for y in cy.saturating_sub(1)..=(cy + 1) {
-                for x in cx.saturating_sub(1)..=(cx + 1) {
-                    if !grid_has(&self.ir_grid, x, y) {
-                        continue;
-                    }
-                    for &j in self.ir_grid.cell(x, y) {
-                        let v = self.pos[j as usize] - pos;
-                        let l2 = v.len_sq();
-                        if j as usize != i && l2 < lim {
-                            self.near.push((j, v, l2));
-                        }
-                    }
-                }
-            }
-            for &(j, w, l2) in &self.near {
-                if (j as usize) < i || l2 > range * range {
-                    continue;
-                }
-                let q = self.pos[j as usize];
-                // Other robots: a blocker's centre projects inside the segment, within r of it
-                // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
-                let by_robot = self.near.iter().any(|&(k, v, v2)| {
-                    let t = v.dot(w);
-                    k != j && t > 0.0 && t < l2 && v2 * l2 - t * t < rad2 * l2
-                });
-                if by_robot {
-                    continue;
-                }
-                let by_static = self.sight_blocked(pos, q);
-                if !by_static {
-                    self.links.push((i as u32, j));
-                }
-            }
-        }
-        // Adjacency lists (both directions) by counting sort, in link order.
-        let n = self.robots.len();
-        self.adj_start.clear();
-        self.adj_start.resize(n + 1, 0);
-        for &(i, j) in &self.links {
-            self.adj_start[i as usize + 1] += 1;
-            self.adj_start[j as usize + 1] += 1;
-        }
-        for k in 1..=n {
-            self.adj_start[k] += self.adj_start[k - 1];
-        }
-        self.adj.clear();
-        self.adj.resize(self.links.len() * 2, 0);
-        self.scratch.clear();
-        self.scratch.extend_from_slice(&self.adj_start[..n]);
-        for &(i, j) in &self.links {
-            self.adj[self.scratch[i as usize] as usize] = j;
-            self.scratch[i as usize] += 1;
-            self.adj[self.scratch[j as usize] as usize] = i;
-            self.scratch[j as usize] += 1;
-        }
-    }
-
-    fn ir_frame(&mut self, i: usize) -> IrFrame {
-        let (pos, dir) = (self.robots[i].pos, self.robots[i].dir);
-        let p = &self.p;
-        let kind = self.robots[i].kind;
+    fn ir_frame(
+        &self,
+        i: usize,
+        pos: Vec2,
+        dir: Vec2,
+        kind: Kind,
+        noise: &mut Noise,
+        sc: &mut Scratch,
+    ) -> IrFrame {
+        let p = self.p;
         // Receivers: (position, facing) in the world; facing None = omnidirectional.
         let left = dir.perp();
         let mut rx: [(Vec2, Option<(Vec2, f64)>); 3] = [(pos, None); 3];
@@ -1029,7 +1212,7 @@ impl World {
             }
         };
         // Per-carrier sums in a reused buffer (a robot hears few carriers: linear search).
-        let mut acc = std::mem::take(&mut self.ir_acc);
+        let acc = &mut sc.ir_acc;
         acc.clear();
         let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
@@ -1038,7 +1221,6 @@ impl World {
                 continue;
             }
             let mut s = [0.0f64; 3];
-            let noise = &mut self.noise[i];
             for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
                 let v = tx_pos - rp;
                 let d2 = v.len_sq().max(1e-6);
@@ -1084,9 +1266,9 @@ impl World {
                 e.payload = tx_payload;
             }
         }
-        let mut heard = std::mem::take(&mut self.ir_heard);
+        let heard = &mut sc.ir_heard;
         heard.clear();
-        for a in &acc {
+        for a in acc.iter() {
             let carrier = a.carrier;
             let q = a.s.map(|v| {
                 if v >= p.ir_floor {
@@ -1122,23 +1304,34 @@ impl World {
                 break;
             }
         }
-        self.ir_acc = acc;
-        self.ir_heard = heard;
         frame
     }
+}
 
+impl World {
     // ---- control ----------------------------------------------------------------------
 
     fn control(&mut self) -> usize {
         let now = self.time_ms() as u32;
         let cfg = self.cfg;
-        let mut new = 0;
-        for (i, r) in self.robots.iter_mut().enumerate() {
+        let brain_step = |r: &mut Robot| {
             let out = match &mut r.brain {
                 Brain::Chaser(b) => b.step(now, &r.raw, r.advice, &cfg, &mut r.rng),
                 Brain::Target(b) => b.step(now, &r.raw, &cfg, &mut r.rng),
             };
-            if let Some(t) = out.report.captured {
+            r.command = out.motor;
+            r.payload = out.payload;
+            r.output = Some(out);
+        };
+        if self.parallel_now() {
+            self.robots.par_iter_mut().for_each(brain_step);
+        } else {
+            self.robots.iter_mut().for_each(brain_step);
+        }
+        // Captures in robot index order.
+        let mut new = 0;
+        for (i, r) in self.robots.iter().enumerate() {
+            if let Some(t) = r.output.as_ref().and_then(|o| o.report.captured) {
                 self.captures.push(Capture {
                     time_ms: u64::from(now),
                     chaser_index: i,
@@ -1148,9 +1341,6 @@ impl World {
                 });
                 new += 1;
             }
-            r.command = out.motor;
-            r.payload = out.payload;
-            r.output = Some(out);
         }
         new
     }
@@ -1168,6 +1358,20 @@ impl World {
     /// Replace the brain configuration (e.g. an E5 switch) from the next control step on.
     pub fn set_config(&mut self, cfg: Config) {
         self.cfg = cfg;
+    }
+    /// Allow (the default) or forbid running the per-robot work of a world with at least
+    /// [`PARALLEL_MIN_ROBOTS`] robots on rayon's pool. The trajectories are the same either way.
+    pub fn set_parallel(&mut self, allow: bool) {
+        self.parallel = allow;
+    }
+    /// How many threads a step uses: rayon's pool size for worlds with at least
+    /// [`PARALLEL_MIN_ROBOTS`] robots (when allowed), else 1.
+    pub fn threads(&self) -> usize {
+        if self.parallel_now() {
+            rayon::current_num_threads()
+        } else {
+            1
+        }
     }
     /// The robots, in index order.
     pub fn robots(&self) -> &[Robot] {
@@ -1303,11 +1507,6 @@ struct IrAcc {
 pub fn distance_response(x: f64, c: f64, max_adc: f64) -> f64 {
     let q = c / (x.max(0.0) + c);
     max_adc * q * q
-}
-
-fn grid_has(g: &Grid, x: usize, y: usize) -> bool {
-    let (nx, ny) = g.dims();
-    x < nx && y < ny
 }
 
 /// Whether `p` is inside a cylinder (segments have no inside).

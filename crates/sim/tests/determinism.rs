@@ -75,3 +75,41 @@ fn trials_are_independent_and_clones_continue_identically() {
     d.reset_trial(1).unwrap();
     assert_ne!(p0, d.robots()[0].position());
 }
+
+/// A large world (past `PARALLEL_MIN_ROBOTS`) runs its sense and control work on rayon's pool;
+/// the trajectories must be bit-for-bit those of the serial path, captures included.
+#[test]
+fn parallel_steps_match_serial_steps_bit_for_bit() {
+    use teachbots_sim::world::PARALLEL_MIN_ROBOTS;
+    let s = teachbots_sim::bench::scaled(2 * PARALLEL_MIN_ROBOTS).unwrap();
+    // Use two threads even when the test runner's pool would have one.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut par = World::new(&s).unwrap();
+    let mut ser = World::new(&s).unwrap();
+    ser.set_parallel(false);
+    assert_eq!(ser.threads(), 1);
+    pool.install(|| assert_eq!(par.threads(), 2));
+    for step in 0..300 {
+        pool.install(|| par.step());
+        ser.step();
+        if step % 50 == 0 {
+            assert_eq!(par.pose_hash(), ser.pose_hash(), "after {step} steps");
+        }
+    }
+    println!(
+        "scaled-{} serial hash: 0x{:016x}",
+        s.robots.len(),
+        ser.pose_hash()
+    );
+    // The hash the serial simulator gave before the parallel path existed.
+    assert_eq!(ser.pose_hash(), 0xc437_1673_7207_e56c);
+    assert_eq!(par.pose_hash(), ser.pose_hash());
+    assert_eq!(par.captures(), ser.captures());
+    for (a, b) in par.robots().iter().zip(ser.robots()) {
+        assert_eq!(a.raw(), b.raw());
+        assert_eq!(a.contacts(), b.contacts());
+    }
+}
