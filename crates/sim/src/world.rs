@@ -1025,6 +1025,10 @@ impl SenseCtx<'_> {
                 continue;
             }
             let q = self.pos[j as usize];
+            let bbox = (
+                Vec2::new(pos.x.min(q.x), pos.y.min(q.y)),
+                Vec2::new(pos.x.max(q.x), pos.y.max(q.y)),
+            );
             let blocked = if many {
                 if !listed {
                     self.obstacles_near(pos, &mut sc.obst);
@@ -1032,9 +1036,11 @@ impl SenseCtx<'_> {
                 }
                 sc.obst
                     .iter()
-                    .any(|&k| self.group_blocks(&self.obstacles[k as usize], pos, q))
+                    .any(|&k| self.group_blocks(&self.obstacles[k as usize], pos, q, bbox))
             } else {
-                self.obstacles.iter().any(|o| self.group_blocks(o, pos, q))
+                self.obstacles
+                    .iter()
+                    .any(|o| self.group_blocks(o, pos, q, bbox))
             };
             if !blocked {
                 links.push(j);
@@ -1065,7 +1071,13 @@ impl SenseCtx<'_> {
 
     /// Whether an obstacle group cuts the segment `p → q` (its bounding circle first). The
     /// arena walls are never tested: the arena is convex and robots are inside it.
-    fn group_blocks(&self, o: &Obstacle, p: Vec2, q: Vec2) -> bool {
+    fn group_blocks(&self, o: &Obstacle, p: Vec2, q: Vec2, bbox: (Vec2, Vec2)) -> bool {
+        // A circle clear of the segment's bounding box by more than rounding cannot meet it.
+        let (lo, hi) = bbox;
+        let m = o.r + 1e-6;
+        if o.c.x + m < lo.x || o.c.x - m > hi.x || o.c.y + m < lo.y || o.c.y - m > hi.y {
+            return false;
+        }
         geom::segment_hits_circle(p, q, o.c, o.r)
             && self.statics[o.first as usize..o.end as usize]
                 .iter()
