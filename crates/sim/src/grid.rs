@@ -124,6 +124,21 @@ impl Grid {
         &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 
+    /// The items of the cells `x0..=x1` of row `cy`, in cell order: one slice, since a row's
+    /// cells are stored one after another.
+    pub fn row(&self, cy: usize, x0: usize, x1: usize) -> &[u32] {
+        let c = cy * self.nx;
+        &self.items[self.starts[c + x0] as usize..self.starts[c + x1 + 1] as usize]
+    }
+
+    /// The items of the 3×3 cells around `p`'s cell (clipped to the grid), row by row: up to
+    /// three slices, in the order of the cells.
+    pub fn around(&self, p: Vec2) -> impl Iterator<Item = &[u32]> {
+        let (cx, cy) = self.coords(p);
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
+        (cy.saturating_sub(1)..=(cy + 1).min(self.ny - 1)).map(move |y| self.row(y, x0, x1))
+    }
+
     /// Call `f` for every item in the cells that the segment `p → q` passes through
     /// (Amanatides–Woo traversal). An item whose box meets the segment at a point is listed
     /// in the cell of that point, so box items that touch the segment are all seen (some

@@ -980,19 +980,15 @@ impl SenseCtx<'_> {
         // Everything within IR range (plus a radius, for blockers), and within ray reach.
         sc.near.clear();
         sc.ray_robots.clear();
-        let (cx, cy) = self.ir_grid.coords(pos);
         let lim = ((range + radius) * (range + radius)).max(ray_lim);
-        let (nx, ny) = self.ir_grid.dims();
-        for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-            for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                for &j in self.ir_grid.cell(x, y) {
-                    let v = self.pos[j as usize] - pos;
-                    let l2 = v.len_sq();
-                    if j as usize != i && l2 < lim {
-                        sc.near.push((j, v, l2));
-                        if l2 < ray_lim {
-                            sc.ray_robots.push(j);
-                        }
+        for row in self.ir_grid.around(pos) {
+            for &j in row {
+                let v = self.pos[j as usize] - pos;
+                let l2 = v.len_sq();
+                if (j as usize != i) & (l2 < lim) {
+                    sc.near.push((j, v, l2));
+                    if l2 < ray_lim {
+                        sc.ray_robots.push(j);
                     }
                 }
             }
@@ -1019,7 +1015,8 @@ impl SenseCtx<'_> {
             // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
             let by_robot = sc.near.iter().any(|&(k, v, v2)| {
                 let t = v.dot(w);
-                k != j && t > 0.0 && t < l2 && v2 * l2 - t * t < rad2 * l2
+                // `&`, not `&&`: no branch per condition (they are cheap and unpredictable).
+                (k != j) & (t > 0.0) & (t < l2) & (v2 * l2 - t * t < rad2 * l2)
             });
             if by_robot {
                 continue;
@@ -1054,16 +1051,12 @@ impl SenseCtx<'_> {
     fn obstacles_near(&self, pos: Vec2, out: &mut Vec<u32>) {
         out.clear();
         let range = self.p.ir_range;
-        let (cx, cy) = self.obst_grid.coords(pos);
-        let (nx, ny) = self.obst_grid.dims();
-        for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-            for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                for &k in self.obst_grid.cell(x, y) {
-                    let o = &self.obstacles[k as usize];
-                    let lim = range + o.r;
-                    if (o.c - pos).len_sq() < lim * lim {
-                        out.push(k);
-                    }
+        for row in self.obst_grid.around(pos) {
+            for &k in row {
+                let o = &self.obstacles[k as usize];
+                let lim = range + o.r;
+                if (o.c - pos).len_sq() < lim * lim {
+                    out.push(k);
                 }
             }
         }
@@ -1075,7 +1068,7 @@ impl SenseCtx<'_> {
         // A circle clear of the segment's bounding box by more than rounding cannot meet it.
         let (lo, hi) = bbox;
         let m = o.r + 1e-6;
-        if o.c.x + m < lo.x || o.c.x - m > hi.x || o.c.y + m < lo.y || o.c.y - m > hi.y {
+        if (o.c.x + m < lo.x) | (o.c.x - m > hi.x) | (o.c.y + m < lo.y) | (o.c.y - m > hi.y) {
             return false;
         }
         geom::segment_hits_circle(p, q, o.c, o.r)
