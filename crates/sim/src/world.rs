@@ -941,6 +941,10 @@ struct SenseCtx<'a> {
 #[derive(Clone, Debug, Default)]
 struct Scratch {
     near: Vec<(u32, Vec2, f64)>,
+    /// Indices into `near` of the robots to test for a link.
+    link_cands: Vec<u32>,
+    /// Each carrier's slot in `ir_acc` (`u8::MAX`: none yet).
+    carrier_slot: [u8; 16],
     ray_robots: Vec<u32>,
     ray_statics: Vec<u32>,
     cand_static: Vec<u32>,
@@ -980,37 +984,43 @@ impl SenseCtx<'_> {
         // Everything within IR range (plus a radius, for blockers), and within ray reach.
         sc.near.clear();
         sc.ray_robots.clear();
+        sc.link_cands.clear();
         let lim = ((range + radius) * (range + radius)).max(ray_lim);
+        let range2 = range * range;
         for row in self.ir_grid.around(pos) {
             for &j in row {
                 let v = self.pos[j as usize] - pos;
                 let l2 = v.len_sq();
-                if (j as usize != i) & (l2 < lim) {
-                    sc.near.push((j, v, l2));
-                    if l2 < ray_lim {
-                        sc.ray_robots.push(j);
-                    }
+                // Branch-free pushes: write, then keep the entry only if it passes.
+                let n = sc.near.len();
+                sc.near.push((j, v, l2));
+                sc.near
+                    .truncate(n + usize::from((j as usize != i) & (l2 < lim)));
+                // Link candidates: higher index, within IR range (so also kept in `near`).
+                let c = sc.link_cands.len();
+                sc.link_cands.push(n as u32);
+                sc.link_cands
+                    .truncate(c + usize::from((j as usize > i) & (l2 <= range2)));
+                if l2 < ray_lim && j as usize != i {
+                    sc.ray_robots.push(j);
                 }
             }
         }
-        self.links(i, pos, sc, &mut f.links);
+        self.links(pos, sc, &mut f.links);
         self.distance_readings(i, pos, dir, noise, sc, f)
     }
 
     /// IR links from robot `i` to every higher-index robot within range with a clear line of
     /// sight (each pair is found once, from its lower index: sight is symmetric).
-    fn links(&self, i: usize, pos: Vec2, sc: &mut Scratch, links: &mut Vec<u32>) {
+    fn links(&self, pos: Vec2, sc: &mut Scratch, links: &mut Vec<u32>) {
         links.clear();
         let p = self.p;
-        let range2 = p.ir_range * p.ir_range;
         let rad2 = p.radius * p.radius;
         // Obstacles that can cut a segment from here of length ≤ range, listed on first need.
         let many = self.obstacles.len() > 16;
         let mut listed = false;
-        for &(j, w, l2) in &sc.near {
-            if (j as usize) < i || l2 > range2 {
-                continue;
-            }
+        for &c in &sc.link_cands {
+            let (j, w, l2) = sc.near[c as usize];
             // Other robots: a blocker's centre projects inside the segment, within r of it
             // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
             let by_robot = sc.near.iter().any(|&(k, v, v2)| {
@@ -1055,9 +1065,9 @@ impl SenseCtx<'_> {
             for &k in row {
                 let o = &self.obstacles[k as usize];
                 let lim = range + o.r;
-                if (o.c - pos).len_sq() < lim * lim {
-                    out.push(k);
-                }
+                let n = out.len();
+                out.push(k);
+                out.truncate(n + usize::from((o.c - pos).len_sq() < lim * lim));
             }
         }
     }
@@ -1219,6 +1229,7 @@ impl SenseCtx<'_> {
         // Per-carrier sums in a reused buffer (a robot hears few carriers: linear search).
         let acc = &mut sc.ir_acc;
         acc.clear();
+        sc.carrier_slot = [u8::MAX; 16];
         let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
             let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
@@ -1250,18 +1261,17 @@ impl SenseCtx<'_> {
                 *slot = (p.ir_k / d2 * n).max(0.0);
             }
             let best = s.iter().copied().fold(0.0, f64::max);
-            let k = match acc.iter().position(|e| e.carrier == tx_id) {
-                Some(k) => k,
-                None => {
-                    acc.push(IrAcc {
-                        carrier: tx_id,
-                        s: [0.0; 3],
-                        best: -1.0,
-                        payload: tx_payload,
-                    });
-                    acc.len() - 1
-                }
-            };
+            let slot = &mut sc.carrier_slot[usize::from(tx_id)];
+            if *slot == u8::MAX {
+                *slot = acc.len() as u8;
+                acc.push(IrAcc {
+                    carrier: tx_id,
+                    s: [0.0; 3],
+                    best: -1.0,
+                    payload: tx_payload,
+                });
+            }
+            let k = usize::from(*slot);
             let e = &mut acc[k];
             for (acc_k, s_k) in e.s.iter_mut().zip(s) {
                 *acc_k += s_k;
