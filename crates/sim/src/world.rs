@@ -6,7 +6,8 @@
 //!    previous step (a command computed at tick t acts at t+1, as in ARGoS);
 //! 2. **physics** — `substeps` sub-steps of drive dynamics, kinematics and collisions;
 //! 3. **sense** — distance rays and IR reception fill each robot's `teachbots_brain::Raw`;
-//! 4. **control** — every brain steps, unchanged, in robot index order.
+//! 4. **control** — every brain steps, unchanged (each on its own state and readings, right
+//!    after its robot's IR frame is built; captures are listed in robot index order).
 //!
 //! # Drive dynamics (why robots shake)
 //! Each wheel's ground speed `v` follows its command `u` (percent × `max_speed`) through an
@@ -694,7 +695,8 @@ impl World {
             }
             r.trail.push(t, r.pos);
         }
-        self.sense();
+        // The brains step in the same pass as their robot's IR frame (phase 2 of `sense`).
+        self.sense_then(true);
         self.control()
     }
 
@@ -790,6 +792,14 @@ impl World {
     }
 
     fn sense(&mut self) {
+        self.sense_then(false);
+    }
+
+    /// Sense; with `control`, also step each robot's brain right after its IR frame is built
+    /// (it reads only its own readings; the transmitted payloads were copied to `tx` first).
+    fn sense_then(&mut self, control: bool) {
+        let now = self.time_ms() as u32;
+        let cfg = self.cfg;
         // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a
         // whole `Robot` (this keeps 1 000-robot worlds in cache).
         self.pos.clear();
@@ -900,6 +910,9 @@ impl World {
         let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
             for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
                 r.raw.ir = ctx.ir_frame(c * cs + k, r.pos, r.dir, r.kind, nz, sc);
+                if control {
+                    brain_step(r, now, &cfg);
+                }
             }
         };
         if parallel {
@@ -1326,23 +1339,9 @@ impl SenseCtx<'_> {
 impl World {
     // ---- control ----------------------------------------------------------------------
 
+    /// The control phase's captures (the brains stepped in `sense_then`), in robot index order.
     fn control(&mut self) -> usize {
         let now = self.time_ms() as u32;
-        let cfg = self.cfg;
-        let brain_step = |r: &mut Robot| {
-            let out = match &mut r.brain {
-                Brain::Chaser(b) => b.step(now, &r.raw, r.advice, &cfg, &mut r.rng),
-                Brain::Target(b) => b.step(now, &r.raw, &cfg, &mut r.rng),
-            };
-            r.command = out.motor;
-            r.payload = out.payload;
-            r.output = Some(out);
-        };
-        if self.parallel_now() {
-            self.robots.par_iter_mut().for_each(brain_step);
-        } else {
-            self.robots.iter_mut().for_each(brain_step);
-        }
         // Captures in robot index order.
         let mut new = 0;
         for (i, r) in self.robots.iter().enumerate() {
@@ -1506,6 +1505,18 @@ impl World {
         }
         h
     }
+}
+
+/// The control phase for one robot: its brain steps on its readings, unchanged; the command
+/// acts at the next step.
+fn brain_step(r: &mut Robot, now: u32, cfg: &Config) {
+    let out = match &mut r.brain {
+        Brain::Chaser(b) => b.step(now, &r.raw, r.advice, cfg, &mut r.rng),
+        Brain::Target(b) => b.step(now, &r.raw, cfg, &mut r.rng),
+    };
+    r.command = out.motor;
+    r.payload = out.payload;
+    r.output = Some(out);
 }
 
 /// One carrier's sums while a robot's IR frame is built.
