@@ -909,7 +909,7 @@ impl World {
         };
         let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
             for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
-                r.raw.ir = ctx.ir_frame(c * cs + k, r.pos, r.dir, r.kind, nz, sc);
+                ctx.ir_frame(c * cs + k, r, nz, sc);
                 if control {
                     brain_step(r, now, &cfg);
                 }
@@ -1211,15 +1211,9 @@ impl SenseCtx<'_> {
         out
     }
 
-    fn ir_frame(
-        &self,
-        i: usize,
-        pos: Vec2,
-        dir: Vec2,
-        kind: Kind,
-        noise: &mut Noise,
-        sc: &mut Scratch,
-    ) -> IrFrame {
+    /// Robot `i`'s IR frame, written into its readings.
+    fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
+        let (pos, dir, kind) = (r.pos, r.dir, r.kind);
         let p = self.p;
         // Receivers: (position, facing) in the world; facing None = omnidirectional.
         let left = dir.perp();
@@ -1326,13 +1320,14 @@ impl SenseCtx<'_> {
         // Loudest first, ties to the lower carrier: a total order, so the result is the same
         // whatever order the links came in.
         heard.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-        let mut frame = IrFrame::new();
+        // Filled in place (a fresh frame, as if built anew).
+        let frame = &mut r.raw.ir;
+        *frame = IrFrame::new();
         for (_, _, ch) in heard.iter() {
             if frame.push(*ch).is_err() {
                 break;
             }
         }
-        frame
     }
 }
 
