@@ -109,46 +109,14 @@ fn a_torn_last_line_is_dropped_and_a_bad_middle_line_is_an_error() {
     assert!(e.contains("line 3"), "{e}");
 }
 
-/// Run by `sigkill_loses_at_most_one_second` in a child process (this same test binary);
-/// does nothing when run any other way.
-#[test]
-#[ignore = "a helper: the child server of the SIGKILL test"]
-fn child_server() {
-    let Ok(dir) = std::env::var("TEACHBOTS_WEB_CHILD_DIR") else {
-        return;
-    };
-    let speed: f64 = std::env::var("TEACHBOTS_WEB_CHILD_SPEED")
-        .unwrap()
-        .parse()
-        .unwrap();
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
-        let mut o = opts("unused", speed);
-        o.session = dir.into();
-        let r = teachbots_web::start(o).await.unwrap();
-        println!("ADDR {}", r.addr);
-        // Never more than a minute, whatever happens to the parent.
-        tokio::time::sleep(Duration::from_secs(60)).await;
-    });
-}
-
 #[tokio::test]
 async fn sigkill_loses_at_most_one_second_of_teaching() {
     let _heavy = crate::common::HEAVY.lock().await;
     for speed in [1.0, 4.0] {
         let dir = crate::common::temp_dir(&format!("sigkill-{speed}"));
-        let mut child = Command::new(std::env::current_exe().unwrap())
-            .args([
-                "session::child_server",
-                "--exact",
-                "--ignored",
-                "--nocapture",
-            ])
-            .env("TEACHBOTS_WEB_CHILD_DIR", &dir)
-            .env("TEACHBOTS_WEB_CHILD_SPEED", speed.to_string())
+        let mut child = Command::new(env!("CARGO_BIN_EXE_teachbots-web-test-child"))
+            .arg(&dir)
+            .arg(speed.to_string())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
