@@ -744,8 +744,16 @@ pub fn ablations(
     let long = set.e5_long_s;
     let mut cap = follow_training.clone();
     cap.brain.follow_rule = FollowRule::PlainCap;
-    let a_long = run(follow_training, TeacherKind::Scripted, long, false, true)?;
-    let b_long = run(&cap, TeacherKind::Scripted, long, false, true)?;
+    // A person's teaching, with its wrong buttons: a script teaches only the expert action,
+    // so no other action of a state could ever reach the cap and tie with it.
+    let a_long = run(
+        follow_training,
+        TeacherKind::SimulatedHuman,
+        long,
+        false,
+        true,
+    )?;
+    let b_long = run(&cap, TeacherKind::SimulatedHuman, long, false, true)?;
     out.push(ablation(
         "excess-training-rule",
         "tied states after long teaching (of 9)",

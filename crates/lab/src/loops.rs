@@ -12,7 +12,7 @@
 use teachbots_brain::{
     AvoidTable, FollowAction, FollowState, FollowTable, Lights, Mode, QTable, XorShift32,
 };
-use teachbots_sim::{Kind, SimError, World};
+use teachbots_sim::{Kind, Pose, SimError, Vec2, World};
 
 use crate::teacher::Teacher;
 
@@ -195,7 +195,7 @@ pub fn teach_follow(
         let advice = teacher.advise(world.time_ms() as u32, lights);
         world.set_advice(chaser, advice)?;
         if let Some((i, d)) = target_drive.as_mut() {
-            d.drive(world, *i)?;
+            d.drive(world, *i, chaser)?;
         }
         world.step();
         let r = &world.robots()[chaser];
@@ -267,10 +267,12 @@ pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
 }
 
 /// How the training target moves while a chaser is taught (the "special training
-/// environment" of the paper, as motion rather than walls): it alternates drives, stops and
-/// turns on the spot, so a chaser that follows it meets every follow state — too close when it
-/// stops, too far when it drives off, left and right when it turns. Its own avoidance takes
-/// over whenever a distance sensor sees something.
+/// environment" of the paper, as the target's behaviour rather than walls): it alternates
+/// drives, stops and turns on the spot — too close when it stops, left and right when it turns
+/// and drives off — and is set down anew in front of the chaser every few seconds, in each of
+/// the nine (distance band × side) classes equally often, which also brings the "too far"
+/// states that a target slower than the chaser never opens up by driving. Its own avoidance
+/// takes over whenever a distance sensor sees something.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetDrive {
@@ -286,18 +288,40 @@ pub struct TargetDrive {
     pub sprint_pct: i8,
     /// Wheel speed while turning, %.
     pub turn_pct: i8,
+    /// Time between relocations of the target, ms (min, max); `[0, 0]` never relocates.
+    /// A relocation puts the target down somewhere in front of the chaser, the way a person
+    /// picks up the target robot and sets it down elsewhere (a Webots supervisor does the
+    /// same): the chaser then meets the state of a target that appears at that distance and
+    /// bearing, as after a capture in multi-target tracking, including "too far" states that a
+    /// target no faster than the chaser can never open up by driving.
+    #[serde(default)]
+    pub relocate_ms: [u32; 2],
+    /// Distance of a relocated target from the chaser, centre to centre, cm (min, max).
+    #[serde(default)]
+    pub relocate_cm: [u32; 2],
+    /// Largest bearing of a relocated target off the chaser's heading, degrees (either side).
+    #[serde(default)]
+    pub relocate_deg: u32,
+}
+
+impl TargetDrive {
+    /// The lab's training target (see the field docs).
+    pub const DEFAULT: Self = Self {
+        drive_ms: [1000, 3000],
+        stop_ms: [500, 2000],
+        turn_ms: [300, 900],
+        drive_pct: 50,
+        sprint_pct: 100,
+        turn_pct: 40,
+        relocate_ms: [1500, 3000],
+        relocate_cm: [8, 55],
+        relocate_deg: 50,
+    };
 }
 
 impl Default for TargetDrive {
     fn default() -> Self {
-        Self {
-            drive_ms: [1000, 3000],
-            stop_ms: [500, 2000],
-            turn_ms: [300, 900],
-            drive_pct: 50,
-            sprint_pct: 100,
-            turn_pct: 40,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -307,6 +331,7 @@ pub struct TargetDriver {
     p: TargetDrive,
     rng: XorShift32,
     phase_end: u64,
+    relocate_at: Option<u64>,
     cmd: teachbots_brain::MotorCommand,
 }
 
@@ -317,6 +342,7 @@ impl TargetDriver {
             p,
             rng: XorShift32::new(seed ^ 0x7A26_0000),
             phase_end: 0,
+            relocate_at: None,
             cmd: Default::default(),
         }
     }
@@ -326,9 +352,104 @@ impl TargetDriver {
         u64::from(lo) + u64::from(self.rng.below((hi - lo).min(65_535) as u16 + 1))
     }
 
-    /// Set the target's wheels for this step (None hands them back to its avoidance).
-    pub fn drive(&mut self, world: &mut World, target: usize) -> Result<(), SimError> {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * f64::from(self.rng.below(10_001)) / 10_000.0
+    }
+
+    /// A free pose for the target in front of the chaser: inside the arena, clear of every
+    /// obstacle and robot, with nothing between it and the chaser. The distance band (too
+    /// close, in the band, too far) and the side (left, centre, right) are drawn uniformly, so
+    /// the nine follow states come up equally often; within a class, distance and bearing are
+    /// uniform and kept clear of the brain's thresholds.
+    fn relocation(&mut self, world: &World, target: usize, chaser: usize) -> Option<Pose> {
+        let c = &world.robots()[chaser];
+        let (cp, ch) = (c.position(), c.pose().heading);
+        let (lo, hi) = world.bounds();
+        let r = world.scenario().body.radius;
+        let sense = &world.config().sense;
+        let (close, far) = (
+            f64::from(sense.too_close.enter),
+            f64::from(sense.too_far.enter),
+        );
+        let [d0, d1] = self.p.relocate_cm;
+        let (dmin, dmax) = (
+            f64::from(d0.min(d1)).max(2.0 * r + 1.0),
+            f64::from(d0.max(d1)),
+        );
+        // cos(phi) x 100 of the "left/right" threshold, as an angle off the heading.
+        let side = (f64::from(sense.angle.enter) / 100.0)
+            .clamp(0.0, 1.0)
+            .asin();
+        let max_b = f64::from(self.p.relocate_deg).to_radians().max(side + 0.1);
+        for _ in 0..16 {
+            let (band, lr) = (self.rng.below(3), self.rng.below(3));
+            let (a, b) = match band {
+                0 => (dmin, close - 1.0),
+                1 => (close + 3.0, far - 3.0),
+                _ => (far + 1.0, dmax),
+            };
+            if a >= b {
+                continue;
+            }
+            let d = self.uniform(a, b);
+            let bearing = match lr {
+                0 => self.uniform(-side * 0.5, side * 0.5),
+                1 => self.uniform(side + 0.05, max_b),
+                _ => -self.uniform(side + 0.05, max_b),
+            };
+            let heading = self.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let p = cp + Vec2::new((ch + bearing).cos(), (ch + bearing).sin()) * d;
+            let m = r + 2.0;
+            let in_arena = p.x > lo.x + m && p.y > lo.y + m && p.x < hi.x - m && p.y < hi.y - m;
+            let clear = world
+                .statics()
+                .iter()
+                .all(|s| (s.closest(p) - p).len() > m && !s.blocks(cp, p));
+            let apart = world
+                .robots()
+                .iter()
+                .enumerate()
+                .all(|(j, o)| j == target || (o.position() - p).len() > 2.0 * r + 2.0);
+            if in_arena && clear && apart {
+                return Some(Pose {
+                    x: p.x,
+                    y: p.y,
+                    heading,
+                });
+            }
+        }
+        None
+    }
+
+    /// Set the target's wheels for this step (None hands them back to its avoidance), and
+    /// relocate it when one is due. `chaser` is the robot being taught.
+    pub fn drive(
+        &mut self,
+        world: &mut World,
+        target: usize,
+        chaser: usize,
+    ) -> Result<(), SimError> {
         let now = world.time_ms();
+        if self.p.relocate_ms[1] > 0 {
+            let due = match self.relocate_at {
+                Some(t) => now >= t,
+                None => {
+                    self.relocate_at = Some(now + self.span(self.p.relocate_ms));
+                    false
+                }
+            };
+            if due {
+                if let Some(pose) = self.relocation(world, target, chaser) {
+                    world.place(target, pose)?;
+                    // Set down and left still for a stop phase, then its usual phases.
+                    self.cmd = Default::default();
+                    self.phase_end = now + self.span(self.p.stop_ms);
+                    self.relocate_at = Some(now + self.span(self.p.relocate_ms));
+                } else {
+                    self.relocate_at = Some(now + 500);
+                }
+            }
+        }
         if now >= self.phase_end {
             use teachbots_brain::MotorCommand as M;
             let drive = |pct: i8| M {

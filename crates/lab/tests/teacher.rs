@@ -166,3 +166,29 @@ fn follow_training_shows_every_state() {
     );
     assert!(times[5] < 30.0, "median {:?}", times[5]);
 }
+
+/// The number: with the scripted teacher the follow criterion (greedy policy = the
+/// expert's in all 9 states) is reached within 2 simulated minutes. Asserted for the median of
+/// 10 seeds, and every seed within 5 minutes (measured at this commit: median about 95 s).
+#[test]
+fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
+    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
+    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
+    let set = Settings::quick(1);
+    let mut times = Vec::new();
+    for seed in 1..=10 {
+        let arm = Arm {
+            scenario: &ft,
+            teacher: TeacherKind::Scripted,
+            teach_s: 300.0,
+            stop_at_criterion: true,
+            drive: Some(set.drive),
+        };
+        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
+        times.push(r.criterion_s.unwrap_or(f64::INFINITY));
+    }
+    times.sort_by(f64::total_cmp);
+    println!("seconds to the criterion, 10 seeds: {times:?}");
+    assert!(times[4] <= 120.0, "median above 2 min: {times:?}");
+    assert!(times[9].is_finite(), "a seed missed 5 min: {times:?}");
+}

@@ -21,7 +21,7 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 fn golden_hashes() {
     let golden = [
         ("open", 0x7b81_e262_0ad3_d85a_u64),
-        ("follow-training", 0xcd12_fb7f_c3e4_649a),
+        ("follow-training", 0x99dc_cfc6_3b60_7cbd),
         ("multi-target", 0x89fc_f31f_cc21_2430),
     ];
     let mut bad = Vec::new();

@@ -37,10 +37,11 @@ fn expert_chaser_keeps_up_with_its_target_in_follow_training() {
 }
 
 /// The follow states the expert chaser meets in follow-training in 2 minutes when the target
-/// only wanders by its own avoidance: the six near and in-band states (a good chaser keeps up
-/// with a target slower than itself). The far states come from the training target's motion,
-/// which the lab adds while teaching (`teachbots_lab::loops::TargetDrive`: cruise, sprint, stop,
-/// turn); the lab's tests check that all nine occur then.
+/// only wanders by its own avoidance: at least the six near and in-band states (a good chaser
+/// keeps up with a target slower than itself; measured: 9, but the far ones only a few dozen
+/// steps each). The lab's training target (`teachbots_lab::loops::TargetDrive`: cruise,
+/// sprint, stop, turn, relocation) brings all nine every few seconds; the lab's tests check
+/// that.
 const MIN_STATES: usize = 6;
 
 /// multi-target: chasers capture targets, and a captured target stops.

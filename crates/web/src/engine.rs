@@ -27,6 +27,14 @@ use tokio::sync::{broadcast, oneshot};
 
 use crate::session::{self, Job, Line, StepLine};
 
+/// The training target on the teaching page: the lab's pattern, but set down anew only every
+/// 5 to 10 s, so that a person watching can follow what happens (the lab's simulated teachers
+/// get a new situation every 1.5 to 3 s).
+const WEB_DRIVE: TargetDrive = TargetDrive {
+    relocate_ms: [5000, 10_000],
+    ..TargetDrive::DEFAULT
+};
+
 /// The deterministic teaching state: world, target drive, statistics.
 pub struct Core {
     scenario: Scenario,
@@ -82,9 +90,7 @@ impl Core {
         let avoid = *self.world.robots()[self.chaser].avoid_table();
         self.world
             .set_tables(self.chaser, avoid, Some(initial_follow(self.seed)))?;
-        self.driver = self
-            .target
-            .map(|_| TargetDriver::new(TargetDrive::default(), self.seed));
+        self.driver = self.target.map(|_| TargetDriver::new(WEB_DRIVE, self.seed));
         self.learn = true;
         self.apply_mode()?;
         self.taught_ms = 0;
@@ -131,7 +137,7 @@ impl Core {
         let advice = if self.learn { advice } else { None };
         self.world.set_advice(self.chaser, advice)?;
         if let (Some(t), Some(d)) = (self.target, self.driver.as_mut()) {
-            d.drive(&mut self.world, t)?;
+            d.drive(&mut self.world, t, self.chaser)?;
         }
         self.world.step();
         let step_ms = u64::from(self.world.step_ms());
