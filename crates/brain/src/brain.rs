@@ -10,8 +10,9 @@
 //!    the behaviour changed, the teacher changed the button, or the action has been held for
 //!    `hold_steps` control steps (then `s' = s`: the reward for staying). At a decision point
 //!    the segment that ended is rewarded and its table updated (only if the same behaviour is
-//!    still active: a follow segment that lost its target is neither rewarded nor punished),
-//!    and the next action is picked: the teacher's advice, roulette-wheel exploration or the
+//!    still active: a follow segment that lost its target is neither rewarded nor punished;
+//!    nor is one that the teacher cut short by changing the button while the state stayed, as
+//!    it made no transition), and the next action is picked: the teacher's advice, roulette-wheel exploration or the
 //!    greedy action. Rewarding every 32 ms step instead would punish the right action for
 //!    every step it takes to work (a turn towards the target takes several steps, all spent in
 //!    the bad state).
@@ -50,13 +51,17 @@ pub struct MotorCommand {
 pub struct Drive {
     /// Both wheels when driving forward.
     pub forward: i8,
-    /// Each wheel, in opposite directions, when turning on the spot.
+    /// Each wheel, in opposite directions, when avoidance turns on the spot.
     pub turn: i8,
+    /// Each wheel, in opposite directions, when following turns on the spot. Following
+    /// steers gently, so a turn towards the target stops inside the centre band (and a person
+    /// holding the remote can let go in time); avoidance turns fast to get clear of a wall.
+    pub follow_turn: i8,
 }
 
 impl Drive {
-    fn command(self, turn_right: bool, turn_left: bool, forward: bool) -> MotorCommand {
-        let (f, t) = (self.forward, self.turn);
+    fn command(self, t: i8, turn_right: bool, turn_left: bool, forward: bool) -> MotorCommand {
+        let f = self.forward;
         let nt = t.saturating_neg();
         match (turn_right, turn_left, forward) {
             (true, _, _) => MotorCommand { left: t, right: nt },
@@ -69,6 +74,7 @@ impl Drive {
     /// The wheels for a follow action.
     pub fn follow(self, a: FollowAction) -> MotorCommand {
         self.command(
+            self.follow_turn,
             a == FollowAction::TurnRight,
             a == FollowAction::TurnLeft,
             a == FollowAction::Forward,
@@ -78,6 +84,7 @@ impl Drive {
     /// The wheels for an avoidance action.
     pub fn avoid(self, a: AvoidAction) -> MotorCommand {
         self.command(
+            self.turn,
             a == AvoidAction::TurnRight,
             a == AvoidAction::TurnLeft,
             a == AvoidAction::Forward,
@@ -479,7 +486,15 @@ impl ChaserBrain {
                     ),
                     (None, Some((a, dwell))) => (a, true, None, dwell),
                     (None, None) => {
-                        let reward = self.learn_follow(s, cfg);
+                        // The teacher changed the button while the state stayed: the action
+                        // was cut short before it made a transition, so it teaches nothing
+                        // (a late answer replacing a stale button, or a corrected slip).
+                        let interrupted = same.is_some();
+                        let reward = if interrupted {
+                            None
+                        } else {
+                            self.learn_follow(s, cfg)
+                        };
                         let (a, advised) = match (self.mode.learn_follow, advice) {
                             (true, Some(a)) => (a, true),
                             (true, None) => (self.pick_follow(s, Selection::Roulette, rng), false),

@@ -66,7 +66,7 @@ pub const DEFAULT_CONFIG: Config = Config {
             k: 1 << 26,
             half_sep: 3,
         }),
-        angle: Levels::new(20, 12),
+        angle: Levels::new(35, 15),
         too_close: Levels::new(15, 18),
         too_far: Levels::new(35, 30),
         targets: 0x00F0,
@@ -77,11 +77,12 @@ pub const DEFAULT_CONFIG: Config = Config {
     avoid_gain: 3,
     follow_gain: 1,
     capture_hold_ms: 2000,
-    hold_steps: 16,
+    hold_steps: 32,
     advice_grace_steps: 12,
     drive: Drive {
         forward: 100,
         turn: 50,
+        follow_turn: 20,
     },
 };
 

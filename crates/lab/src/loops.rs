@@ -302,6 +302,15 @@ pub struct TargetDrive {
     /// Largest bearing of a relocated target off the chaser's heading, degrees (either side).
     #[serde(default)]
     pub relocate_deg: u32,
+    /// How often a relocation sets the target down too close, in the band and too far
+    /// (weights). Following by itself already keeps the chaser in the near and in-band states
+    /// much of the time, so the far ones get more weight.
+    #[serde(default = "default_bands")]
+    pub relocate_bands: [u8; 3],
+}
+
+fn default_bands() -> [u8; 3] {
+    TargetDrive::DEFAULT.relocate_bands
 }
 
 impl TargetDrive {
@@ -316,6 +325,7 @@ impl TargetDrive {
         relocate_ms: [1500, 3000],
         relocate_cm: [8, 55],
         relocate_deg: 50,
+        relocate_bands: [1, 1, 2],
     };
 }
 
@@ -332,6 +342,10 @@ pub struct TargetDriver {
     rng: XorShift32,
     phase_end: u64,
     relocate_at: Option<u64>,
+    /// The relocation class being placed: (distance band, side, misses so far).
+    class: Option<(u16, u16, u8)>,
+    /// The chaser's mode while its learning pauses for a relocation (restored next step).
+    paused: Option<Mode>,
     cmd: teachbots_brain::MotorCommand,
 }
 
@@ -343,6 +357,8 @@ impl TargetDriver {
             rng: XorShift32::new(seed ^ 0x7A26_0000),
             phase_end: 0,
             relocate_at: None,
+            class: None,
+            paused: None,
             cmd: Default::default(),
         }
     }
@@ -350,6 +366,27 @@ impl TargetDriver {
     fn span(&mut self, r: [u32; 2]) -> u64 {
         let (lo, hi) = (r[0].min(r[1]), r[0].max(r[1]));
         u64::from(lo) + u64::from(self.rng.below((hi - lo).min(65_535) as u16 + 1))
+    }
+
+    /// Forget a learning pause in progress: call when the chaser's mode is changed from
+    /// outside (a test-mode switch), so the next step does not restore the old mode.
+    pub fn forget_pause(&mut self) {
+        self.paused = None;
+    }
+
+    /// A distance band for a relocation: 0 too close, 1 in the band, 2 too far, in the
+    /// proportions of `relocate_bands`.
+    fn band(&mut self) -> u16 {
+        let w = self.p.relocate_bands.map(u16::from);
+        let total = w.iter().sum::<u16>().max(1);
+        let x = self.rng.below(total);
+        if x < w[0] {
+            0
+        } else if x < w[0] + w[1] {
+            1
+        } else {
+            2
+        }
     }
 
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
@@ -376,24 +413,29 @@ impl TargetDriver {
             f64::from(d0.min(d1)).max(2.0 * r + 1.0),
             f64::from(d0.max(d1)),
         );
-        // cos(phi) x 100 of the "left/right" threshold, as an angle off the heading.
-        let side = (f64::from(sense.angle.enter) / 100.0)
-            .clamp(0.0, 1.0)
-            .asin();
+        // The "left/right" and "back to the centre" levels of cos(phi) x 100, as angles off
+        // the heading.
+        let angle = |level: i32| (f64::from(level) / 100.0).clamp(0.0, 1.0).asin();
+        let (side, centre) = (angle(sense.angle.enter), angle(sense.angle.leave));
         let max_b = f64::from(self.p.relocate_deg).to_radians().max(side + 0.1);
-        for _ in 0..16 {
-            let (band, lr) = (self.rng.below(3), self.rng.below(3));
-            let (a, b) = match band {
-                0 => (dmin, close - 1.0),
-                1 => (close + 3.0, far - 3.0),
-                _ => (far + 1.0, dmax),
-            };
+        // The class is drawn once and kept until it could be placed (the chaser may face a
+        // wall for a while); after four misses a new class is drawn.
+        let (band, lr) = match self.class {
+            Some((b, l, misses)) if misses < 4 => (b, l),
+            _ => (self.band(), self.rng.below(3)),
+        };
+        let (a, b) = match band {
+            0 => (dmin, close - 1.0),
+            1 => (close + 3.0, far - 3.0),
+            _ => (far + 1.0, dmax),
+        };
+        for _ in 0..24 {
             if a >= b {
-                continue;
+                break;
             }
             let d = self.uniform(a, b);
             let bearing = match lr {
-                0 => self.uniform(-side * 0.5, side * 0.5),
+                0 => self.uniform(-centre * 0.8, centre * 0.8),
                 1 => self.uniform(side + 0.05, max_b),
                 _ => -self.uniform(side + 0.05, max_b),
             };
@@ -411,6 +453,7 @@ impl TargetDriver {
                 .enumerate()
                 .all(|(j, o)| j == target || (o.position() - p).len() > 2.0 * r + 2.0);
             if in_arena && clear && apart {
+                self.class = None;
                 return Some(Pose {
                     x: p.x,
                     y: p.y,
@@ -418,6 +461,11 @@ impl TargetDriver {
                 });
             }
         }
+        let misses = match self.class {
+            Some((b, l, m)) if b == band && l == lr => m + 1,
+            _ => 1,
+        };
+        self.class = Some((band, lr, misses));
         None
     }
 
@@ -430,6 +478,9 @@ impl TargetDriver {
         chaser: usize,
     ) -> Result<(), SimError> {
         let now = world.time_ms();
+        if let Some(mode) = self.paused.take() {
+            world.set_mode(chaser, mode)?;
+        }
         if self.p.relocate_ms[1] > 0 {
             let due = match self.relocate_at {
                 Some(t) => now >= t,
@@ -441,12 +492,24 @@ impl TargetDriver {
             if due {
                 if let Some(pose) = self.relocation(world, target, chaser) {
                     world.place(target, pose)?;
+                    // The jump is no transition that an action caused: the chaser's learning
+                    // pauses for this step, as when a person lifts the target and the chaser
+                    // loses it for a moment (the segment that ends is not rewarded).
+                    let mode = world.robots()[chaser].mode();
+                    world.set_mode(
+                        chaser,
+                        Mode {
+                            learn_follow: false,
+                            ..mode
+                        },
+                    )?;
+                    self.paused = Some(mode);
                     // Set down and left still for a stop phase, then its usual phases.
                     self.cmd = Default::default();
                     self.phase_end = now + self.span(self.p.stop_ms);
                     self.relocate_at = Some(now + self.span(self.p.relocate_ms));
                 } else {
-                    self.relocate_at = Some(now + 500);
+                    self.relocate_at = Some(now + 250);
                 }
             }
         }

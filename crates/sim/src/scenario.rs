@@ -288,6 +288,9 @@ struct FileSense {
 struct FileDrive {
     forward: i8,
     turn: i8,
+    /// Defaults to `turn` (files written before the two were told apart).
+    #[serde(default)]
+    follow_turn: Option<i8>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize)]
@@ -743,7 +746,12 @@ impl Checker<'_> {
                 "the receivers must sit on the body: 1..=body.radius",
             ));
         }
-        for (name, v) in [("forward", b.drive.forward), ("turn", b.drive.turn)] {
+        let follow_turn = b.drive.follow_turn.unwrap_or(b.drive.turn);
+        for (name, v) in [
+            ("forward", b.drive.forward),
+            ("turn", b.drive.turn),
+            ("follow_turn", follow_turn),
+        ] {
             if !(-100..=100).contains(&v) {
                 return Err(self.err(&format!("brain.drive.{name}"), "must be in -100..=100"));
             }
@@ -789,6 +797,7 @@ impl Checker<'_> {
             drive: Drive {
                 forward: b.drive.forward,
                 turn: b.drive.turn,
+                follow_turn,
             },
         })
     }

@@ -20,9 +20,9 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 #[test]
 fn golden_hashes() {
     let golden = [
-        ("open", 0x7b81_e262_0ad3_d85a_u64),
-        ("follow-training", 0x99dc_cfc6_3b60_7cbd),
-        ("multi-target", 0x89fc_f31f_cc21_2430),
+        ("open", 0x997b_325b_98aa_fda9_u64),
+        ("follow-training", 0x3a98_ceb9_048e_3f7b),
+        ("multi-target", 0xc524_79b6_8cc6_691c),
     ];
     let mut bad = Vec::new();
     for (name, want) in golden {
@@ -104,8 +104,9 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
         s.robots.len(),
         ser.pose_hash()
     );
-    // The hash the serial simulator gave before the parallel path existed.
-    assert_eq!(ser.pose_hash(), 0xc437_1673_7207_e56c);
+    // The serial simulator's hash (renewed with the brain's defaults: gentle follow turns,
+    // the wide centre band, 1 s holds).
+    assert_eq!(ser.pose_hash(), 0x6cfd_7d10_2047_6d99);
     assert_eq!(par.pose_hash(), ser.pose_hash());
     assert_eq!(par.captures(), ser.captures());
     for (a, b) in par.robots().iter().zip(ser.robots()) {

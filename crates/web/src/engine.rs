@@ -102,6 +102,9 @@ impl Core {
     }
 
     fn apply_mode(&mut self) -> Result<()> {
+        if let Some(d) = self.driver.as_mut() {
+            d.forget_pause();
+        }
         self.world.set_mode(
             self.chaser,
             Mode {
