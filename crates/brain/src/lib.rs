@@ -66,7 +66,7 @@ pub const DEFAULT_CONFIG: Config = Config {
             k: 1 << 26,
             half_sep: 3,
         }),
-        angle: Levels::new(35, 15),
+        angle: Levels::new(45, 25),
         too_close: Levels::new(15, 18),
         too_far: Levels::new(35, 30),
         targets: 0x00F0,
@@ -82,7 +82,7 @@ pub const DEFAULT_CONFIG: Config = Config {
     drive: Drive {
         forward: 100,
         turn: 50,
-        follow_turn: 20,
+        follow_turn: 25,
     },
 };
 

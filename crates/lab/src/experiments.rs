@@ -221,6 +221,9 @@ pub struct TeachResult {
     pub flips_per_stop: f64,
     /// Punishments of the expert action, per minute of following.
     pub false_punishments_per_min: f64,
+    /// Follow-state changes per minute of following.
+    #[serde(default)]
+    pub state_flips_per_min: f64,
     /// The learned follow table.
     pub table: Vec<[u8; 4]>,
     /// Learning curve: (s, states like the expert).
@@ -308,6 +311,11 @@ pub fn teach(
         },
         false_punishments_per_min: if follow_min > 0.0 {
             run.false_punishments as f64 / follow_min
+        } else {
+            0.0
+        },
+        state_flips_per_min: if follow_min > 0.0 {
+            run.state_flips as f64 / follow_min
         } else {
             0.0
         },
@@ -646,6 +654,9 @@ fn ablation(fix: &str, measure: &str, with_fix: Vec<f64>, without: Vec<f64>) -> 
     }
 }
 
+/// The wrong-button rate of the novice who teaches E5's excess-rule arms.
+pub const CARELESS_ERROR_RATE: f64 = 0.4;
+
 /// Run every E5 comparison over `seeds` seeds.
 pub fn ablations(
     follow_training: &Scenario,
@@ -655,11 +666,12 @@ pub fn ablations(
     let seeds: Vec<u32> = (0..set.e5_seeds)
         .map(|k| sub_seed(set.seed, 5, k))
         .collect();
-    let run = |sc: &Scenario,
-               teacher: TeacherKind,
-               secs: f64,
-               stop: bool,
-               drive: bool|
+    let run_as = |human: HumanParams,
+                  sc: &Scenario,
+                  teacher: TeacherKind,
+                  secs: f64,
+                  stop: bool,
+                  drive: bool|
      -> Result<Vec<TeachResult>, SimError> {
         seeds
             .par_iter()
@@ -671,9 +683,12 @@ pub fn ablations(
                     stop_at_criterion: stop,
                     drive: drive.then_some(set.drive),
                 };
-                teach(&arm, set.human, sd, None).map(|r| r.0)
+                teach(&arm, human, sd, None).map(|r| r.0)
             })
             .collect()
+    };
+    let run = |sc: &Scenario, teacher: TeacherKind, secs: f64, stop: bool, drive: bool| {
+        run_as(set.human, sc, teacher, secs, stop, drive)
     };
     let short = set.e3_teach_s;
     let col =
@@ -704,6 +719,18 @@ pub fn ablations(
         "punishments of the (right) stop action after a sudden stop (per stop)",
         sa.iter().map(|x| x.1).collect(),
         sb.iter().map(|x| x.1).collect(),
+    ));
+    out.push(ablation(
+        "schmitt-trigger",
+        "follow-state changes per minute of following while taught",
+        col(&a, &|r| r.state_flips_per_min),
+        col(&b, &|r| r.state_flips_per_min),
+    ));
+    out.push(ablation(
+        "schmitt-trigger",
+        "punishments of the expert's action per minute of following while taught",
+        col(&a, &|r| r.false_punishments_per_min),
+        col(&b, &|r| r.false_punishments_per_min),
     ));
     out.push(ablation(
         "schmitt-trigger",
@@ -744,16 +771,30 @@ pub fn ablations(
     let long = set.e5_long_s;
     let mut cap = follow_training.clone();
     cap.brain.follow_rule = FollowRule::PlainCap;
-    // A person's teaching, with its wrong buttons: a script teaches only the expert action,
-    // so no other action of a state could ever reach the cap and tie with it.
-    let a_long = run(
+    // A novice's teaching (a wrong button 40 % of the time): a script teaches only the
+    // expert action, so no other action of a state could ever reach the cap and tie with it,
+    // and the careful simulated human's slips (10 %) are mostly corrected before they make a
+    // transition, so they teach nothing (measured: 0.0 vs 0.3 tied states at 25 %).
+    let careless = HumanParams {
+        error_rate: CARELESS_ERROR_RATE,
+        ..set.human
+    };
+    let a_long = run_as(
+        careless,
         follow_training,
         TeacherKind::SimulatedHuman,
         long,
         false,
         true,
     )?;
-    let b_long = run(&cap, TeacherKind::SimulatedHuman, long, false, true)?;
+    let b_long = run_as(
+        careless,
+        &cap,
+        TeacherKind::SimulatedHuman,
+        long,
+        false,
+        true,
+    )?;
     out.push(ablation(
         "excess-training-rule",
         "tied states after long teaching (of 9)",

@@ -608,8 +608,11 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
     let _ = writeln!(m, "## E5 — each fix of the paper switched off\n");
     let _ = writeln!(
         m,
-        "{} seeds per arm, the same seeds with and without the fix; mean and 95 % bootstrap CI. The arms: the scripted teacher in `follow-training` for {:.0} s, unless said otherwise; \"training-environment\" without the fix is the same arena with a target that only wanders (no training pattern, no relocation); the excess-training rule is compared after {:.0} s of teaching by the simulated human, whose wrong buttons teach other actions too (a script teaches one action per state, which can never tie); the sudden-stop measures come from 20 controlled stops at close range per seed.\n",
-        set.e5_seeds, set.e3_teach_s, set.e5_long_s
+        "{} seeds per arm, the same seeds with and without the fix; mean and 95 % bootstrap CI. The arms: the scripted teacher in `follow-training` for {:.0} s, unless said otherwise; \"training-environment\" without the fix is the same arena with a target that only wanders (no training pattern, no relocation); the excess-training rule is compared after {:.0} s of teaching by a novice, the simulated human with {:.0} % wrong buttons, whose slips teach other actions too (a script teaches one action per state, which can never tie); the sudden-stop measures come from 20 controlled stops at close range per seed (with the scenarios' wide centre band a stop straight ahead no longer flips the state with either kind of threshold; the changes and punishments while taught show what the triggers do).\n",
+        set.e5_seeds,
+        set.e3_teach_s,
+        set.e5_long_s,
+        crate::experiments::CARELESS_ERROR_RATE * 100.0
     );
     let _ = writeln!(
         m,

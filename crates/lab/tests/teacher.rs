@@ -140,8 +140,8 @@ fn nobody_never_advises() {
 }
 
 /// follow-training with the lab's training target motion: the scripted teacher's chaser meets
-/// all nine follow states within two minutes in at least 9 seeds of 10, typically within 35 s
-/// (measured: median 33 s, all 10 within 60 s).
+/// all nine follow states within two minutes in at least 9 seeds of 10, typically within 40 s
+/// (measured: median 35 s, all 10 within 105 s).
 #[test]
 fn follow_training_shows_every_state() {
     use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
@@ -170,7 +170,7 @@ fn follow_training_shows_every_state() {
 
 /// The number: with the scripted teacher the follow criterion (greedy policy = the
 /// expert's in all 9 states) is reached within 2 simulated minutes. Asserted for the median of
-/// 10 seeds, and every seed within 5 minutes (measured at this commit: median about 95 s).
+/// 10 seeds, and every seed within 5 minutes (measured at this commit: median 96 s, max 187 s).
 #[test]
 fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
     use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
@@ -192,4 +192,34 @@ fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
     println!("seconds to the criterion, 10 seeds: {times:?}");
     assert!(times[4] <= 120.0, "median above 2 min: {times:?}");
     assert!(times[9].is_finite(), "a seed missed 5 min: {times:?}");
+}
+
+/// The other number: with the simulated human (400 ms reaction, 10 % wrong buttons,
+/// lapses) the criterion is reached within 5 simulated minutes. Asserted for the median of 10
+/// seeds, and at least 8 of them within 10 minutes (measured at this commit: median 206 s,
+/// max 341 s).
+#[test]
+fn simulated_human_reaches_the_criterion_within_five_minutes() {
+    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
+    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
+    let set = Settings::quick(1);
+    let mut times = Vec::new();
+    for seed in 1..=10 {
+        let arm = Arm {
+            scenario: &ft,
+            teacher: TeacherKind::SimulatedHuman,
+            teach_s: 600.0,
+            stop_at_criterion: true,
+            drive: Some(set.drive),
+        };
+        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
+        times.push(r.criterion_s.unwrap_or(f64::INFINITY));
+    }
+    times.sort_by(f64::total_cmp);
+    println!("seconds to the criterion, simulated human, 10 seeds: {times:?}");
+    assert!(times[4] <= 300.0, "median above 5 min: {times:?}");
+    assert!(
+        times[7].is_finite(),
+        "fewer than 8 seeds within 10 min: {times:?}"
+    );
 }

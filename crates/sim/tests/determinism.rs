@@ -21,8 +21,8 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 fn golden_hashes() {
     let golden = [
         ("open", 0x997b_325b_98aa_fda9_u64),
-        ("follow-training", 0x3a98_ceb9_048e_3f7b),
-        ("multi-target", 0xc524_79b6_8cc6_691c),
+        ("follow-training", 0x88f0_5db7_4f9e_895f),
+        ("multi-target", 0x021b_8310_34d5_6e9f),
     ];
     let mut bad = Vec::new();
     for (name, want) in golden {
@@ -106,7 +106,7 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
     );
     // The serial simulator's hash (renewed with the brain's defaults: gentle follow turns,
     // the wide centre band, 1 s holds).
-    assert_eq!(ser.pose_hash(), 0x6cfd_7d10_2047_6d99);
+    assert_eq!(ser.pose_hash(), 0xe008_8645_379e_ac7a);
     assert_eq!(par.pose_hash(), ser.pose_hash());
     assert_eq!(par.captures(), ser.captures());
     for (a, b) in par.robots().iter().zip(ser.robots()) {
