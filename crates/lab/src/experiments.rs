@@ -33,6 +33,9 @@ pub struct Settings {
     pub e2_learn_s: f64,
     /// E3 teaching time, s.
     pub e3_teach_s: f64,
+    /// E3b (the real robot's tone-detector locator, paper Fig. 15) teaching time, s.
+    #[serde(default = "default_e3_tones_teach_s")]
+    pub e3_tones_teach_s: f64,
     /// E5 seeds per arm.
     pub e5_seeds: u32,
     /// E5 long-teaching time (excess rule vs plain cap, teacher vs none), s.
@@ -53,6 +56,7 @@ impl Settings {
             e1_learn_s: 600.0,
             e2_learn_s: 960.0,
             e3_teach_s: 600.0,
+            e3_tones_teach_s: 900.0,
             e5_seeds: 10,
             e5_long_s: 3600.0,
             human: HumanParams::default(),
@@ -67,11 +71,34 @@ impl Settings {
             e1_learn_s: 300.0,
             e2_learn_s: 300.0,
             e3_teach_s: 300.0,
+            e3_tones_teach_s: 300.0,
             e5_seeds: 4,
             e5_long_s: 900.0,
             ..Self::full(seed)
         }
     }
+}
+
+fn default_e3_tones_teach_s() -> f64 {
+    900.0
+}
+
+/// `follow-training` with the real robot's locator: three tone detectors and an averaged
+/// magnitude (`model = "tones"`, the calibration in the file's `[brain.sense.tones]`).
+pub fn follow_training_tones() -> Result<Scenario, teachbots_sim::ScenarioError> {
+    let text = follow_training_tones_text();
+    Scenario::from_toml(&text, "follow-training-tones.toml", None)
+}
+
+/// The text of [`follow_training_tones`]: the built-in with the sensor model switched.
+pub fn follow_training_tones_text() -> String {
+    let base = Scenario::builtin_text("follow-training").unwrap_or_default();
+    base.replacen("model = \"pair\" ", "model = \"tones\"", 1)
+        .replacen(
+            "name = \"follow-training\"",
+            "name = \"follow-training-tones\"",
+            1,
+        )
 }
 
 fn sub_seed(seed: u64, a: u32, b: u32) -> u32 {

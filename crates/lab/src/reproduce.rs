@@ -83,6 +83,9 @@ pub struct Shard {
     pub e2: AvoidResult,
     /// E3, one per teacher.
     pub e3: Vec<TeachResult>,
+    /// E3b: the real robot's tone-detector locator, taught by the simulated human (Fig. 15).
+    #[serde(default)]
+    pub e3_tones: Option<TeachResult>,
     /// E4 trials of this shard.
     pub e4: Vec<Trial>,
     /// E5.
@@ -144,6 +147,11 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
             write(&out.join("scenarios").join(format!("{name}.toml")), text)?;
         }
     }
+    let ft_tones = experiments::follow_training_tones()?;
+    write(
+        &out.join("scenarios/follow-training-tones.toml"),
+        &experiments::follow_training_tones_text(),
+    )?;
     let seed = |a: u32| experiments_seed(set.seed, a);
     let say = |m: &str| {
         if !opts.quiet {
@@ -234,6 +242,33 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         &curves,
     )?;
 
+    say("E3b: follow, the real robot's tone detectors, taught by the simulated human");
+    let arm = Arm {
+        scenario: &ft_tones,
+        teacher: TeacherKind::SimulatedHuman,
+        teach_s: set.e3_tones_teach_s,
+        stop_at_criterion: false,
+        drive: Some(set.drive),
+    };
+    let (e3_tones, track) = experiments::teach(&arm, set.human, seed(35), Some(120.0))?;
+    if let Some(t) = track {
+        write_png_bytes(
+            &out.join("figures/e3_track_tones.png"),
+            &render::png(&t.world, 900).map_err(|e| file_err(out, e))?,
+        )?;
+    }
+    plot::qtable_heatmap(
+        &out.join("figures/e3_follow_tones.png"),
+        "E3b: follow table, tone detectors (greedy outlined)",
+        &follow_labels(),
+        &["right", "left", "forward", "stop"],
+        &e3_tones
+            .table
+            .iter()
+            .map(|x| x.to_vec())
+            .collect::<Vec<_>>(),
+    )?;
+
     let follow = FollowTable::from_rows(rows4(&e3[0].table));
     let (k, n) = opts.shard.unwrap_or((0, 1));
     let indices: Vec<u32> = (0..set.trials).filter(|i| i % n == k).collect();
@@ -252,6 +287,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         e1,
         e2,
         e3,
+        e3_tones: Some(e3_tones),
         e4,
         e5,
     };
@@ -376,6 +412,15 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
             &t.to_json(),
         )?;
     }
+    if let Some(r) = &first.e3_tones {
+        let t = Tables {
+            avoid: None,
+            follow: Some(QTable::from_rows(rows4(&r.table))),
+            note: "E3b follow table, tone detectors (the real robot's locator), taught by the simulated human".into(),
+        };
+        write(&out.join("tables/e3_follow_tones.json"), &t.to_json())?;
+        write(&out.join("tables/e3_follow_tones.h"), &to_c_header(&t))?;
+    }
 
     // Data.
     let mut csv = String::from("trial,learned_s,expert_s,learned_captured\n");
@@ -402,6 +447,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         ("e1", serde_json::to_value(&first.e1)),
         ("e2", serde_json::to_value(&first.e2)),
         ("e3", serde_json::to_value(&first.e3)),
+        ("e3_tones", serde_json::to_value(&first.e3_tones)),
         ("e5", serde_json::to_value(&first.e5)),
     ] {
         let v = v.map_err(|e| file_err(out, e))?;
@@ -450,6 +496,10 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
             "test": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.test))).collect::<serde_json::Map<_, _>>(),
             "states_met": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.states_met))).collect::<serde_json::Map<_, _>>(),
         },
+        "e3_tones": first.e3_tones.as_ref().map(|r| json!({
+            "teacher": r.teacher.name(), "teach_s": r.teach_s, "criterion_seconds": r.criterion_s,
+            "like_expert": r.like_expert, "states_met": r.states_met, "test": r.test,
+        })),
         "e4": e4.as_ref().map(|s: &E4Summary| json!({
             "trials": s.trials, "unfinished": s.unfinished, "limit_s": set.limit_s,
             "mean_s": s.learned.mean, "median_s": s.learned.median, "min_s": s.learned.min, "max_s": s.learned.max,
@@ -560,6 +610,24 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
         m,
         "\n![E3 learning](figures/e3_learning.png)\n\n![E3 track, scripted](figures/e3_track_scripted.png)\n\n![E3 follow table, scripted](figures/e3_follow_scripted.png)\n"
     );
+
+    if let Some(r) = &first.e3_tones {
+        let _ = writeln!(m, "## E3b — the real robot's locator (paper Fig. 15)\n");
+        let t = r.test.as_ref();
+        let _ = writeln!(
+            m,
+            "The paper: on the real robots (three tone detectors and an averaged magnitude instead of the two-receiver locator), a person taught the chaser for 15 minutes, and in the test the two paths were similar. We: the same `follow-training` with `model = \"tones\"` (`scenarios/follow-training-tones.toml`), the simulated human teaching for {:.0} s, then a 2-minute test. Criterion reached: {}; like the expert in {} of 9 states; in the test the goal state {} of the time, the target in view {}, mean gap between the paths {}.\n\n![E3b track, tone detectors](figures/e3_track_tones.png)\n\n![E3b follow table](figures/e3_follow_tones.png)\n",
+            r.teach_s,
+            opt_s(r.criterion_s),
+            r.like_expert,
+            t.map(|t| format!("{:.0} %", t.goal_pct))
+                .unwrap_or_default(),
+            t.map(|t| format!("{:.0} %", t.in_view_pct))
+                .unwrap_or_default(),
+            t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
+                .unwrap_or_default()
+        );
+    }
 
     let _ = writeln!(m, "## E4 — multi-target tracking, 4 v 4 (paper Table I)\n");
     match e4 {

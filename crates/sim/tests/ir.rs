@@ -243,7 +243,9 @@ fn payload_delivery_stops_a_captured_target() {
 /// detector, and the brain's tone locator sees it as "left".
 #[test]
 fn tone_model_has_three_receivers_and_the_brain_reads_them() {
-    let b = 35f64.to_radians();
+    // 30 deg to the left: inside the left detector's sector (50 +- 35 deg) and the middle
+    // one's (0 +- 35 deg), outside the right one's.
+    let b = 30f64.to_radians();
     let mut s = scenario_with(
         &[
             (Kind::Chaser, 0, [CX, CY, 0.0]),
