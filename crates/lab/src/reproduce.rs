@@ -521,7 +521,18 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
     let md = markdown(first, &trials, e4.as_ref());
     let path = out.join("report.md");
     write(&path, &md)?;
+    write(&out.join("report.html"), &html(&md))?;
     Ok(path)
+}
+
+/// The report as one HTML page (the figures are the same relative paths).
+fn html(md: &str) -> String {
+    use pulldown_cmark::{Options, Parser, html::push_html};
+    let mut body = String::new();
+    push_html(&mut body, Parser::new_ext(md, Options::ENABLE_TABLES));
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>teachbots report</title>\n<style>\nbody {{ font: 16px/1.5 system-ui, sans-serif; max-width: 980px; margin: 2em auto; padding: 0 1em; color: #222; }}\ntable {{ border-collapse: collapse; margin: 1em 0; }}\nth, td {{ border: 1px solid #ccc; padding: 0.3em 0.6em; text-align: left; }}\nth {{ background: #f3f3f3; }}\nimg {{ max-width: 100%; }}\ncode {{ background: #f5f5f5; padding: 0 0.2em; }}\n</style></head><body>\n{body}</body></html>\n"
+    )
 }
 
 fn opt_s(v: Option<f64>) -> String {

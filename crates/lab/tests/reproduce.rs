@@ -40,8 +40,10 @@ fn shards_merge_to_the_unsharded_report() {
     for f in [
         "summary.json",
         "report.md",
+        "report.html",
         "data/e4_trials.csv",
         "tables/learned.json",
+        "tables/e3_follow_tones.h",
     ] {
         let a = std::fs::read(whole.join(f)).unwrap();
         let b = std::fs::read(merged.join(f)).unwrap();
@@ -50,6 +52,13 @@ fn shards_merge_to_the_unsharded_report() {
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["e4"]["trials"], 6);
+    let html = std::fs::read_to_string(whole.join("report.html")).unwrap();
+    assert!(html.starts_with("<!doctype html>") && html.contains("<table>"));
+    assert!(html.contains("<img src=\"figures/e4_capture_times.png\""));
+    assert!(
+        s["e3_tones"]["test"]["goal_pct"].is_number(),
+        "e3_tones.test"
+    );
     for k in ["scripted", "simulated_human", "none"] {
         assert!(
             s["e3"]["criterion_seconds"].get(k).is_some(),
