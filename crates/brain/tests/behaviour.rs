@@ -247,6 +247,49 @@ fn teacher_advice_is_executed_and_learned() {
     );
 }
 
+/// A button the teacher changes while the state stays (a corrected slip, or a late answer
+/// replacing a stale button) made no transition, so it teaches nothing; the new button is
+/// then learned from the transition it makes.
+#[test]
+fn a_segment_the_teacher_cuts_short_teaches_nothing() {
+    let mut c = ChaserBrain::new(0, AvoidTable::zeroed(), FollowTable::zeroed());
+    c.mode = Mode {
+        learn_avoid: false,
+        learn_follow: true,
+    };
+    let mut rng = XorShift32::new(9);
+    let left = raw(&[channel(4, 25.0, 40.0, None)]);
+    let goal = raw(&[channel(4, 25.0, 0.0, None)]);
+    let s = FollowState::new(Level::High, Level::Ok).index();
+    let mut t = 0;
+    // The wrong button, held past the grace (so it is not a re-label of the segment).
+    for _ in 0..=CFG.advice_grace_steps {
+        let out = c.step(t, &left, Some(FollowAction::Forward), &CFG, &mut rng);
+        assert_eq!(out.report.reward, None);
+        t += 32;
+    }
+    let out = c.step(t, &left, Some(FollowAction::TurnLeft), &CFG, &mut rng);
+    assert_eq!(
+        out.report.reward, None,
+        "the cut-short segment is not rewarded"
+    );
+    assert_eq!(out.report.action, FollowAction::TurnLeft.index() as u8);
+    assert_eq!(
+        c.follow_table().get(s, FollowAction::Forward.index()),
+        Some(0)
+    );
+    let out = c.step(t + 32, &goal, Some(FollowAction::Forward), &CFG, &mut rng);
+    assert_eq!(out.report.reward, Some(2));
+    assert_eq!(
+        c.follow_table().get(s, FollowAction::TurnLeft.index()),
+        Some(2)
+    );
+    assert_eq!(
+        c.follow_table().get(s, FollowAction::Forward.index()),
+        Some(0)
+    );
+}
+
 #[test]
 fn avoidance_learns_by_itself() {
     // A robot that keeps meeting a wall on its front-left learns to turn right there, and to
