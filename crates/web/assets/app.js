@@ -214,12 +214,17 @@
     drawnTo = S.trails.map(() => 0);
     S.trailsReset = false;
   }
+  const PEN_JUMP_CM = 15; // farther than any robot drives between two frames
   function extendPens() {
     S.trails.forEach((t, i) => {
       const from = Math.max(0, (drawnTo[i] || 0) - 1);
       if (t.length - from < 2) { drawnTo[i] = t.length; return; }
       penStyle(i); lg.beginPath(); lg.moveTo(t[from][0], t[from][1]);
-      for (let j = from + 1; j < t.length; j++) lg.lineTo(t[j][0], t[j][1]);
+      // A jump (the training target set down elsewhere, or dragged) lifts the pen.
+      for (let j = from + 1; j < t.length; j++) {
+        const jump = Math.hypot(t[j][0] - t[j - 1][0], t[j][1] - t[j - 1][1]) > PEN_JUMP_CM;
+        if (jump) lg.moveTo(t[j][0], t[j][1]); else lg.lineTo(t[j][0], t[j][1]);
+      }
       lg.stroke(); drawnTo[i] = t.length;
     });
   }
