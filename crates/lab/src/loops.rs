@@ -266,74 +266,7 @@ pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
     world.robots().iter().position(|r| r.kind() == kind)
 }
 
-/// How the training target moves while a chaser is taught (the "special training
-/// environment" of the paper, as the target's behaviour rather than walls): it alternates
-/// drives, stops and turns on the spot — too close when it stops, left and right when it turns
-/// and drives off — and is set down anew in front of the chaser every few seconds, in each of
-/// the nine (distance band × side) classes equally often, which also brings the "too far"
-/// states that a target slower than the chaser never opens up by driving. Its own avoidance
-/// takes over whenever a distance sensor sees something.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TargetDrive {
-    /// Drive phases last this long, ms (min, max).
-    pub drive_ms: [u32; 2],
-    /// Stop phases, ms (min, max).
-    pub stop_ms: [u32; 2],
-    /// Turn phases, ms (min, max).
-    pub turn_ms: [u32; 2],
-    /// Wheel speed while cruising, % of the target's max speed.
-    pub drive_pct: i8,
-    /// Wheel speed in a sprint (one drive phase in three), % of the target's max speed.
-    pub sprint_pct: i8,
-    /// Wheel speed while turning, %.
-    pub turn_pct: i8,
-    /// Time between relocations of the target, ms (min, max); `[0, 0]` never relocates.
-    /// A relocation puts the target down somewhere in front of the chaser, the way a person
-    /// picks up the target robot and sets it down elsewhere (a Webots supervisor does the
-    /// same): the chaser then meets the state of a target that appears at that distance and
-    /// bearing, as after a capture in multi-target tracking, including "too far" states that a
-    /// target no faster than the chaser can never open up by driving.
-    #[serde(default)]
-    pub relocate_ms: [u32; 2],
-    /// Distance of a relocated target from the chaser, centre to centre, cm (min, max).
-    #[serde(default)]
-    pub relocate_cm: [u32; 2],
-    /// Largest bearing of a relocated target off the chaser's heading, degrees (either side).
-    #[serde(default)]
-    pub relocate_deg: u32,
-    /// How often a relocation sets the target down too close, in the band and too far
-    /// (weights). Following by itself already keeps the chaser in the near and in-band states
-    /// much of the time, so the far ones get more weight.
-    #[serde(default = "default_bands")]
-    pub relocate_bands: [u8; 3],
-}
-
-fn default_bands() -> [u8; 3] {
-    TargetDrive::DEFAULT.relocate_bands
-}
-
-impl TargetDrive {
-    /// The lab's training target (see the field docs).
-    pub const DEFAULT: Self = Self {
-        drive_ms: [1000, 3000],
-        stop_ms: [500, 2000],
-        turn_ms: [300, 900],
-        drive_pct: 50,
-        sprint_pct: 100,
-        turn_pct: 40,
-        relocate_ms: [1500, 3000],
-        relocate_cm: [8, 55],
-        relocate_deg: 50,
-        relocate_bands: [1, 1, 2],
-    };
-}
-
-impl Default for TargetDrive {
-    fn default() -> Self {
-        Self::DEFAULT
-    }
-}
+pub use teachbots_sim::scenario::TargetDrive;
 
 /// The state of a [`TargetDrive`] for one target.
 #[derive(Clone, Debug)]

@@ -136,12 +136,19 @@ fn avoid_labels() -> Vec<String> {
 /// Run E1–E5 (or one shard of E4) and write the folder; returns the report path.
 pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let t0 = Instant::now();
-    let set = &opts.settings;
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
     let open = Scenario::builtin("open")?;
     let ft = Scenario::builtin("follow-training")?;
     let mt = Scenario::builtin("multi-target")?;
+    // The simulated person and the training target are the follow-training scenario's
+    // `[teacher]` and `[training]`.
+    let settings = Settings {
+        human: ft.teacher,
+        drive: ft.training,
+        ..opts.settings.clone()
+    };
+    let set = &settings;
     for name in ["open", "follow-training", "multi-target"] {
         if let Some(text) = Scenario::builtin_text(name) {
             write(&out.join("scenarios").join(format!("{name}.toml")), text)?;

@@ -378,6 +378,10 @@ struct FileScenario {
     pen: PenSpec,
     placement: PlacementSpec,
     brain: FileBrain,
+    #[serde(default)]
+    teacher: HumanParams,
+    #[serde(default)]
+    training: TargetDrive,
     robot: Vec<FileRobot>,
 }
 
@@ -398,6 +402,96 @@ pub struct RobotSpec {
     pub mode: Mode,
     /// Max wheel speed of this robot, cm/s (None: `dynamics.max_speed`).
     pub max_speed: Option<f64>,
+}
+
+/// How a simulated person teaches (`[teacher]` of a scenario; the lab's `SimulatedHuman`
+/// reads it, the simulator itself does not).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HumanParams {
+    /// Time from a change of the lights to the person's response, ms.
+    pub reaction_ms: u32,
+    /// Chance that a response is a wrong button (uniform over the other three), 0..1.
+    pub error_rate: f64,
+    /// Attention lapses per minute (the person looks away and keeps holding the button).
+    pub lapses_per_min: f64,
+    /// How long a lapse lasts, ms.
+    pub lapse_ms: u32,
+}
+
+impl Default for HumanParams {
+    /// A person watching closely: 400 ms to react, 10 % wrong buttons, a 2 s lapse twice a
+    /// minute. (Our numbers: the paper does not measure its teachers.)
+    fn default() -> Self {
+        Self {
+            reaction_ms: 400,
+            error_rate: 0.10,
+            lapses_per_min: 2.0,
+            lapse_ms: 2000,
+        }
+    }
+}
+
+/// How the training target moves while a chaser is taught (`[training]` of a scenario; the
+/// lab's `TargetDriver` runs it, the simulator itself does not). The "special training
+/// environment" of the paper, as the target's behaviour rather than walls: it alternates
+/// drives, stops and turns on the spot — too close when it stops, left and right when it turns
+/// and drives off — and is set down anew in front of the chaser every few seconds, in each of
+/// the nine (distance band × side) classes equally often, which also brings the "too far"
+/// states that a target slower than the chaser never opens up by driving. Its own avoidance
+/// takes over whenever a distance sensor sees something.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TargetDrive {
+    /// Drive phases last this long, ms (min, max).
+    pub drive_ms: [u32; 2],
+    /// Stop phases, ms (min, max).
+    pub stop_ms: [u32; 2],
+    /// Turn phases, ms (min, max).
+    pub turn_ms: [u32; 2],
+    /// Wheel speed while cruising, % of the target's max speed.
+    pub drive_pct: i8,
+    /// Wheel speed in a sprint (one drive phase in three), % of the target's max speed.
+    pub sprint_pct: i8,
+    /// Wheel speed while turning, %.
+    pub turn_pct: i8,
+    /// Time between relocations of the target, ms (min, max); `[0, 0]` never relocates.
+    /// A relocation puts the target down somewhere in front of the chaser, the way a person
+    /// picks up the target robot and sets it down elsewhere (a Webots supervisor does the
+    /// same): the chaser then meets the state of a target that appears at that distance and
+    /// bearing, as after a capture in multi-target tracking, including "too far" states that a
+    /// target no faster than the chaser can never open up by driving.
+    pub relocate_ms: [u32; 2],
+    /// Distance of a relocated target from the chaser, centre to centre, cm (min, max).
+    pub relocate_cm: [u32; 2],
+    /// Largest bearing of a relocated target off the chaser's heading, degrees (either side).
+    pub relocate_deg: u32,
+    /// How often a relocation sets the target down too close, in the band and too far
+    /// (weights). Following by itself already keeps the chaser in the near and in-band states
+    /// much of the time, so the far ones get more weight.
+    pub relocate_bands: [u8; 3],
+}
+
+impl TargetDrive {
+    /// The training target of the built-in `follow-training` (see the field docs).
+    pub const DEFAULT: Self = Self {
+        drive_ms: [1000, 3000],
+        stop_ms: [500, 2000],
+        turn_ms: [300, 900],
+        drive_pct: 50,
+        sprint_pct: 100,
+        turn_pct: 40,
+        relocate_ms: [1500, 3000],
+        relocate_cm: [8, 55],
+        relocate_deg: 50,
+        relocate_bands: [1, 1, 2],
+    };
+}
+
+impl Default for TargetDrive {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
 }
 
 /// A checked scenario.
@@ -432,6 +526,10 @@ pub struct Scenario {
     /// `brain.sense.pair` of the file: the brain's locator calibration in the pair model, and
     /// in either model the transmitter law `S = K/L²` that the simulator delivers.
     pub pair_cal: LocatorCal,
+    /// The simulated person who teaches in this scenario (`[teacher]`, optional).
+    pub teacher: HumanParams,
+    /// The training target's behaviour while a chaser is taught (`[training]`, optional).
+    pub training: TargetDrive,
     /// The robots, in index order.
     pub robots: Vec<RobotSpec>,
 }
@@ -697,6 +795,34 @@ impl Checker<'_> {
         }
         self.range("placement.margin", f.placement.margin, 0.0, 1000.0)?;
 
+        let t = &f.teacher;
+        self.range("teacher.error_rate", t.error_rate, 0.0, 1.0)?;
+        self.range("teacher.lapses_per_min", t.lapses_per_min, 0.0, 60.0)?;
+        if t.reaction_ms > 10_000 {
+            return Err(self.err("teacher.reaction_ms", "must be at most 10000 ms"));
+        }
+        let g = &f.training;
+        for (name, v) in [
+            ("training.drive_pct", g.drive_pct),
+            ("training.sprint_pct", g.sprint_pct),
+            ("training.turn_pct", g.turn_pct),
+        ] {
+            if !(-100..=100).contains(&v) {
+                return Err(self.err(name, "must be in -100..=100"));
+            }
+        }
+        if g.relocate_bands.iter().all(|&b| b == 0) {
+            return Err(self.err(
+                "training.relocate_bands",
+                "at least one weight must be positive",
+            ));
+        }
+        if g.relocate_deg > 90 {
+            return Err(self.err(
+                "training.relocate_deg",
+                "must be at most 90 (the receivers hear the front half-plane)",
+            ));
+        }
         let brain = self.brain(&f.brain, f.body.radius)?;
         let pair_cal = LocatorCal {
             k: f.brain.sense.pair.k,
@@ -718,6 +844,8 @@ impl Checker<'_> {
             placement: f.placement,
             brain,
             pair_cal,
+            teacher: f.teacher,
+            training: f.training,
             robots,
         })
     }

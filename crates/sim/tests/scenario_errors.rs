@@ -156,3 +156,34 @@ fn a_table_file_is_loaded_relative_to_the_scenario() {
         teachbots_sim::tables::expert_follow_table()
     );
 }
+
+/// The teacher and the training target live in the scenario too (`[teacher]`, `[training]`):
+/// read with their defaults when absent, and a bad value is refused with its line and field.
+#[test]
+fn teacher_and_training_sections_are_checked() {
+    let ft = Scenario::builtin_text("follow-training").unwrap();
+    let s = Scenario::builtin("follow-training").unwrap();
+    assert_eq!(s.teacher.reaction_ms, 400);
+    assert_eq!(s.training.relocate_ms, [1500, 3000]);
+    // Absent sections give the defaults.
+    let mt = Scenario::builtin("multi-target").unwrap();
+    assert_eq!(mt.teacher, teachbots_sim::scenario::HumanParams::default());
+    assert_eq!(mt.training, teachbots_sim::scenario::TargetDrive::DEFAULT);
+    // A partial section keeps the other defaults.
+    let text = base().replacen("[[robot]]", "[teacher]\nreaction_ms = 250\n\n[[robot]]", 1);
+    let t = Scenario::from_toml(&text, FILE, None).unwrap().teacher;
+    assert_eq!((t.reaction_ms, t.error_rate), (250, 0.10));
+    let text = ft.replace("error_rate = 0.10 ", "error_rate = 1.5 ");
+    let (_, msg) = refuse(&text);
+    let want = line_of(&text, "error_rate = 1.5");
+    assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
+    assert!(msg.contains("teacher.error_rate"), "{msg}");
+    let text = ft.replace("relocate_bands = [1, 1, 2]", "relocate_bands = [0, 0, 0]");
+    let (_, msg) = refuse(&text);
+    let want = line_of(&text, "relocate_bands = [0, 0, 0]");
+    assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
+    assert!(msg.contains("training.relocate_bands"), "{msg}");
+    let text = ft.replace("turn_pct = 40 ", "turn_pct = 120 ");
+    let (_, msg) = refuse(&text);
+    assert!(msg.contains("training.turn_pct"), "{msg}");
+}

@@ -27,13 +27,19 @@ use tokio::sync::{broadcast, oneshot};
 
 use crate::session::{self, Job, Line, StepLine};
 
-/// The training target on the teaching page: the lab's pattern, but set down anew only every
-/// 5 to 10 s, so that a person watching can follow what happens (the lab's simulated teachers
-/// get a new situation every 1.5 to 3 s).
-const WEB_DRIVE: TargetDrive = TargetDrive {
-    relocate_ms: [5000, 10_000],
-    ..TargetDrive::DEFAULT
-};
+/// The training target on the teaching page: the scenario's `[training]`, but set down anew
+/// only every 5 to 10 s, so that a person watching can follow what happens (the lab's
+/// simulated teachers get a new situation every 1.5 to 3 s in `follow-training`).
+fn web_drive(training: TargetDrive) -> TargetDrive {
+    let relocate_ms = match training.relocate_ms {
+        [0, 0] => [0, 0],
+        [lo, hi] => [lo.max(5000), hi.max(10_000)],
+    };
+    TargetDrive {
+        relocate_ms,
+        ..training
+    }
+}
 
 /// The deterministic teaching state: world, target drive, statistics.
 pub struct Core {
@@ -90,7 +96,9 @@ impl Core {
         let avoid = *self.world.robots()[self.chaser].avoid_table();
         self.world
             .set_tables(self.chaser, avoid, Some(initial_follow(self.seed)))?;
-        self.driver = self.target.map(|_| TargetDriver::new(WEB_DRIVE, self.seed));
+        self.driver = self
+            .target
+            .map(|_| TargetDriver::new(web_drive(self.scenario.training), self.seed));
         self.learn = true;
         self.apply_mode()?;
         self.taught_ms = 0;
