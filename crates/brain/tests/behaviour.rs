@@ -224,16 +224,22 @@ fn target_stops_when_captured_and_says_so() {
     assert_eq!(o.report.behaviour, Behaviour::Avoid);
 }
 
-#[test]
-fn teacher_advice_is_executed_and_learned() {
+/// A chaser with empty tables learning to follow, its RNG, and the raw readings of a target
+/// 25 cm away on the left (40 deg) and straight ahead.
+fn learning_chaser() -> (ChaserBrain, XorShift32, Raw, Raw) {
     let mut c = ChaserBrain::new(0, AvoidTable::zeroed(), FollowTable::zeroed());
     c.mode = Mode {
         learn_avoid: false,
         learn_follow: true,
     };
-    let mut rng = XorShift32::new(9);
     let left = raw(&[channel(4, 25.0, 40.0, None)]);
     let goal = raw(&[channel(4, 25.0, 0.0, None)]);
+    (c, XorShift32::new(9), left, goal)
+}
+
+#[test]
+fn teacher_advice_is_executed_and_learned() {
+    let (mut c, mut rng, left, goal) = learning_chaser();
     let out = c.step(0, &left, Some(FollowAction::TurnLeft), &CFG, &mut rng);
     assert!(out.report.advised);
     assert_eq!(out.report.action, FollowAction::TurnLeft.index() as u8);
@@ -252,14 +258,7 @@ fn teacher_advice_is_executed_and_learned() {
 /// then learned from the transition it makes.
 #[test]
 fn a_segment_the_teacher_cuts_short_teaches_nothing() {
-    let mut c = ChaserBrain::new(0, AvoidTable::zeroed(), FollowTable::zeroed());
-    c.mode = Mode {
-        learn_avoid: false,
-        learn_follow: true,
-    };
-    let mut rng = XorShift32::new(9);
-    let left = raw(&[channel(4, 25.0, 40.0, None)]);
-    let goal = raw(&[channel(4, 25.0, 0.0, None)]);
+    let (mut c, mut rng, left, goal) = learning_chaser();
     let s = FollowState::new(Level::High, Level::Ok).index();
     let mut t = 0;
     // The wrong button, held past the grace (so it is not a re-label of the segment).

@@ -542,6 +542,19 @@ fn html(md: &str) -> String {
     )
 }
 
+/// A teaching run's test figures as report cells: goal state, target in view, mean gap.
+fn test_cells(r: &TeachResult) -> [String; 3] {
+    let t = r.test.as_ref();
+    [
+        t.map(|t| format!("{:.0} %", t.goal_pct))
+            .unwrap_or_default(),
+        t.map(|t| format!("{:.0} %", t.in_view_pct))
+            .unwrap_or_default(),
+        t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
+            .unwrap_or_default(),
+    ]
+}
+
 fn opt_s(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.1} s"))
         .unwrap_or_else(|| "not reached".into())
@@ -608,20 +621,14 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
         "| teacher | criterion reached | states met | like expert (of 9) | goal state in test | target in view | mean gap between paths |\n|---|---|---|---|---|---|---|"
     );
     for r in &first.e3 {
-        let t = r.test.as_ref();
+        let [goal, view, gap] = test_cells(r);
         let _ = writeln!(
             m,
-            "| {} | {} | {}/9 | {} | {} | {} | {} |",
+            "| {} | {} | {}/9 | {} | {goal} | {view} | {gap} |",
             r.teacher.name(),
             opt_s(r.criterion_s),
             r.states_met,
             r.like_expert,
-            t.map(|t| format!("{:.0} %", t.goal_pct))
-                .unwrap_or_default(),
-            t.map(|t| format!("{:.0} %", t.in_view_pct))
-                .unwrap_or_default(),
-            t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
-                .unwrap_or_default()
         );
     }
     let _ = writeln!(
@@ -631,19 +638,13 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
 
     if let Some(r) = &first.e3_tones {
         let _ = writeln!(m, "## E3b — the real robot's locator (paper Fig. 15)\n");
-        let t = r.test.as_ref();
+        let [goal, view, gap] = test_cells(r);
         let _ = writeln!(
             m,
-            "The paper: on the real robots (three tone detectors and an averaged magnitude instead of the two-receiver locator), a person taught the chaser for 15 minutes, and in the test the two paths were similar. We: the same `follow-training` with `model = \"tones\"` (`scenarios/follow-training-tones.toml`), the simulated human teaching for {:.0} s, then a 2-minute test. Criterion reached: {}; like the expert in {} of 9 states; in the test the goal state {} of the time, the target in view {}, mean gap between the paths {}.\n\n![E3b track, tone detectors](figures/e3_track_tones.png)\n\n![E3b follow table](figures/e3_follow_tones.png)\n",
+            "The paper: on the real robots (three tone detectors and an averaged magnitude instead of the two-receiver locator), a person taught the chaser for 15 minutes, and in the test the two paths were similar. We: the same `follow-training` with `model = \"tones\"` (`scenarios/follow-training-tones.toml`), the simulated human teaching for {:.0} s, then a 2-minute test. Criterion reached: {}; like the expert in {} of 9 states; in the test the goal state {goal} of the time, the target in view {view}, mean gap between the paths {gap}.\n\n![E3b track, tone detectors](figures/e3_track_tones.png)\n\n![E3b follow table](figures/e3_follow_tones.png)\n",
             r.teach_s,
             opt_s(r.criterion_s),
             r.like_expert,
-            t.map(|t| format!("{:.0} %", t.goal_pct))
-                .unwrap_or_default(),
-            t.map(|t| format!("{:.0} %", t.in_view_pct))
-                .unwrap_or_default(),
-            t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
-                .unwrap_or_default()
         );
     }
 

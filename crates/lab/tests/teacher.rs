@@ -139,27 +139,40 @@ fn nobody_never_advises() {
     assert_eq!(Nobody.advise(0, Lights(Lights::TARGET)), None);
 }
 
+/// Teach in follow-training (with its training target) for up to `secs` with each of the
+/// seeds 1..=10, and return the measure `f` of each run, sorted.
+fn teach_seeds(
+    teacher: teachbots_lab::experiments::TeacherKind,
+    secs: f64,
+    stop_at_criterion: bool,
+    f: impl Fn(&teachbots_lab::experiments::TeachResult) -> Option<f64>,
+) -> Vec<f64> {
+    use teachbots_lab::experiments::{Arm, teach};
+    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
+    let mut out: Vec<f64> = (1..=10)
+        .map(|seed| {
+            let arm = Arm {
+                scenario: &ft,
+                teacher,
+                teach_s: secs,
+                stop_at_criterion,
+                drive: Some(ft.training),
+            };
+            let (r, _) = teach(&arm, ft.teacher, seed, None).unwrap();
+            f(&r).unwrap_or(f64::INFINITY)
+        })
+        .collect();
+    out.sort_by(f64::total_cmp);
+    out
+}
+
 /// follow-training with the lab's training target motion: the scripted teacher's chaser meets
 /// all nine follow states within two minutes in at least 9 seeds of 10, typically within 40 s
 /// (measured: median 35 s, all 10 within 105 s).
 #[test]
 fn follow_training_shows_every_state() {
-    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
-    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
-    let set = Settings::quick(1);
-    let mut times = Vec::new();
-    for seed in 1..=10 {
-        let arm = Arm {
-            scenario: &ft,
-            teacher: TeacherKind::Scripted,
-            teach_s: 120.0,
-            stop_at_criterion: false,
-            drive: Some(set.drive),
-        };
-        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
-        times.push(r.all_met_s.unwrap_or(f64::INFINITY));
-    }
-    times.sort_by(f64::total_cmp);
+    use teachbots_lab::experiments::TeacherKind;
+    let times = teach_seeds(TeacherKind::Scripted, 120.0, false, |r| r.all_met_s);
     println!("seconds until all 9 states were met, 10 seeds: {times:?}");
     assert!(
         times[8].is_finite(),
@@ -173,22 +186,8 @@ fn follow_training_shows_every_state() {
 /// 10 seeds, and every seed within 5 minutes (measured at this commit: median 96 s, max 187 s).
 #[test]
 fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
-    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
-    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
-    let set = Settings::quick(1);
-    let mut times = Vec::new();
-    for seed in 1..=10 {
-        let arm = Arm {
-            scenario: &ft,
-            teacher: TeacherKind::Scripted,
-            teach_s: 300.0,
-            stop_at_criterion: true,
-            drive: Some(set.drive),
-        };
-        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
-        times.push(r.criterion_s.unwrap_or(f64::INFINITY));
-    }
-    times.sort_by(f64::total_cmp);
+    use teachbots_lab::experiments::TeacherKind;
+    let times = teach_seeds(TeacherKind::Scripted, 300.0, true, |r| r.criterion_s);
     println!("seconds to the criterion, 10 seeds: {times:?}");
     assert!(times[4] <= 120.0, "median above 2 min: {times:?}");
     assert!(times[9].is_finite(), "a seed missed 5 min: {times:?}");
@@ -200,22 +199,8 @@ fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
 /// max 341 s).
 #[test]
 fn simulated_human_reaches_the_criterion_within_five_minutes() {
-    use teachbots_lab::experiments::{Arm, Settings, TeacherKind, teach};
-    let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
-    let set = Settings::quick(1);
-    let mut times = Vec::new();
-    for seed in 1..=10 {
-        let arm = Arm {
-            scenario: &ft,
-            teacher: TeacherKind::SimulatedHuman,
-            teach_s: 600.0,
-            stop_at_criterion: true,
-            drive: Some(set.drive),
-        };
-        let (r, _) = teach(&arm, set.human, seed, None).unwrap();
-        times.push(r.criterion_s.unwrap_or(f64::INFINITY));
-    }
-    times.sort_by(f64::total_cmp);
+    use teachbots_lab::experiments::TeacherKind;
+    let times = teach_seeds(TeacherKind::SimulatedHuman, 600.0, true, |r| r.criterion_s);
     println!("seconds to the criterion, simulated human, 10 seeds: {times:?}");
     assert!(times[4] <= 300.0, "median above 5 min: {times:?}");
     assert!(
