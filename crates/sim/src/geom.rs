@@ -186,7 +186,12 @@ pub fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
 
 /// First hit of ray `o + t·d` (unit `d`) with segment `a–b`, `0 ≤ t ≤ tmax`.
 pub fn ray_segment(o: Vec2, d: Vec2, a: Vec2, b: Vec2, tmax: f64) -> Option<f64> {
-    let e = b - a;
+    ray_segment_e(o, d, a, b - a, tmax)
+}
+
+/// [`ray_segment`] with the segment given as `a → a + e` (`e = b − a`, computed once).
+#[inline]
+pub fn ray_segment_e(o: Vec2, d: Vec2, a: Vec2, e: Vec2, tmax: f64) -> Option<f64> {
     let den = d.cross(e);
     if den == 0.0 {
         return None;

@@ -44,13 +44,15 @@ impl Grid {
         // Truncation is floor for positive values (and avoids a libm call in the hot loop).
         let cx = (p.x - self.origin.x) * self.inv_cell;
         let cy = (p.y - self.origin.y) * self.inv_cell;
+        // Through `u32` (at most 4096 cells a side): a cheaper conversion than to `usize`,
+        // the same cell (huge values saturate, then clamp to the last cell).
         let cx = if cx > 0.0 {
-            (cx as usize).min(self.nx - 1)
+            (cx as u32 as usize).min(self.nx - 1)
         } else {
             0
         };
         let cy = if cy > 0.0 {
-            (cy as usize).min(self.ny - 1)
+            (cy as u32 as usize).min(self.ny - 1)
         } else {
             0
         };
@@ -137,6 +139,25 @@ impl Grid {
         let (cx, cy) = self.coords(p);
         let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
         (cy.saturating_sub(1)..=(cy + 1).min(self.ny - 1)).map(move |y| self.row(y, x0, x1))
+    }
+
+    /// [`around`](Self::around) as an array of three slices (empty past the grid's edge), and
+    /// their total length. A grid of at most 2×2 cells gives all its items as one slice (the
+    /// same items in the same order: every row, each row's cells one after another).
+    pub fn around_rows(&self, p: Vec2) -> ([&[u32]; 3], usize) {
+        if self.nx <= 2 && self.ny <= 2 {
+            return ([&self.items[..], &[], &[]], self.items.len());
+        }
+        let (cx, cy) = self.coords(p);
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
+        let (y0, y1) = (cy.saturating_sub(1), (cy + 1).min(self.ny - 1));
+        let mut rows: [&[u32]; 3] = [&[]; 3];
+        let mut total = 0;
+        for (k, y) in (y0..=y1).enumerate() {
+            rows[k] = self.row(y, x0, x1);
+            total += rows[k].len();
+        }
+        (rows, total)
     }
 
     /// Call `f` for every item in the cells that the segment `p → q` passes through

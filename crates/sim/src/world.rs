@@ -386,6 +386,9 @@ pub fn static_shapes(s: &Scenario) -> Vec<Shape> {
 struct Obstacle {
     c: Vec2,
     r: f64,
+    /// The bounding circle's box, widened by rounding (`c ∓ (r + 1e-6)`).
+    lo: Vec2,
+    hi: Vec2,
     first: u32,
     end: u32,
 }
@@ -395,9 +398,13 @@ fn obstacle_groups(s: &Scenario, statics: &[Shape]) -> Vec<Obstacle> {
     let mut out = Vec::new();
     let mut k = 4;
     let mut push = |first: usize, n: usize, c: Vec2, r: f64| {
+        let r = r + 1e-9;
+        let m = r + 1e-6;
         out.push(Obstacle {
             c,
-            r: r + 1e-9,
+            r,
+            lo: Vec2::new(c.x - m, c.y - m),
+            hi: Vec2::new(c.x + m, c.y + m),
             first: first as u32,
             end: (first + n) as u32,
         });
@@ -953,18 +960,70 @@ struct SenseCtx<'a> {
 /// Scratch buffers for the sense work of a run of robots (one per chunk).
 #[derive(Clone, Debug, Default)]
 struct Scratch {
-    near: Vec<(u32, Vec2, f64)>,
+    near: Keep<(u32, Vec2, f64)>,
     /// Indices into `near` of the robots to test for a link.
-    link_cands: Vec<u32>,
+    link_cands: Keep<u32>,
     /// Each carrier's slot in `ir_acc` (`u8::MAX`: none yet).
     carrier_slot: [u8; 16],
-    ray_robots: Vec<u32>,
+    /// Robots a distance ray can reach: `(index, offset, squared distance)`.
+    ray_robots: Keep<(u32, Vec2, f64)>,
     ray_statics: Vec<u32>,
     cand_static: Vec<u32>,
     cand_robots: Vec<u32>,
-    obst: Vec<u32>,
+    obst: Keep<u32>,
     ir_acc: Vec<IrAcc>,
     ir_heard: Vec<(u64, u8, IrChannel)>,
+}
+
+/// A reused list filled without a branch per candidate: every candidate is written to the next
+/// free slot, and the slot is kept only if the candidate passes.
+#[derive(Clone, Debug, Default)]
+struct Keep<T> {
+    buf: Vec<T>,
+    len: usize,
+}
+
+impl<T: Copy + Default> Keep<T> {
+    /// Empty it, for at most `max` offers through the returned filler (which sets the length
+    /// when dropped; its slice and count live in registers, not behind `self`).
+    fn fill(&mut self, max: usize) -> Fill<'_, T> {
+        if self.buf.len() < max {
+            self.buf.resize(max, T::default());
+        }
+        Fill {
+            buf: &mut self.buf[..max],
+            n: 0,
+            len: &mut self.len,
+        }
+    }
+    fn as_slice(&self) -> &[T] {
+        &self.buf[..self.len]
+    }
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// Fills a [`Keep`].
+struct Fill<'a, T> {
+    buf: &'a mut [T],
+    n: usize,
+    len: &'a mut usize,
+}
+
+impl<T: Copy> Fill<'_, T> {
+    /// Write `x`; keep it if `keep`.
+    #[inline(always)]
+    fn offer(&mut self, x: T, keep: bool) {
+        self.buf[self.n] = x;
+        self.n += usize::from(keep);
+    }
+}
+
+impl<T> Drop for Fill<'_, T> {
+    fn drop(&mut self) {
+        *self.len = self.n;
+    }
 }
 
 /// What one robot's sense work found besides its readings.
@@ -995,30 +1054,29 @@ impl SenseCtx<'_> {
         let reach = radius + p.ds_range;
         let ray_lim = (reach + radius) * (reach + radius);
         // Everything within IR range (plus a radius, for blockers), and within ray reach.
-        sc.near.clear();
-        sc.ray_robots.clear();
-        sc.link_cands.clear();
         let lim = ((range + radius) * (range + radius)).max(ray_lim);
         let range2 = range * range;
-        for row in self.ir_grid.around(pos) {
+        let (rows, total) = self.ir_grid.around_rows(pos);
+        let mut near = sc.near.fill(total);
+        for row in rows {
             for &j in row {
                 let v = self.pos[j as usize] - pos;
                 let l2 = v.len_sq();
-                // Branch-free pushes: write, then keep the entry only if it passes.
-                let n = sc.near.len();
-                sc.near.push((j, v, l2));
-                sc.near
-                    .truncate(n + usize::from((j as usize != i) & (l2 < lim)));
-                // Link candidates: higher index, within IR range (so also kept in `near`).
-                let c = sc.link_cands.len();
-                sc.link_cands.push(n as u32);
-                sc.link_cands
-                    .truncate(c + usize::from((j as usize > i) & (l2 <= range2)));
-                if l2 < ray_lim && j as usize != i {
-                    sc.ray_robots.push(j);
-                }
+                // Branch-free: written, then kept only if it passes.
+                near.offer((j, v, l2), (j as usize != i) & (l2 < lim));
             }
         }
+        drop(near);
+        // Link candidates (higher index, within IR range) and the robots a ray can reach, from
+        // the few robots kept, in scan order.
+        let near = sc.near.as_slice();
+        let mut cands = sc.link_cands.fill(near.len());
+        let mut ray_robots = sc.ray_robots.fill(near.len());
+        for (n, &(j, v, l2)) in near.iter().enumerate() {
+            cands.offer(n as u32, (j as usize > i) & (l2 <= range2));
+            ray_robots.offer((j, v, l2), l2 < ray_lim);
+        }
+        drop((cands, ray_robots));
         self.links(pos, sc, &mut f.links);
         self.distance_readings(i, pos, dir, noise, sc, f)
     }
@@ -1032,11 +1090,12 @@ impl SenseCtx<'_> {
         // Obstacles that can cut a segment from here of length ≤ range, listed on first need.
         let many = self.obstacles.len() > 16;
         let mut listed = false;
-        for &c in &sc.link_cands {
-            let (j, w, l2) = sc.near[c as usize];
+        let near = sc.near.as_slice();
+        for &c in sc.link_cands.as_slice() {
+            let (j, w, l2) = near[c as usize];
             // Other robots: a blocker's centre projects inside the segment, within r of it
             // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
-            let by_robot = sc.near.iter().any(|&(k, v, v2)| {
+            let by_robot = near.iter().any(|&(k, v, v2)| {
                 let t = v.dot(w);
                 // `&`, not `&&`: no branch per condition (they are cheap and unpredictable).
                 (k != j) & (t > 0.0) & (t < l2) & (v2 * l2 - t * t < rad2 * l2)
@@ -1055,6 +1114,7 @@ impl SenseCtx<'_> {
                     listed = true;
                 }
                 sc.obst
+                    .as_slice()
                     .iter()
                     .any(|&k| self.group_blocks(&self.obstacles[k as usize], pos, q, bbox))
             } else {
@@ -1071,16 +1131,15 @@ impl SenseCtx<'_> {
     /// The obstacles whose bounding circle comes within IR range of `pos`: the only ones that
     /// can cut a line of sight from there (its closest point to the circle's centre is within
     /// `r` of it and within `range` of `pos`).
-    fn obstacles_near(&self, pos: Vec2, out: &mut Vec<u32>) {
-        out.clear();
+    fn obstacles_near(&self, pos: Vec2, out: &mut Keep<u32>) {
         let range = self.p.ir_range;
-        for row in self.obst_grid.around(pos) {
+        let (rows, total) = self.obst_grid.around_rows(pos);
+        let mut out = out.fill(total);
+        for row in rows {
             for &k in row {
                 let o = &self.obstacles[k as usize];
                 let lim = range + o.r;
-                let n = out.len();
-                out.push(k);
-                out.truncate(n + usize::from((o.c - pos).len_sq() < lim * lim));
+                out.offer(k, (o.c - pos).len_sq() < lim * lim);
             }
         }
     }
@@ -1090,8 +1149,7 @@ impl SenseCtx<'_> {
     fn group_blocks(&self, o: &Obstacle, p: Vec2, q: Vec2, bbox: (Vec2, Vec2)) -> bool {
         // A circle clear of the segment's bounding box by more than rounding cannot meet it.
         let (lo, hi) = bbox;
-        let m = o.r + 1e-6;
-        if (o.c.x + m < lo.x) | (o.c.x - m > hi.x) | (o.c.y + m < lo.y) | (o.c.y - m > hi.y) {
+        if (o.hi.x < lo.x) | (o.lo.x > hi.x) | (o.hi.y < lo.y) | (o.lo.y > hi.y) {
             return false;
         }
         geom::segment_hits_circle(p, q, o.c, o.r)
@@ -1130,8 +1188,8 @@ impl SenseCtx<'_> {
         }
         let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
         f.pairs.clear();
-        for &j in &sc.ray_robots {
-            if j as usize > i && (self.pos[j as usize] - pos).len_sq() < pair_reach {
+        for &(j, _, l2) in sc.ray_robots.as_slice() {
+            if j as usize > i && l2 < pair_reach {
                 f.pairs.push(j);
             }
         }
@@ -1164,8 +1222,8 @@ impl SenseCtx<'_> {
                     }
                 }
                 sc.cand_robots.clear();
-                for &j in &sc.ray_robots {
-                    if !misses(self.pos[j as usize] - pos, p.radius) {
+                for &(j, v, _) in sc.ray_robots.as_slice() {
+                    if !misses(v, p.radius) {
                         sc.cand_robots.push(j);
                     }
                 }
