@@ -34,7 +34,11 @@ impl Noise {
     /// what a sensor model needs, and one draw instead of four).
     pub fn normal(&mut self) -> f64 {
         let x = self.next_u64();
-        let s = (x & 0xFFFF) + ((x >> 16) & 0xFFFF) + ((x >> 32) & 0xFFFF) + (x >> 48);
+        // The four 16-bit parts summed pairwise in two 32-bit lanes (no carries cross a lane:
+        // each lane's sum is below 2^17), then the lanes: the same sum, fewer operations.
+        const LANES: u64 = 0x0000_FFFF_0000_FFFF;
+        let pairs = (x & LANES) + ((x >> 16) & LANES);
+        let s = (pairs & 0xFFFF_FFFF) + (pairs >> 32);
         // Each part is uniform on 0..=65535 (mean 32767.5, variance (65536² − 1)/12).
         const MEAN: f64 = 4.0 * 32_767.5;
         const INV_SD: f64 = 1.0 / 37_837.228_408_343_2; // 1 / sqrt(4 · (65536² − 1) / 12)

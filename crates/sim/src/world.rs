@@ -963,16 +963,15 @@ struct Scratch {
     near: Keep<(u32, Vec2, f64)>,
     /// Indices into `near` of the robots to test for a link.
     link_cands: Keep<u32>,
-    /// Each carrier's slot in `ir_acc` (`u8::MAX`: none yet).
-    carrier_slot: [u8; 16],
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
     ray_robots: Keep<(u32, Vec2, f64)>,
     ray_statics: Vec<u32>,
     cand_static: Vec<u32>,
     cand_robots: Vec<u32>,
     obst: Keep<u32>,
-    ir_acc: Vec<IrAcc>,
-    ir_heard: Vec<(u64, u8, IrChannel)>,
+    /// IR sums by carrier, and the carriers heard (loudness, channel).
+    ir_acc: [IrAcc; 16],
+    ir_heard: [Heard; 16],
 }
 
 /// A reused list filled without a branch per candidate: every candidate is written to the next
@@ -1291,10 +1290,9 @@ impl SenseCtx<'_> {
                 3
             }
         };
-        // Per-carrier sums in a reused buffer (a robot hears few carriers: linear search).
+        // Per-carrier sums, indexed by carrier (IDs are 4 bits), and which carriers were heard.
         let acc = &mut sc.ir_acc;
-        acc.clear();
-        sc.carrier_slot = [u8::MAX; 16];
+        let mut seen: u16 = 0;
         let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
             let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
@@ -1326,18 +1324,16 @@ impl SenseCtx<'_> {
                 *slot = (p.ir_k / d2 * n).max(0.0);
             }
             let best = s.iter().copied().fold(0.0, f64::max);
-            let slot = &mut sc.carrier_slot[usize::from(tx_id)];
-            if *slot == u8::MAX {
-                *slot = acc.len() as u8;
-                acc.push(IrAcc {
-                    carrier: tx_id,
+            let bit = 1u16 << tx_id;
+            let e = &mut acc[usize::from(tx_id)];
+            if seen & bit == 0 {
+                seen |= bit;
+                *e = IrAcc {
                     s: [0.0; 3],
                     best: -1.0,
                     payload: tx_payload,
-                });
+                };
             }
-            let k = usize::from(*slot);
-            let e = &mut acc[k];
             for (acc_k, s_k) in e.s.iter_mut().zip(s) {
                 *acc_k += s_k;
             }
@@ -1346,10 +1342,15 @@ impl SenseCtx<'_> {
                 e.payload = tx_payload;
             }
         }
+        // Loudest first, ties to the lower carrier: a total order, so the result is the same
+        // whatever order the links came in. Kept sorted by insertion (a robot hears few
+        // carriers), visited in carrier order.
         let heard = &mut sc.ir_heard;
-        heard.clear();
-        for a in acc.iter() {
-            let carrier = a.carrier;
+        let mut nh = 0;
+        while seen != 0 {
+            let carrier = seen.trailing_zeros() as u8;
+            seen &= seen - 1;
+            let a = &acc[usize::from(carrier)];
             let q = a.s.map(|v| {
                 if v >= p.ir_floor {
                     v.min(u32::MAX as f64) as u32
@@ -1357,31 +1358,35 @@ impl SenseCtx<'_> {
                     0
                 }
             });
-            if q.iter().all(|&v| v == 0) {
+            if q == [0; 3] {
                 continue;
             }
-            let mut strength = q;
-            if kind == Kind::Target {
-                strength = [q[0], 0, 0];
+            let strength = if kind == Kind::Target {
+                [q[0], 0, 0]
+            } else {
+                q
+            };
+            let loud: u64 = strength.iter().map(|&v| u64::from(v)).sum();
+            // Carriers come in ascending order: an equally loud one already listed is lower.
+            let mut k = nh;
+            while k > 0 && heard[k - 1].0 < loud {
+                heard[k] = heard[k - 1];
+                k -= 1;
             }
-            let loud = strength.iter().map(|&v| u64::from(v)).sum();
-            heard.push((
+            heard[k] = Heard(
                 loud,
-                carrier,
                 IrChannel {
                     carrier,
                     strength,
                     payload: Some(a.payload),
                 },
-            ));
+            );
+            nh += 1;
         }
-        // Loudest first, ties to the lower carrier: a total order, so the result is the same
-        // whatever order the links came in.
-        heard.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         // Filled in place (a fresh frame, as if built anew).
         let frame = &mut r.raw.ir;
         *frame = IrFrame::new();
-        for (_, _, ch) in heard.iter() {
+        for Heard(_, ch) in &heard[..nh] {
             if frame.push(*ch).is_err() {
                 break;
             }
@@ -1575,10 +1580,37 @@ fn brain_step(r: &mut Robot, now: u32, cfg: &Config) {
 /// One carrier's sums while a robot's IR frame is built.
 #[derive(Clone, Copy, Debug)]
 struct IrAcc {
-    carrier: u8,
     s: [f64; 3],
     best: f64,
     payload: Payload,
+}
+
+impl Default for IrAcc {
+    fn default() -> Self {
+        Self {
+            s: [0.0; 3],
+            best: -1.0,
+            payload: Payload::plain(0),
+        }
+    }
+}
+
+/// A carrier heard while a robot's IR frame is built: its loudness (sum of strengths), its
+/// channel.
+#[derive(Clone, Copy, Debug)]
+struct Heard(u64, IrChannel);
+
+impl Default for Heard {
+    fn default() -> Self {
+        Self(
+            0,
+            IrChannel {
+                carrier: 0,
+                strength: [0; 3],
+                payload: None,
+            },
+        )
+    }
 }
 
 /// The response of one distance ray that hits at `x` cm from the body surface:
