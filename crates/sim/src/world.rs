@@ -966,6 +966,8 @@ struct Scratch {
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
     ray_robots: Keep<(u32, Vec2, f64)>,
     ray_statics: Vec<u32>,
+    /// For each of `ray_statics` that is a segment, its part within ray reach (relative).
+    clipped: Vec<(Vec2, Vec2)>,
     cand_static: Vec<u32>,
     cand_robots: Vec<u32>,
     obst: Keep<u32>,
@@ -1173,6 +1175,7 @@ impl SenseCtx<'_> {
         let touch = (radius + 1.0) * (radius + 1.0);
         f.statics.clear();
         sc.ray_statics.clear();
+        sc.clipped.clear();
         for &k in self.static_near.cell(sx, sy) {
             let s = &self.statics[k as usize];
             let d2 = (s.closest(pos) - pos).len_sq();
@@ -1183,6 +1186,11 @@ impl SenseCtx<'_> {
             }
             if d2 < reach * reach || inside {
                 sc.ray_statics.push(k);
+                // For the sector culls: the part of a segment a ray can reach at all.
+                sc.clipped.push(match *s {
+                    Shape::Segment { a, b } => clip_to_disk(a - pos, b - pos, reach + 1e-6),
+                    Shape::Circle { .. } => (Vec2::default(), Vec2::default()),
+                });
             }
         }
         let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
@@ -1206,10 +1214,9 @@ impl SenseCtx<'_> {
                 let misses =
                     |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
                 sc.cand_static.clear();
-                for &k in &sc.ray_statics {
+                for (&k, &(a, b)) in sc.ray_statics.iter().zip(&sc.clipped) {
                     let hit_possible = match self.statics[k as usize] {
-                        Shape::Segment { a, b } => {
-                            let (a, b) = (a - pos, b - pos);
+                        Shape::Segment { .. } => {
                             !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
                                 || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
                                 || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
@@ -1618,6 +1625,26 @@ impl Default for Heard {
 pub fn distance_response(x: f64, c: f64, max_adc: f64) -> f64 {
     let q = c / (x.max(0.0) + c);
     max_adc * q * q
+}
+
+/// The part of the segment `a → b` inside the circle of radius `r` around the origin, or the
+/// whole segment if rounding leaves that in doubt (a cull must never drop a reachable part).
+fn clip_to_disk(a: Vec2, b: Vec2, r: f64) -> (Vec2, Vec2) {
+    let e = b - a;
+    let ee = e.len_sq();
+    let half_b = a.dot(e);
+    let c = a.len_sq() - r * r;
+    let disc = half_b * half_b - ee * c;
+    if !(ee > 0.0 && disc > 0.0) {
+        return (a, b);
+    }
+    let sq = disc.sqrt();
+    let t0 = ((-half_b - sq) / ee).max(0.0);
+    let t1 = ((-half_b + sq) / ee).min(1.0);
+    if !(t0 <= t1) {
+        return (a, b);
+    }
+    (a + e * t0, a + e * t1)
 }
 
 /// Whether `p` is inside a cylinder (segments have no inside).
