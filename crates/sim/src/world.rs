@@ -965,15 +965,26 @@ struct Scratch {
     link_cands: Keep<u32>,
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
     ray_robots: Keep<(u32, Vec2, f64)>,
-    ray_statics: Vec<u32>,
-    /// For each of `ray_statics` that is a segment, its part within ray reach (relative).
-    clipped: Vec<(Vec2, Vec2)>,
+    /// The static shapes a distance ray can reach, and those in one sensor's sector.
+    shapes: Vec<RayShape>,
     cand_static: Vec<u32>,
     cand_robots: Vec<u32>,
     obst: Keep<u32>,
     /// IR sums by carrier, and the carriers heard (loudness, channel).
     ir_acc: [IrAcc; 16],
     ir_heard: [Heard; 16],
+}
+
+/// A static shape a robot's distance rays may reach: a segment `a → a + e` with the ends of its
+/// reachable part relative to the robot (`ra`, `rb`), or a circle of centre `a` and radius
+/// `e.x` with its centre relative to the robot (`ra`).
+#[derive(Clone, Copy, Debug)]
+struct RayShape {
+    seg: bool,
+    a: Vec2,
+    e: Vec2,
+    ra: Vec2,
+    rb: Vec2,
 }
 
 /// A reused list filled without a branch per candidate: every candidate is written to the next
@@ -1174,8 +1185,7 @@ impl SenseCtx<'_> {
         // Keep only the shapes a ray can reach (a wall's box spans many cells).
         let touch = (radius + 1.0) * (radius + 1.0);
         f.statics.clear();
-        sc.ray_statics.clear();
-        sc.clipped.clear();
+        sc.shapes.clear();
         for &k in self.static_near.cell(sx, sy) {
             let s = &self.statics[k as usize];
             let d2 = (s.closest(pos) - pos).len_sq();
@@ -1185,11 +1195,26 @@ impl SenseCtx<'_> {
                 f.statics.push(k);
             }
             if d2 < reach * reach || inside {
-                sc.ray_statics.push(k);
-                // For the sector culls: the part of a segment a ray can reach at all.
-                sc.clipped.push(match *s {
-                    Shape::Segment { a, b } => clip_to_disk(a - pos, b - pos, reach + 1e-6),
-                    Shape::Circle { .. } => (Vec2::default(), Vec2::default()),
+                // Statics list segments before circles, so rays test them in the same order.
+                sc.shapes.push(match *s {
+                    Shape::Segment { a, b } => {
+                        // For the sector culls: the part a ray can reach at all.
+                        let (ra, rb) = clip_to_disk(a - pos, b - pos, reach + 1e-6);
+                        RayShape {
+                            seg: true,
+                            a,
+                            e: b - a,
+                            ra,
+                            rb,
+                        }
+                    }
+                    Shape::Circle { c, r } => RayShape {
+                        seg: false,
+                        a: c,
+                        e: Vec2::new(r, 0.0),
+                        ra: c - pos,
+                        rb: c - pos,
+                    },
                 });
             }
         }
@@ -1206,7 +1231,7 @@ impl SenseCtx<'_> {
         // the sector between its first and last ray: a shape wholly outside one of the
         // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
         let last = p.rays.len() - 1;
-        if !(sc.ray_robots.is_empty() && sc.ray_statics.is_empty()) {
+        if !(sc.ray_robots.is_empty() && sc.shapes.is_empty()) {
             for s in 0..4 {
                 let d_lo = p.rays[0][s].rotate(dir);
                 let d_hi = p.rays[last][s].rotate(dir);
@@ -1214,17 +1239,17 @@ impl SenseCtx<'_> {
                 let misses =
                     |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
                 sc.cand_static.clear();
-                for (&k, &(a, b)) in sc.ray_statics.iter().zip(&sc.clipped) {
-                    let hit_possible = match self.statics[k as usize] {
-                        Shape::Segment { .. } => {
-                            !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
-                                || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
-                                || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
-                        }
-                        Shape::Circle { c, r } => !misses(c - pos, r),
+                for (k, g) in sc.shapes.iter().enumerate() {
+                    let (a, b) = (g.ra, g.rb);
+                    let hit_possible = if g.seg {
+                        !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
+                            || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
+                            || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
+                    } else {
+                        !misses(a, g.e.x)
                     };
                     if hit_possible {
-                        sc.cand_static.push(k);
+                        sc.cand_static.push(k as u32);
                     }
                 }
                 sc.cand_robots.clear();
@@ -1242,7 +1267,13 @@ impl SenseCtx<'_> {
                     let mut t = f64::INFINITY;
                     let mut tmax = p.ds_range;
                     for &k in &sc.cand_static {
-                        if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
+                        let g = &sc.shapes[k as usize];
+                        let hit = if g.seg {
+                            geom::ray_segment_e(o, d, g.a, g.e, tmax)
+                        } else {
+                            geom::ray_circle(o, d, g.a, g.e.x, tmax)
+                        };
+                        if let Some(h) = hit {
                             t = h;
                             tmax = h;
                         }
