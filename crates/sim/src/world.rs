@@ -961,10 +961,8 @@ struct SenseCtx<'a> {
 #[derive(Clone, Debug, Default)]
 struct Scratch {
     near: Keep<(u32, Vec2, f64)>,
-    /// Indices into `near` of the robots to test for a link.
-    link_cands: Keep<u32>,
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
-    ray_robots: Keep<(u32, Vec2, f64)>,
+    ray_robots: Vec<(u32, Vec2, f64)>,
     /// The static shapes a distance ray can reach, and those in one sensor's sector.
     shapes: Vec<RayShape>,
     cand_static: Vec<u32>,
@@ -1010,9 +1008,6 @@ impl<T: Copy + Default> Keep<T> {
     }
     fn as_slice(&self) -> &[T] {
         &self.buf[..self.len]
-    }
-    fn is_empty(&self) -> bool {
-        self.len == 0
     }
 }
 
@@ -1079,23 +1074,20 @@ impl SenseCtx<'_> {
             }
         }
         drop(near);
-        // Link candidates (higher index, within IR range) and the robots a ray can reach, from
-        // the few robots kept, in scan order.
-        let near = sc.near.as_slice();
-        let mut cands = sc.link_cands.fill(near.len());
-        let mut ray_robots = sc.ray_robots.fill(near.len());
-        for (n, &(j, v, l2)) in near.iter().enumerate() {
-            cands.offer(n as u32, (j as usize > i) & (l2 <= range2));
-            ray_robots.offer((j, v, l2), l2 < ray_lim);
+        // The robots a ray can reach (few, often none), from those kept, in scan order.
+        sc.ray_robots.clear();
+        for &e in sc.near.as_slice() {
+            if e.2 < ray_lim {
+                sc.ray_robots.push(e);
+            }
         }
-        drop((cands, ray_robots));
-        self.links(pos, sc, &mut f.links);
+        self.links(i, pos, range2, sc, &mut f.links);
         self.distance_readings(i, pos, dir, noise, sc, f)
     }
 
     /// IR links from robot `i` to every higher-index robot within range with a clear line of
     /// sight (each pair is found once, from its lower index: sight is symmetric).
-    fn links(&self, pos: Vec2, sc: &mut Scratch, links: &mut Vec<u32>) {
+    fn links(&self, i: usize, pos: Vec2, range2: f64, sc: &mut Scratch, links: &mut Vec<u32>) {
         links.clear();
         let p = self.p;
         let rad2 = p.radius * p.radius;
@@ -1103,8 +1095,11 @@ impl SenseCtx<'_> {
         let many = self.obstacles.len() > 16;
         let mut listed = false;
         let near = sc.near.as_slice();
-        for &c in sc.link_cands.as_slice() {
-            let (j, w, l2) = near[c as usize];
+        for &(j, w, l2) in near {
+            // Candidates: higher index, within IR range.
+            if !(j as usize > i && l2 <= range2) {
+                continue;
+            }
             // Other robots: a blocker's centre projects inside the segment, within r of it
             // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
             let by_robot = near.iter().any(|&(k, v, v2)| {
@@ -1220,7 +1215,7 @@ impl SenseCtx<'_> {
         }
         let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
         f.pairs.clear();
-        for &(j, _, l2) in sc.ray_robots.as_slice() {
+        for &(j, _, l2) in &sc.ray_robots {
             if j as usize > i && l2 < pair_reach {
                 f.pairs.push(j);
             }
@@ -1253,7 +1248,7 @@ impl SenseCtx<'_> {
                     }
                 }
                 sc.cand_robots.clear();
-                for &(j, v, _) in sc.ray_robots.as_slice() {
+                for &(j, v, _) in &sc.ray_robots {
                     if !misses(v, p.radius) {
                         sc.cand_robots.push(j);
                     }
