@@ -1301,39 +1301,26 @@ impl SenseCtx<'_> {
         out
     }
 
-    /// Robot `i`'s IR frame, written into its readings.
-    fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
-        let (pos, dir, kind) = (r.pos, r.dir, r.kind);
+    /// Sum what `N` receivers (position, facing and aperture cosine; no facing:
+    /// omnidirectional) hear of the transmitters `links`, per carrier (IDs are 4 bits), into
+    /// `acc`; returns which carriers were heard (bit per carrier).
+    #[inline(always)]
+    fn hear<const N: usize>(
+        &self,
+        links: &[u32],
+        rx: [(Vec2, Option<(Vec2, f64)>); N],
+        noise: &mut Noise,
+        acc: &mut [IrAcc; 16],
+    ) -> u16 {
         let p = self.p;
-        // Receivers: (position, facing) in the world; facing None = omnidirectional.
-        let left = dir.perp();
-        let mut rx: [(Vec2, Option<(Vec2, f64)>); 3] = [(pos, None); 3];
-        let nrx = match (kind, p.tones) {
-            (Kind::Target, _) => 1,
-            (Kind::Chaser, None) => {
-                rx[0] = (pos + left * p.half_sep, Some((dir, p.ir_cos_ap)));
-                rx[1] = (pos - left * p.half_sep, Some((dir, p.ir_cos_ap)));
-                2
-            }
-            (Kind::Chaser, Some(t)) => {
-                for (slot, f) in rx.iter_mut().zip(t) {
-                    let facing = f.rotate(dir);
-                    *slot = (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)));
-                }
-                3
-            }
-        };
-        // Per-carrier sums, indexed by carrier (IDs are 4 bits), and which carriers were heard.
-        let acc = &mut sc.ir_acc;
         let mut seen: u16 = 0;
-        let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
         for &j in links {
             let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
             if tx_id as usize >= 16 {
                 continue;
             }
             let mut s = [0.0f64; 3];
-            for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
+            for (slot, &(rp, facing)) in s.iter_mut().zip(&rx) {
                 let v = tx_pos - rp;
                 let d2 = v.len_sq().max(1e-6);
                 if let Some((f, cos_ap)) = facing {
@@ -1375,6 +1362,33 @@ impl SenseCtx<'_> {
                 e.payload = tx_payload;
             }
         }
+        seen
+    }
+
+    /// Robot `i`'s IR frame, written into its readings.
+    fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
+        let (pos, dir, kind) = (r.pos, r.dir, r.kind);
+        let p = self.p;
+        // Receivers: (position, facing) in the world; facing None = omnidirectional. Each
+        // model gets its own copy of the link loop, unrolled over its receivers.
+        let left = dir.perp();
+        let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
+        let acc = &mut sc.ir_acc;
+        let mut seen = match (kind, p.tones) {
+            (Kind::Target, _) => self.hear(links, [(pos, None)], noise, acc),
+            (Kind::Chaser, None) => {
+                let f = Some((dir, p.ir_cos_ap));
+                let rx = [(pos + left * p.half_sep, f), (pos - left * p.half_sep, f)];
+                self.hear(links, rx, noise, acc)
+            }
+            (Kind::Chaser, Some(t)) => {
+                let rx = t.map(|f| {
+                    let facing = f.rotate(dir);
+                    (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)))
+                });
+                self.hear(links, rx, noise, acc)
+            }
+        };
         // Loudest first, ties to the lower carrier: a total order, so the result is the same
         // whatever order the links came in. Kept sorted by insertion (a robot hears few
         // carriers), visited in carrier order.
