@@ -963,26 +963,60 @@ struct Scratch {
     near: Keep<(u32, Vec2, f64)>,
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
     ray_robots: Vec<(u32, Vec2, f64)>,
-    /// The static shapes a distance ray can reach, and those in one sensor's sector.
+    /// The static shapes and robots a distance ray can reach.
     shapes: Vec<RayShape>,
-    cand_static: Vec<u32>,
-    cand_robots: Vec<u32>,
     obst: Keep<u32>,
     /// IR sums by carrier, and the carriers heard (loudness, channel).
     ir_acc: [IrAcc; 16],
     ir_heard: [Heard; 16],
 }
 
-/// A static shape a robot's distance rays may reach: a segment `a → a + e` with the ends of its
-/// reachable part relative to the robot (`ra`, `rb`), or a circle of centre `a` and radius
-/// `e.x` with its centre relative to the robot (`ra`).
+/// A shape a robot's distance rays may reach (a static or another robot): a segment
+/// `a → a + e`, or a circle of centre `a` and radius `e.x`, and the sensors whose sector it may
+/// be in ([`sectors`]).
 #[derive(Clone, Copy, Debug)]
 struct RayShape {
     seg: bool,
+    /// Bit `s`: the shape may be in sensor `s`'s sector.
+    sensors: u8,
     a: Vec2,
     e: Vec2,
-    ra: Vec2,
-    rb: Vec2,
+}
+
+/// Slack of the sector culls, cm: far above the rounding of a turn into the robot's frame, far
+/// below anything a ray could resolve.
+const CULL_SLACK: f64 = 1e-9;
+
+/// Which sensors' sectors a shape may be in: a segment with ends `a`, `b` (`r` = None) or a
+/// circle of centre `a` and radius `r`, both in the robot's frame (x ahead, y to the left).
+/// Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep the
+/// sector between its first and last ray: a shape wholly outside one of the sector's bounding
+/// half-planes (by more than [`CULL_SLACK`]) cannot be hit by any of them.
+fn sectors(p: &Params, a: Vec2, b: Vec2, r: Option<f64>) -> u8 {
+    let last = p.rays.len() - 1;
+    let mut mask = 0;
+    for s in 0..4 {
+        let (lo, hi, mid) = (p.rays[0][s], p.rays[last][s], p.sensor_dirs[s]);
+        let out = match r {
+            None => {
+                let m = -CULL_SLACK;
+                (lo.cross(a) < m && lo.cross(b) < m)
+                    || (a.cross(hi) < m && b.cross(hi) < m)
+                    || (mid.dot(a) < m && mid.dot(b) < m)
+            }
+            Some(r) => {
+                let m = -r - CULL_SLACK;
+                lo.cross(a) < m || a.cross(hi) < m || mid.dot(a) < m
+            }
+        };
+        mask |= u8::from(!out) << s;
+    }
+    mask
+}
+
+/// `v` (relative to a robot heading `dir`) in the robot's frame: x ahead, y to the left.
+fn to_robot(v: Vec2, dir: Vec2) -> Vec2 {
+    Vec2::new(v.dot(dir), dir.cross(v))
 }
 
 /// A reused list filled without a branch per candidate: every candidate is written to the next
@@ -1197,19 +1231,20 @@ impl SenseCtx<'_> {
                         let (ra, rb) = clip_to_disk(a - pos, b - pos, reach + 1e-6);
                         RayShape {
                             seg: true,
+                            sensors: sectors(p, to_robot(ra, dir), to_robot(rb, dir), None),
                             a,
                             e: b - a,
-                            ra,
-                            rb,
                         }
                     }
-                    Shape::Circle { c, r } => RayShape {
-                        seg: false,
-                        a: c,
-                        e: Vec2::new(r, 0.0),
-                        ra: c - pos,
-                        rb: c - pos,
-                    },
+                    Shape::Circle { c, r } => {
+                        let rc = to_robot(c - pos, dir);
+                        RayShape {
+                            seg: false,
+                            sensors: sectors(p, rc, rc, Some(r)),
+                            a: c,
+                            e: Vec2::new(r, 0.0),
+                        }
+                    }
                 });
             }
         }
@@ -1221,69 +1256,44 @@ impl SenseCtx<'_> {
             }
         }
         f.pairs.sort_unstable();
+        // Robots a ray can reach, after the statics: the order in which rays test them.
+        for &(j, v, _) in &sc.ray_robots {
+            let rv = to_robot(v, dir);
+            sc.shapes.push(RayShape {
+                seg: false,
+                sensors: sectors(p, rv, rv, Some(radius)),
+                a: self.pos[j as usize],
+                e: Vec2::new(radius, 0.0),
+            });
+        }
         let mut sum = [0.0f64; 4];
-        // Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep
-        // the sector between its first and last ray: a shape wholly outside one of the
-        // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
-        let last = p.rays.len() - 1;
-        if !(sc.ray_robots.is_empty() && sc.shapes.is_empty()) {
-            for s in 0..4 {
-                let d_lo = p.rays[0][s].rotate(dir);
-                let d_hi = p.rays[last][s].rotate(dir);
-                let d_mid = p.sensor_dirs[s].rotate(dir);
-                let misses =
-                    |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
-                sc.cand_static.clear();
-                for (k, g) in sc.shapes.iter().enumerate() {
-                    let (a, b) = (g.ra, g.rb);
-                    let hit_possible = if g.seg {
-                        !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
-                            || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
-                            || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
+        let seen = sc.shapes.iter().fold(0u8, |m, g| m | g.sensors);
+        for (s, sum) in sum.iter_mut().enumerate() {
+            let bit = 1u8 << s;
+            if seen & bit == 0 {
+                continue;
+            }
+            for ray in &p.rays {
+                let d = ray[s].rotate(dir);
+                let o = pos + d * radius;
+                let mut t = f64::INFINITY;
+                let mut tmax = p.ds_range;
+                for g in &sc.shapes {
+                    if g.sensors & bit == 0 {
+                        continue;
+                    }
+                    let hit = if g.seg {
+                        geom::ray_segment_e(o, d, g.a, g.e, tmax)
                     } else {
-                        !misses(a, g.e.x)
+                        geom::ray_circle(o, d, g.a, g.e.x, tmax)
                     };
-                    if hit_possible {
-                        sc.cand_static.push(k as u32);
+                    if let Some(h) = hit {
+                        t = h;
+                        tmax = h;
                     }
                 }
-                sc.cand_robots.clear();
-                for &(j, v, _) in &sc.ray_robots {
-                    if !misses(v, p.radius) {
-                        sc.cand_robots.push(j);
-                    }
-                }
-                if sc.cand_static.is_empty() && sc.cand_robots.is_empty() {
-                    continue;
-                }
-                for ray in &p.rays {
-                    let d = ray[s].rotate(dir);
-                    let o = pos + d * p.radius;
-                    let mut t = f64::INFINITY;
-                    let mut tmax = p.ds_range;
-                    for &k in &sc.cand_static {
-                        let g = &sc.shapes[k as usize];
-                        let hit = if g.seg {
-                            geom::ray_segment_e(o, d, g.a, g.e, tmax)
-                        } else {
-                            geom::ray_circle(o, d, g.a, g.e.x, tmax)
-                        };
-                        if let Some(h) = hit {
-                            t = h;
-                            tmax = h;
-                        }
-                    }
-                    for &j in &sc.cand_robots {
-                        if let Some(h) =
-                            geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax)
-                        {
-                            t = h;
-                            tmax = h;
-                        }
-                    }
-                    if t.is_finite() {
-                        sum[s] += distance_response(t, p.ds_c, p.ds_max);
-                    }
+                if t.is_finite() {
+                    *sum += distance_response(t, p.ds_c, p.ds_max);
                 }
             }
         }
