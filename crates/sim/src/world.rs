@@ -936,8 +936,13 @@ impl World {
         near_pairs.clear();
         near_static.clear();
         for (i, f) in found.iter().enumerate() {
-            near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
-            near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            // Mostly none.
+            if !f.pairs.is_empty() {
+                near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
+            }
+            if !f.statics.is_empty() {
+                near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            }
         }
     }
 }
