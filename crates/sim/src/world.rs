@@ -1273,33 +1273,15 @@ impl SenseCtx<'_> {
         }
         let mut sum = [0.0f64; 4];
         let seen = sc.shapes.iter().fold(0u8, |m, g| m | g.sensors);
-        for (s, sum) in sum.iter_mut().enumerate() {
-            let bit = 1u8 << s;
-            if seen & bit == 0 {
-                continue;
-            }
-            for ray in &p.rays {
-                let d = ray[s].rotate(dir);
-                let o = pos + d * radius;
-                let mut t = f64::INFINITY;
-                let mut tmax = p.ds_range;
-                for g in &sc.shapes {
-                    if g.sensors & bit == 0 {
-                        continue;
-                    }
-                    let hit = if g.seg {
-                        geom::ray_segment_e(o, d, g.a, g.e, tmax)
-                    } else {
-                        geom::ray_circle(o, d, g.a, g.e.x, tmax)
-                    };
-                    if let Some(h) = hit {
-                        t = h;
-                        tmax = h;
-                    }
-                }
-                if t.is_finite() {
-                    *sum += distance_response(t, p.ds_c, p.ds_max);
-                }
+        if seen != 0 {
+            // The usual ray counts get their own unrolled copy.
+            match p.rays.len() {
+                1 => self.cast::<1>(seen, pos, dir, &sc.shapes, &mut sum),
+                2 => self.cast::<2>(seen, pos, dir, &sc.shapes, &mut sum),
+                3 => self.cast::<3>(seen, pos, dir, &sc.shapes, &mut sum),
+                4 => self.cast::<4>(seen, pos, dir, &sc.shapes, &mut sum),
+                5 => self.cast::<5>(seen, pos, dir, &sc.shapes, &mut sum),
+                _ => self.cast::<16>(seen, pos, dir, &sc.shapes, &mut sum),
             }
         }
         let inv_n = 1.0 / p.rays.len() as f64;
@@ -1314,6 +1296,58 @@ impl SenseCtx<'_> {
             *o = (v * inv_n + n + 0.5) as u8;
         }
         out
+    }
+
+    /// Cast the rays (at most `N`) of every sensor in `seen` (a bit per sensor) at the shapes
+    /// in its sector and add up their responses. Shape by shape, each shape against every ray
+    /// of the sensor: each ray still meets the shapes in their order, keeping the last hit it
+    /// accepts (nearer than any before), so the sums are those of casting ray by ray.
+    #[inline(always)]
+    fn cast<const N: usize>(
+        &self,
+        seen: u8,
+        pos: Vec2,
+        dir: Vec2,
+        shapes: &[RayShape],
+        sum: &mut [f64; 4],
+    ) {
+        let p = self.p;
+        let nr = p.rays.len().min(N);
+        for (s, sum) in sum.iter_mut().enumerate() {
+            let bit = 1u8 << s;
+            if seen & bit == 0 {
+                continue;
+            }
+            let mut d = [Vec2::default(); N];
+            let mut o = [Vec2::default(); N];
+            for (k, ray) in p.rays[..nr].iter().enumerate() {
+                d[k] = ray[s].rotate(dir);
+                o[k] = pos + d[k] * p.radius;
+            }
+            let mut t = [f64::INFINITY; N];
+            let mut tmax = [p.ds_range; N];
+            for g in shapes {
+                if g.sensors & bit == 0 {
+                    continue;
+                }
+                for k in 0..nr {
+                    let hit = if g.seg {
+                        geom::ray_segment_e(o[k], d[k], g.a, g.e, tmax[k])
+                    } else {
+                        geom::ray_circle(o[k], d[k], g.a, g.e.x, tmax[k])
+                    };
+                    if let Some(h) = hit {
+                        t[k] = h;
+                        tmax[k] = h;
+                    }
+                }
+            }
+            for &t in &t[..nr] {
+                if t.is_finite() {
+                    *sum += distance_response(t, p.ds_c, p.ds_max);
+                }
+            }
+        }
     }
 
     /// Sum what `N` receivers (position, facing and aperture cosine; no facing:
