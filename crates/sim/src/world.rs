@@ -272,7 +272,10 @@ struct Params {
     radius: f64,
     wheel_base: f64,
     rays: Vec<[Vec2; 4]>,
-    sensor_dirs: [Vec2; 4],
+    /// Each sensor's sector in the robot's frame: first ray, last ray, middle, and the
+    /// half-planes that hold it whole (bit 0: ahead, x ≥ 0; bit 1: left, y ≥ 0; bit 2: right,
+    /// y ≤ 0).
+    sectors: [(Vec2, Vec2, Vec2, u8); 4],
     ds_range: f64,
     ds_c: f64,
     ds_max: f64,
@@ -437,7 +440,7 @@ pub fn box_corners(center: [f64; 2], size: [f64; 2], angle_deg: f64) -> [Vec2; 4
 
 fn params(s: &Scenario) -> Params {
     let ds = &s.sensors;
-    let rays = (0..ds.rays)
+    let rays: Vec<[Vec2; 4]> = (0..ds.rays)
         .map(|k| {
             let off = if ds.rays == 1 {
                 0.0
@@ -456,8 +459,17 @@ fn params(s: &Scenario) -> Params {
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
     let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
+    let sectors = core::array::from_fn(|s| {
+        let (lo, hi) = (rays[0][s], rays[rays.len() - 1][s]);
+        // The sector is the cone between its first and last ray (less than a half-turn), so it
+        // lies in a half-plane through the centre if both its edges do.
+        let holds = u8::from(lo.x >= 0.0 && hi.x >= 0.0)
+            | u8::from(lo.y >= 0.0 && hi.y >= 0.0) << 1
+            | u8::from(lo.y <= 0.0 && hi.y <= 0.0) << 2;
+        (lo, hi, sensor_dirs[s], holds)
+    });
     Params {
-        sensor_dirs,
+        sectors,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
@@ -998,23 +1010,29 @@ const CULL_SLACK: f64 = 1e-9;
 /// sector between its first and last ray: a shape wholly outside one of the sector's bounding
 /// half-planes (by more than [`CULL_SLACK`]) cannot be hit by any of them.
 fn sectors(p: &Params, a: Vec2, b: Vec2, r: Option<f64>) -> u8 {
-    let last = p.rays.len() - 1;
     let mut mask = 0;
-    for s in 0..4 {
-        let (lo, hi, mid) = (p.rays[0][s], p.rays[last][s], p.sensor_dirs[s]);
-        let out = match r {
-            None => {
-                let m = -CULL_SLACK;
-                (lo.cross(a) < m && lo.cross(b) < m)
+    match r {
+        None => {
+            let m = -CULL_SLACK;
+            // A segment wholly on one side (or behind) misses every sector held by the other.
+            let away = u8::from(a.x < m && b.x < m)
+                | u8::from(a.y < m && b.y < m) << 1
+                | u8::from(a.y > CULL_SLACK && b.y > CULL_SLACK) << 2;
+            for (s, &(lo, hi, mid, holds)) in p.sectors.iter().enumerate() {
+                let out = holds & away != 0
+                    || (lo.cross(a) < m && lo.cross(b) < m)
                     || (a.cross(hi) < m && b.cross(hi) < m)
-                    || (mid.dot(a) < m && mid.dot(b) < m)
+                    || (mid.dot(a) < m && mid.dot(b) < m);
+                mask |= u8::from(!out) << s;
             }
-            Some(r) => {
-                let m = -r - CULL_SLACK;
-                lo.cross(a) < m || a.cross(hi) < m || mid.dot(a) < m
+        }
+        Some(r) => {
+            let m = -r - CULL_SLACK;
+            for (s, &(lo, hi, mid, _)) in p.sectors.iter().enumerate() {
+                let out = lo.cross(a) < m || a.cross(hi) < m || mid.dot(a) < m;
+                mask |= u8::from(!out) << s;
             }
-        };
-        mask |= u8::from(!out) << s;
+        }
     }
     mask
 }
