@@ -321,7 +321,6 @@ pub struct World {
     ir_grid: Grid,
     near_pairs: Vec<(u32, u32)>,
     near_static: Vec<(u32, u32)>,
-    scratch: Vec<u32>,
     pos: Vec<Vec2>,
     /// Each robot's carrier and payload, compact (read for every IR link).
     tx: Vec<(u8, Payload)>,
@@ -330,8 +329,6 @@ pub struct World {
     scratches: Vec<Scratch>,
     /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
     parallel: bool,
-    adj_start: Vec<u32>,
-    adj: Vec<u32>,
     steps: u64,
     trial: u32,
     captures: Vec<Capture>,
@@ -541,14 +538,11 @@ impl World {
             noise: Vec::new(),
             near_pairs: Vec::new(),
             near_static: Vec::new(),
-            scratch: Vec::new(),
             pos: Vec::new(),
             tx: Vec::new(),
             found: Vec::new(),
             scratches: Vec::new(),
             parallel: true,
-            adj_start: Vec::new(),
-            adj: Vec::new(),
             steps: 0,
             trial: 0,
             captures: Vec::new(),
@@ -857,11 +851,8 @@ impl World {
             noise,
             found,
             scratches,
-            adj_start,
-            adj,
             near_pairs,
             near_static,
-            scratch,
             ..
         } = self;
         let ctx = SenseCtx {
@@ -873,8 +864,7 @@ impl World {
             ir_grid,
             pos,
             tx,
-            adj_start: &[],
-            adj: &[],
+            found: &[],
         };
         // Phase 1: neighbours, IR links to higher-index robots, distance readings, collision
         // candidates for the next step.
@@ -895,35 +885,20 @@ impl World {
         } else {
             near_phase(0, robots, noise, found, &mut scratches[0]);
         }
-        // Adjacency lists (both directions) by counting sort, in link order: robot i's list
-        // is its lower-index partners (ascending), then its higher ones in scan order.
-        adj_start.clear();
-        adj_start.resize(n + 1, 0);
-        for (i, f) in found.iter().enumerate() {
-            adj_start[i + 1] += f.links.len() as u32;
-            for &j in &f.links {
-                adj_start[j as usize + 1] += 1;
-            }
+        // Each robot's lower-index partners, ascending: its IR links are those, then its own
+        // (higher ones, in scan order).
+        for f in found.iter_mut() {
+            f.lower.clear();
         }
-        for k in 1..=n {
-            adj_start[k] += adj_start[k - 1];
-        }
-        adj.clear();
-        adj.resize(adj_start[n] as usize, 0);
-        scratch.clear();
-        scratch.extend_from_slice(&adj_start[..n]);
-        for (i, f) in found.iter().enumerate() {
-            for &j in &f.links {
-                adj[scratch[i] as usize] = j;
-                scratch[i] += 1;
-                adj[scratch[j as usize] as usize] = i as u32;
-                scratch[j as usize] += 1;
+        for i in 0..n {
+            let (lo, hi) = found.split_at_mut(i + 1);
+            for &j in &lo[i].links {
+                hi[j as usize - i - 1].lower.push(i as u32);
             }
         }
         // Phase 2: IR frames.
         let ctx = SenseCtx {
-            adj_start,
-            adj,
+            found: &found[..],
             ..ctx
         };
         let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
@@ -970,8 +945,8 @@ struct SenseCtx<'a> {
     ir_grid: &'a Grid,
     pos: &'a [Vec2],
     tx: &'a [(u8, Payload)],
-    adj_start: &'a [u32],
-    adj: &'a [u32],
+    /// Each robot's links (phase 2).
+    found: &'a [Found],
 }
 
 /// Scratch buffers for the sense work of a run of robots (one per chunk).
@@ -1095,6 +1070,8 @@ impl<T> Drop for Fill<'_, T> {
 struct Found {
     /// Visible transmitters with a higher index, in scan order.
     links: Vec<u32>,
+    /// Robots with a lower index that see this one, ascending.
+    lower: Vec<u32>,
     /// Collision candidates for the next step: robots with a higher index (ascending) …
     pairs: Vec<u32>,
     /// … and static shapes.
@@ -1374,59 +1351,61 @@ impl SenseCtx<'_> {
     #[inline(always)]
     fn hear<const N: usize>(
         &self,
-        links: &[u32],
+        links: [&[u32]; 2],
         rx: [(Vec2, Option<(Vec2, f64)>); N],
         noise: &mut Noise,
         acc: &mut [IrAcc; 16],
     ) -> u16 {
         let p = self.p;
         let mut seen: u16 = 0;
-        for &j in links {
-            let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
-            if tx_id as usize >= 16 {
-                continue;
-            }
-            let mut s = [0.0f64; 3];
-            for (slot, &(rp, facing)) in s.iter_mut().zip(&rx) {
-                let v = tx_pos - rp;
-                let d2 = v.len_sq().max(1e-6);
-                if let Some((f, cos_ap)) = facing {
-                    // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
-                    let dot = v.dot(f);
-                    let c2 = cos_ap * cos_ap * d2;
-                    let inside = if cos_ap >= 0.0 {
-                        dot >= 0.0 && dot * dot >= c2
-                    } else {
-                        dot >= 0.0 || dot * dot <= c2
-                    };
-                    if !inside {
-                        continue;
-                    }
+        for part in links {
+            for &j in part {
+                let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
+                if tx_id as usize >= 16 {
+                    continue;
                 }
-                let n = if p.ir_noise > 0.0 {
-                    1.0 + p.ir_noise * noise.normal()
-                } else {
-                    1.0
-                };
-                *slot = (p.ir_k / d2 * n).max(0.0);
-            }
-            let best = s.iter().copied().fold(0.0, f64::max);
-            let bit = 1u16 << tx_id;
-            let e = &mut acc[usize::from(tx_id)];
-            if seen & bit == 0 {
-                seen |= bit;
-                *e = IrAcc {
-                    s: [0.0; 3],
-                    best: -1.0,
-                    payload: tx_payload,
-                };
-            }
-            for (acc_k, s_k) in e.s.iter_mut().zip(s) {
-                *acc_k += s_k;
-            }
-            if best > e.best {
-                e.best = best;
-                e.payload = tx_payload;
+                let mut s = [0.0f64; 3];
+                for (slot, &(rp, facing)) in s.iter_mut().zip(&rx) {
+                    let v = tx_pos - rp;
+                    let d2 = v.len_sq().max(1e-6);
+                    if let Some((f, cos_ap)) = facing {
+                        // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
+                        let dot = v.dot(f);
+                        let c2 = cos_ap * cos_ap * d2;
+                        let inside = if cos_ap >= 0.0 {
+                            dot >= 0.0 && dot * dot >= c2
+                        } else {
+                            dot >= 0.0 || dot * dot <= c2
+                        };
+                        if !inside {
+                            continue;
+                        }
+                    }
+                    let n = if p.ir_noise > 0.0 {
+                        1.0 + p.ir_noise * noise.normal()
+                    } else {
+                        1.0
+                    };
+                    *slot = (p.ir_k / d2 * n).max(0.0);
+                }
+                let best = s.iter().copied().fold(0.0, f64::max);
+                let bit = 1u16 << tx_id;
+                let e = &mut acc[usize::from(tx_id)];
+                if seen & bit == 0 {
+                    seen |= bit;
+                    *e = IrAcc {
+                        s: [0.0; 3],
+                        best: -1.0,
+                        payload: tx_payload,
+                    };
+                }
+                for (acc_k, s_k) in e.s.iter_mut().zip(s) {
+                    *acc_k += s_k;
+                }
+                if best > e.best {
+                    e.best = best;
+                    e.payload = tx_payload;
+                }
             }
         }
         seen
@@ -1439,7 +1418,8 @@ impl SenseCtx<'_> {
         // Receivers: (position, facing) in the world; facing None = omnidirectional. Each
         // model gets its own copy of the link loop, unrolled over its receivers.
         let left = dir.perp();
-        let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
+        let f = &self.found[i];
+        let links = [&f.lower[..], &f.links[..]];
         let acc = &mut sc.ir_acc;
         let mut seen = match (kind, p.tones) {
             (Kind::Target, _) => self.hear(links, [(pos, None)], noise, acc),
@@ -1748,7 +1728,8 @@ fn clip_to_disk(a: Vec2, b: Vec2, r: f64) -> (Vec2, Vec2) {
     let sq = disc.sqrt();
     let t0 = ((-half_b - sq) / ee).max(0.0);
     let t1 = ((-half_b + sq) / ee).min(1.0);
-    if !(t0 <= t1) {
+    // (`max`/`min` turned a NaN into a bound.)
+    if t0 > t1 {
         return (a, b);
     }
     (a + e * t0, a + e * t1)
