@@ -45,6 +45,11 @@
 //! The sensor reads the mean response of its rays plus Gaussian noise (`noise` counts),
 //! rounded and clamped to `0..=255`: higher = nearer, as the IR proximity ADC.
 //!
+//! Rays are cast in the robot's own frame (x ahead, y to the left): the few shapes within ray
+//! reach are turned into it once per step, so the rays themselves are fixed directions from
+//! fixed points on the rim (the same geometry as casting them in the world; only the last bits
+//! of a hit distance can differ, far below the 8-bit reading).
+//!
 //! # IR
 //! Every robot transmits omnidirectionally on its own carrier (its ID) the payload its brain
 //! returned last. A receiver at `p` hears a transmitter at distance `L` with strength
@@ -276,6 +281,9 @@ struct Params {
     /// half-planes that hold it whole (bit 0: ahead, x ≥ 0; bit 1: left, y ≥ 0; bit 2: right,
     /// y ≤ 0).
     sectors: [(Vec2, Vec2, Vec2, u8); 4],
+    /// Each sensor's rays in the robot's frame: directions and starting points on the rim
+    /// (16 slots, the first `rays` used).
+    ray_frames: [([Vec2; 16], [Vec2; 16]); 4],
     ds_range: f64,
     ds_c: f64,
     ds_max: f64,
@@ -456,6 +464,7 @@ fn params(s: &Scenario) -> Params {
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
     let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
+    let s_radius = s.body.radius;
     let sectors = core::array::from_fn(|s| {
         let (lo, hi) = (rays[0][s], rays[rays.len() - 1][s]);
         // The sector is the cone between its first and last ray (less than a half-turn), so it
@@ -465,8 +474,17 @@ fn params(s: &Scenario) -> Params {
             | u8::from(lo.y <= 0.0 && hi.y <= 0.0) << 2;
         (lo, hi, sensor_dirs[s], holds)
     });
+    let ray_frames = core::array::from_fn(|s| {
+        let (mut d, mut o) = ([Vec2::default(); 16], [Vec2::default(); 16]);
+        for (k, ray) in rays.iter().enumerate() {
+            d[k] = ray[s];
+            o[k] = ray[s] * s_radius;
+        }
+        (d, o)
+    });
     Params {
         sectors,
+        ray_frames,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
@@ -963,9 +981,9 @@ struct Scratch {
     ir_heard: [Heard; 16],
 }
 
-/// A shape a robot's distance rays may reach (a static or another robot): a segment
-/// `a → a + e`, or a circle of centre `a` and radius `e.x`, and the sensors whose sector it may
-/// be in ([`sectors`]).
+/// A shape a robot's distance rays may reach (a static or another robot), in the robot's frame
+/// (x ahead, y to the left, origin at its centre): a segment `a → a + e`, or a circle of centre
+/// `a` and radius `e.x`; and the sensors whose sector it may be in ([`sectors`]).
 #[derive(Clone, Copy, Debug)]
 struct RayShape {
     seg: bool,
@@ -1225,15 +1243,17 @@ impl SenseCtx<'_> {
             }
             if d2 < reach * reach || inside {
                 // Statics list segments before circles, so rays test them in the same order.
+                // In the robot's frame.
                 sc.shapes.push(match *s {
                     Shape::Segment { a, b } => {
+                        let (a, e) = (to_robot(a - pos, dir), to_robot(b - a, dir));
                         // For the sector culls: the part a ray can reach at all.
-                        let (ra, rb) = clip_to_disk(a - pos, b - pos, reach + 1e-6);
+                        let (ra, rb) = clip_to_disk(a, a + e, reach + 1e-6);
                         RayShape {
                             seg: true,
-                            sensors: sectors(p, to_robot(ra, dir), to_robot(rb, dir), None),
+                            sensors: sectors(p, ra, rb, None),
                             a,
-                            e: b - a,
+                            e,
                         }
                     }
                     Shape::Circle { c, r } => {
@@ -1241,7 +1261,7 @@ impl SenseCtx<'_> {
                         RayShape {
                             seg: false,
                             sensors: sectors(p, rc, rc, Some(r)),
-                            a: c,
+                            a: rc,
                             e: Vec2::new(r, 0.0),
                         }
                     }
@@ -1257,12 +1277,12 @@ impl SenseCtx<'_> {
         }
         f.pairs.sort_unstable();
         // Robots a ray can reach, after the statics: the order in which rays test them.
-        for &(j, v, _) in &sc.ray_robots {
+        for &(_, v, _) in &sc.ray_robots {
             let rv = to_robot(v, dir);
             sc.shapes.push(RayShape {
                 seg: false,
                 sensors: sectors(p, rv, rv, Some(radius)),
-                a: self.pos[j as usize],
+                a: rv,
                 e: Vec2::new(radius, 0.0),
             });
         }
@@ -1271,12 +1291,12 @@ impl SenseCtx<'_> {
         if seen != 0 {
             // The usual ray counts get their own unrolled copy.
             match p.rays.len() {
-                1 => self.cast::<1>(seen, pos, dir, &sc.shapes, &mut sum),
-                2 => self.cast::<2>(seen, pos, dir, &sc.shapes, &mut sum),
-                3 => self.cast::<3>(seen, pos, dir, &sc.shapes, &mut sum),
-                4 => self.cast::<4>(seen, pos, dir, &sc.shapes, &mut sum),
-                5 => self.cast::<5>(seen, pos, dir, &sc.shapes, &mut sum),
-                _ => self.cast::<16>(seen, pos, dir, &sc.shapes, &mut sum),
+                1 => self.cast::<1>(seen, &sc.shapes, &mut sum),
+                2 => self.cast::<2>(seen, &sc.shapes, &mut sum),
+                3 => self.cast::<3>(seen, &sc.shapes, &mut sum),
+                4 => self.cast::<4>(seen, &sc.shapes, &mut sum),
+                5 => self.cast::<5>(seen, &sc.shapes, &mut sum),
+                _ => self.cast::<16>(seen, &sc.shapes, &mut sum),
             }
         }
         let inv_n = 1.0 / p.rays.len() as f64;
@@ -1298,14 +1318,7 @@ impl SenseCtx<'_> {
     /// of the sensor: each ray still meets the shapes in their order, keeping the last hit it
     /// accepts (nearer than any before), so the sums are those of casting ray by ray.
     #[inline(always)]
-    fn cast<const N: usize>(
-        &self,
-        seen: u8,
-        pos: Vec2,
-        dir: Vec2,
-        shapes: &[RayShape],
-        sum: &mut [f64; 4],
-    ) {
+    fn cast<const N: usize>(&self, seen: u8, shapes: &[RayShape], sum: &mut [f64; 4]) {
         let p = self.p;
         let nr = p.rays.len().min(N);
         for (s, sum) in sum.iter_mut().enumerate() {
@@ -1313,12 +1326,8 @@ impl SenseCtx<'_> {
             if seen & bit == 0 {
                 continue;
             }
-            let mut d = [Vec2::default(); N];
-            let mut o = [Vec2::default(); N];
-            for (k, ray) in p.rays[..nr].iter().enumerate() {
-                d[k] = ray[s].rotate(dir);
-                o[k] = pos + d[k] * p.radius;
-            }
+            // In the robot's frame: fixed directions, from fixed points on the rim.
+            let (d, o) = &p.ray_frames[s];
             let mut t = [f64::INFINITY; N];
             let mut tmax = [p.ds_range; N];
             for g in shapes {
