@@ -15,6 +15,8 @@ pub struct Grid {
     inv_cell: f64,
     nx: usize,
     ny: usize,
+    /// `(nx - 1, ny - 1)` as floats.
+    last: (f64, f64),
     starts: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
@@ -32,6 +34,7 @@ impl Grid {
             inv_cell: 1.0 / cell,
             nx,
             ny,
+            last: ((nx - 1) as f64, (ny - 1) as f64),
             starts: vec![0; nx * ny + 1],
             items: Vec::new(),
             cell_of: Vec::new(),
@@ -44,18 +47,10 @@ impl Grid {
         // Truncation is floor for positive values (and avoids a libm call in the hot loop).
         let cx = (p.x - self.origin.x) * self.inv_cell;
         let cy = (p.y - self.origin.y) * self.inv_cell;
-        // Through `u32` (at most 4096 cells a side): a cheaper conversion than to `usize`,
-        // the same cell (huge values saturate, then clamp to the last cell).
-        let cx = if cx > 0.0 {
-            (cx as u32 as usize).min(self.nx - 1)
-        } else {
-            0
-        };
-        let cy = if cy > 0.0 {
-            (cy as u32 as usize).min(self.ny - 1)
-        } else {
-            0
-        };
+        // Clamped first (NaN to 0), then truncated through `i32` (at most 4096 cells a side):
+        // a cheaper conversion than to `usize`, the same cell.
+        let cx = cx.max(0.0).min(self.last.0) as i32 as usize;
+        let cy = cy.max(0.0).min(self.last.1) as i32 as usize;
         (cx, cy)
     }
 
