@@ -42,12 +42,19 @@ impl Trail {
     }
 
     /// Record a position: kept if far enough from the last kept point.
+    #[inline]
     pub fn push(&mut self, t_ms: u64, p: Vec2) {
         if let Some(last) = self.points.last() {
             if (p - last.p).len_sq() < self.min_step * self.min_step {
                 return;
             }
         }
+        self.keep(t_ms, p);
+    }
+
+    /// Keep a point (the rarer path of [`push`](Self::push)).
+    #[inline(never)]
+    fn keep(&mut self, t_ms: u64, p: Vec2) {
         self.points.push(TrailPoint { t_ms, p });
         if self.points.len() > self.max_points {
             // Keep every other point (and the newest), double the spacing.

@@ -1275,7 +1275,9 @@ impl SenseCtx<'_> {
                 f.pairs.push(j);
             }
         }
-        f.pairs.sort_unstable();
+        if f.pairs.len() > 1 {
+            f.pairs.sort_unstable();
+        }
         // Robots a ray can reach, after the statics: the order in which rays test them.
         for &(_, v, _) in &sc.ray_robots {
             let rv = to_robot(v, dir);
