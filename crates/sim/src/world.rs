@@ -323,6 +323,8 @@ pub struct World {
     /// range plus the largest group radius.
     obst_grid: Grid,
     static_near: Grid,
+    /// Each static shape's bounding box widened by more than ray reach.
+    reach_boxes: Vec<(Vec2, Vec2)>,
     obstacles: Vec<Obstacle>,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
@@ -539,6 +541,7 @@ impl World {
         let inflated: Vec<(Vec2, Vec2)> = boxes.iter().map(|(a, b)| (*a - m, *b + m)).collect();
         let mut static_near = Grid::new(lo, hi, 20.0);
         static_near.rebuild_boxes(&inflated);
+        let reach_boxes = inflated;
         // Robot grid: the 3×3 cells around a robot hold every robot it can hear, and every
         // robot a distance ray or a collision can reach.
         let reach = 2.0 * p.radius + p.ds_range + 2.0;
@@ -551,6 +554,7 @@ impl World {
             statics,
             obst_grid,
             static_near,
+            reach_boxes,
             obstacles,
             robots,
             noise: Vec::new(),
@@ -862,6 +866,7 @@ impl World {
             obstacles,
             obst_grid,
             static_near,
+            reach_boxes,
             ir_grid,
             pos,
             tx,
@@ -879,6 +884,7 @@ impl World {
             obstacles,
             obst_grid,
             static_near,
+            reach_boxes,
             ir_grid,
             pos,
             tx,
@@ -960,6 +966,7 @@ struct SenseCtx<'a> {
     obstacles: &'a [Obstacle],
     obst_grid: &'a Grid,
     static_near: &'a Grid,
+    reach_boxes: &'a [(Vec2, Vec2)],
     ir_grid: &'a Grid,
     pos: &'a [Vec2],
     tx: &'a [(u8, Payload)],
@@ -1234,6 +1241,11 @@ impl SenseCtx<'_> {
         f.statics.clear();
         sc.shapes.clear();
         for &k in self.static_near.cell(sx, sy) {
+            // Outside the shape's box widened by ray reach (and then some): out of reach.
+            let (lo, hi) = self.reach_boxes[k as usize];
+            if (pos.x < lo.x) | (pos.x > hi.x) | (pos.y < lo.y) | (pos.y > hi.y) {
+                continue;
+            }
             let s = &self.statics[k as usize];
             let d2 = (s.closest(pos) - pos).len_sq();
             let inside = inside(s, pos);
