@@ -977,11 +977,14 @@ struct SenseCtx<'a> {
 /// Scratch buffers for the sense work of a run of robots (one per chunk).
 #[derive(Clone, Debug, Default)]
 struct Scratch {
+    /// The robots within IR range plus a radius: `(index, offset, squared distance)`, in scan
+    /// order.
     near: Keep<(u32, Vec2, f64)>,
     /// Robots a distance ray can reach: `(index, offset, squared distance)`.
     ray_robots: Vec<(u32, Vec2, f64)>,
     /// The static shapes and robots a distance ray can reach.
     shapes: Vec<RayShape>,
+    /// Obstacles that can cut a line of sight from the robot (large worlds).
     obst: Keep<u32>,
     /// IR sums by carrier, and the carriers heard (loudness, channel).
     ir_acc: [IrAcc; 16],
