@@ -15,6 +15,8 @@ pub struct Grid {
     inv_cell: f64,
     nx: usize,
     ny: usize,
+    /// `(nx - 1, ny - 1)` as floats.
+    last: (f64, f64),
     starts: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
@@ -32,6 +34,7 @@ impl Grid {
             inv_cell: 1.0 / cell,
             nx,
             ny,
+            last: ((nx - 1) as f64, (ny - 1) as f64),
             starts: vec![0; nx * ny + 1],
             items: Vec::new(),
             cell_of: Vec::new(),
@@ -44,16 +47,10 @@ impl Grid {
         // Truncation is floor for positive values (and avoids a libm call in the hot loop).
         let cx = (p.x - self.origin.x) * self.inv_cell;
         let cy = (p.y - self.origin.y) * self.inv_cell;
-        let cx = if cx > 0.0 {
-            (cx as usize).min(self.nx - 1)
-        } else {
-            0
-        };
-        let cy = if cy > 0.0 {
-            (cy as usize).min(self.ny - 1)
-        } else {
-            0
-        };
+        // Clamped first (NaN to 0), then truncated through `i32` (at most 4096 cells a side):
+        // a cheaper conversion than to `usize`, the same cell.
+        let cx = cx.max(0.0).min(self.last.0) as i32 as usize;
+        let cy = cy.max(0.0).min(self.last.1) as i32 as usize;
         (cx, cy)
     }
 
@@ -137,6 +134,25 @@ impl Grid {
         let (cx, cy) = self.coords(p);
         let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
         (cy.saturating_sub(1)..=(cy + 1).min(self.ny - 1)).map(move |y| self.row(y, x0, x1))
+    }
+
+    /// [`around`](Self::around) as an array of three slices (empty past the grid's edge), and
+    /// their total length. A grid of at most 2×2 cells gives all its items as one slice (the
+    /// same items in the same order: every row, each row's cells one after another).
+    pub fn around_rows(&self, p: Vec2) -> ([&[u32]; 3], usize) {
+        if self.nx <= 2 && self.ny <= 2 {
+            return ([&self.items[..], &[], &[]], self.items.len());
+        }
+        let (cx, cy) = self.coords(p);
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
+        let (y0, y1) = (cy.saturating_sub(1), (cy + 1).min(self.ny - 1));
+        let mut rows: [&[u32]; 3] = [&[]; 3];
+        let mut total = 0;
+        for (k, y) in (y0..=y1).enumerate() {
+            rows[k] = self.row(y, x0, x1);
+            total += rows[k].len();
+        }
+        (rows, total)
     }
 
     /// Call `f` for every item in the cells that the segment `p → q` passes through

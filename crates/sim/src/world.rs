@@ -45,6 +45,11 @@
 //! The sensor reads the mean response of its rays plus Gaussian noise (`noise` counts),
 //! rounded and clamped to `0..=255`: higher = nearer, as the IR proximity ADC.
 //!
+//! Rays are cast in the robot's own frame (x ahead, y to the left): the few shapes within ray
+//! reach are turned into it once per step, so the rays themselves are fixed directions from
+//! fixed points on the rim (the same geometry as casting them in the world; only the last bits
+//! of a hit distance can differ, far below the 8-bit reading).
+//!
 //! # IR
 //! Every robot transmits omnidirectionally on its own carrier (its ID) the payload its brain
 //! returned last. A receiver at `p` hears a transmitter at distance `L` with strength
@@ -272,7 +277,13 @@ struct Params {
     radius: f64,
     wheel_base: f64,
     rays: Vec<[Vec2; 4]>,
-    sensor_dirs: [Vec2; 4],
+    /// Each sensor's sector in the robot's frame: first ray, last ray, middle, and the
+    /// half-planes that hold it whole (bit 0: ahead, x ≥ 0; bit 1: left, y ≥ 0; bit 2: right,
+    /// y ≤ 0).
+    sectors: [(Vec2, Vec2, Vec2, u8); 4],
+    /// Each sensor's rays in the robot's frame: directions and starting points on the rim
+    /// (16 slots, the first `rays` used).
+    ray_frames: [([Vec2; 16], [Vec2; 16]); 4],
     ds_range: f64,
     ds_c: f64,
     ds_max: f64,
@@ -312,13 +323,14 @@ pub struct World {
     /// range plus the largest group radius.
     obst_grid: Grid,
     static_near: Grid,
+    /// Each static shape's bounding box widened by more than ray reach.
+    reach_boxes: Vec<(Vec2, Vec2)>,
     obstacles: Vec<Obstacle>,
     robots: Vec<Robot>,
     noise: Vec<Noise>,
     ir_grid: Grid,
     near_pairs: Vec<(u32, u32)>,
     near_static: Vec<(u32, u32)>,
-    scratch: Vec<u32>,
     pos: Vec<Vec2>,
     /// Each robot's carrier and payload, compact (read for every IR link).
     tx: Vec<(u8, Payload)>,
@@ -327,8 +339,6 @@ pub struct World {
     scratches: Vec<Scratch>,
     /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
     parallel: bool,
-    adj_start: Vec<u32>,
-    adj: Vec<u32>,
     steps: u64,
     trial: u32,
     captures: Vec<Capture>,
@@ -386,6 +396,9 @@ pub fn static_shapes(s: &Scenario) -> Vec<Shape> {
 struct Obstacle {
     c: Vec2,
     r: f64,
+    /// The bounding circle's box, widened by rounding (`c ∓ (r + 1e-6)`).
+    lo: Vec2,
+    hi: Vec2,
     first: u32,
     end: u32,
 }
@@ -395,9 +408,13 @@ fn obstacle_groups(s: &Scenario, statics: &[Shape]) -> Vec<Obstacle> {
     let mut out = Vec::new();
     let mut k = 4;
     let mut push = |first: usize, n: usize, c: Vec2, r: f64| {
+        let r = r + 1e-9;
+        let m = r + 1e-6;
         out.push(Obstacle {
             c,
-            r: r + 1e-9,
+            r,
+            lo: Vec2::new(c.x - m, c.y - m),
+            hi: Vec2::new(c.x + m, c.y + m),
             first: first as u32,
             end: (first + n) as u32,
         });
@@ -430,7 +447,7 @@ pub fn box_corners(center: [f64; 2], size: [f64; 2], angle_deg: f64) -> [Vec2; 4
 
 fn params(s: &Scenario) -> Params {
     let ds = &s.sensors;
-    let rays = (0..ds.rays)
+    let rays: Vec<[Vec2; 4]> = (0..ds.rays)
         .map(|k| {
             let off = if ds.rays == 1 {
                 0.0
@@ -449,8 +466,27 @@ fn params(s: &Scenario) -> Params {
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
     let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
+    let s_radius = s.body.radius;
+    let sectors = core::array::from_fn(|s| {
+        let (lo, hi) = (rays[0][s], rays[rays.len() - 1][s]);
+        // The sector is the cone between its first and last ray (less than a half-turn), so it
+        // lies in a half-plane through the centre if both its edges do.
+        let holds = u8::from(lo.x >= 0.0 && hi.x >= 0.0)
+            | u8::from(lo.y >= 0.0 && hi.y >= 0.0) << 1
+            | u8::from(lo.y <= 0.0 && hi.y <= 0.0) << 2;
+        (lo, hi, sensor_dirs[s], holds)
+    });
+    let ray_frames = core::array::from_fn(|s| {
+        let (mut d, mut o) = ([Vec2::default(); 16], [Vec2::default(); 16]);
+        for (k, ray) in rays.iter().enumerate() {
+            d[k] = ray[s];
+            o[k] = ray[s] * s_radius;
+        }
+        (d, o)
+    });
     Params {
-        sensor_dirs,
+        sectors,
+        ray_frames,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
@@ -505,6 +541,7 @@ impl World {
         let inflated: Vec<(Vec2, Vec2)> = boxes.iter().map(|(a, b)| (*a - m, *b + m)).collect();
         let mut static_near = Grid::new(lo, hi, 20.0);
         static_near.rebuild_boxes(&inflated);
+        let reach_boxes = inflated;
         // Robot grid: the 3×3 cells around a robot hold every robot it can hear, and every
         // robot a distance ray or a collision can reach.
         let reach = 2.0 * p.radius + p.ds_range + 2.0;
@@ -517,19 +554,17 @@ impl World {
             statics,
             obst_grid,
             static_near,
+            reach_boxes,
             obstacles,
             robots,
             noise: Vec::new(),
             near_pairs: Vec::new(),
             near_static: Vec::new(),
-            scratch: Vec::new(),
             pos: Vec::new(),
             tx: Vec::new(),
             found: Vec::new(),
             scratches: Vec::new(),
             parallel: true,
-            adj_start: Vec::new(),
-            adj: Vec::new(),
             steps: 0,
             trial: 0,
             captures: Vec::new(),
@@ -831,6 +866,7 @@ impl World {
             obstacles,
             obst_grid,
             static_near,
+            reach_boxes,
             ir_grid,
             pos,
             tx,
@@ -838,11 +874,8 @@ impl World {
             noise,
             found,
             scratches,
-            adj_start,
-            adj,
             near_pairs,
             near_static,
-            scratch,
             ..
         } = self;
         let ctx = SenseCtx {
@@ -851,11 +884,11 @@ impl World {
             obstacles,
             obst_grid,
             static_near,
+            reach_boxes,
             ir_grid,
             pos,
             tx,
-            adj_start: &[],
-            adj: &[],
+            found: &[],
         };
         // Phase 1: neighbours, IR links to higher-index robots, distance readings, collision
         // candidates for the next step.
@@ -876,35 +909,20 @@ impl World {
         } else {
             near_phase(0, robots, noise, found, &mut scratches[0]);
         }
-        // Adjacency lists (both directions) by counting sort, in link order: robot i's list
-        // is its lower-index partners (ascending), then its higher ones in scan order.
-        adj_start.clear();
-        adj_start.resize(n + 1, 0);
-        for (i, f) in found.iter().enumerate() {
-            adj_start[i + 1] += f.links.len() as u32;
-            for &j in &f.links {
-                adj_start[j as usize + 1] += 1;
-            }
+        // Each robot's lower-index partners, ascending: its IR links are those, then its own
+        // (higher ones, in scan order).
+        for f in found.iter_mut() {
+            f.lower.clear();
         }
-        for k in 1..=n {
-            adj_start[k] += adj_start[k - 1];
-        }
-        adj.clear();
-        adj.resize(adj_start[n] as usize, 0);
-        scratch.clear();
-        scratch.extend_from_slice(&adj_start[..n]);
-        for (i, f) in found.iter().enumerate() {
-            for &j in &f.links {
-                adj[scratch[i] as usize] = j;
-                scratch[i] += 1;
-                adj[scratch[j as usize] as usize] = i as u32;
-                scratch[j as usize] += 1;
+        for i in 0..n {
+            let (lo, hi) = found.split_at_mut(i + 1);
+            for &j in &lo[i].links {
+                hi[j as usize - i - 1].lower.push(i as u32);
             }
         }
         // Phase 2: IR frames.
         let ctx = SenseCtx {
-            adj_start,
-            adj,
+            found: &found[..],
             ..ctx
         };
         let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
@@ -929,8 +947,13 @@ impl World {
         near_pairs.clear();
         near_static.clear();
         for (i, f) in found.iter().enumerate() {
-            near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
-            near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            // Mostly none.
+            if !f.pairs.is_empty() {
+                near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
+            }
+            if !f.statics.is_empty() {
+                near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            }
         }
     }
 }
@@ -943,28 +966,131 @@ struct SenseCtx<'a> {
     obstacles: &'a [Obstacle],
     obst_grid: &'a Grid,
     static_near: &'a Grid,
+    reach_boxes: &'a [(Vec2, Vec2)],
     ir_grid: &'a Grid,
     pos: &'a [Vec2],
     tx: &'a [(u8, Payload)],
-    adj_start: &'a [u32],
-    adj: &'a [u32],
+    /// Each robot's links (phase 2).
+    found: &'a [Found],
 }
 
 /// Scratch buffers for the sense work of a run of robots (one per chunk).
 #[derive(Clone, Debug, Default)]
 struct Scratch {
-    near: Vec<(u32, Vec2, f64)>,
-    /// Indices into `near` of the robots to test for a link.
-    link_cands: Vec<u32>,
-    /// Each carrier's slot in `ir_acc` (`u8::MAX`: none yet).
-    carrier_slot: [u8; 16],
-    ray_robots: Vec<u32>,
-    ray_statics: Vec<u32>,
-    cand_static: Vec<u32>,
-    cand_robots: Vec<u32>,
-    obst: Vec<u32>,
-    ir_acc: Vec<IrAcc>,
-    ir_heard: Vec<(u64, u8, IrChannel)>,
+    /// The robots within IR range plus a radius: `(index, offset, squared distance)`, in scan
+    /// order.
+    near: Keep<(u32, Vec2, f64)>,
+    /// Robots a distance ray can reach: `(index, offset, squared distance)`.
+    ray_robots: Vec<(u32, Vec2, f64)>,
+    /// The static shapes and robots a distance ray can reach.
+    shapes: Vec<RayShape>,
+    /// Obstacles that can cut a line of sight from the robot (large worlds).
+    obst: Keep<u32>,
+    /// IR sums by carrier, and the carriers heard (loudness, channel).
+    ir_acc: [IrAcc; 16],
+    ir_heard: [Heard; 16],
+}
+
+/// A shape a robot's distance rays may reach (a static or another robot), in the robot's frame
+/// (x ahead, y to the left, origin at its centre): a segment `a → a + e`, or a circle of centre
+/// `a` and radius `e.x`; and the sensors whose sector it may be in ([`sectors`]).
+#[derive(Clone, Copy, Debug)]
+struct RayShape {
+    seg: bool,
+    /// Bit `s`: the shape may be in sensor `s`'s sector.
+    sensors: u8,
+    a: Vec2,
+    e: Vec2,
+}
+
+/// Slack of the sector culls, cm: far above the rounding of a turn into the robot's frame, far
+/// below anything a ray could resolve.
+const CULL_SLACK: f64 = 1e-9;
+
+/// Which sensors' sectors a shape may be in: a segment with ends `a`, `b` (`r` = None) or a
+/// circle of centre `a` and radius `r`, both in the robot's frame (x ahead, y to the left).
+/// Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep the
+/// sector between its first and last ray: a shape wholly outside one of the sector's bounding
+/// half-planes (by more than [`CULL_SLACK`]) cannot be hit by any of them.
+fn sectors(p: &Params, a: Vec2, b: Vec2, r: Option<f64>) -> u8 {
+    let mut mask = 0;
+    match r {
+        None => {
+            let m = -CULL_SLACK;
+            // A segment wholly on one side (or behind) misses every sector held by the other.
+            let away = u8::from(a.x < m && b.x < m)
+                | u8::from(a.y < m && b.y < m) << 1
+                | u8::from(a.y > CULL_SLACK && b.y > CULL_SLACK) << 2;
+            for (s, &(lo, hi, mid, holds)) in p.sectors.iter().enumerate() {
+                let out = holds & away != 0
+                    || (lo.cross(a) < m && lo.cross(b) < m)
+                    || (a.cross(hi) < m && b.cross(hi) < m)
+                    || (mid.dot(a) < m && mid.dot(b) < m);
+                mask |= u8::from(!out) << s;
+            }
+        }
+        Some(r) => {
+            let m = -r - CULL_SLACK;
+            for (s, &(lo, hi, mid, _)) in p.sectors.iter().enumerate() {
+                let out = lo.cross(a) < m || a.cross(hi) < m || mid.dot(a) < m;
+                mask |= u8::from(!out) << s;
+            }
+        }
+    }
+    mask
+}
+
+/// `v` (relative to a robot heading `dir`) in the robot's frame: x ahead, y to the left.
+fn to_robot(v: Vec2, dir: Vec2) -> Vec2 {
+    Vec2::new(v.dot(dir), dir.cross(v))
+}
+
+/// A reused list filled without a branch per candidate: every candidate is written to the next
+/// free slot, and the slot is kept only if the candidate passes.
+#[derive(Clone, Debug, Default)]
+struct Keep<T> {
+    buf: Vec<T>,
+    len: usize,
+}
+
+impl<T: Copy + Default> Keep<T> {
+    /// Empty it, for at most `max` offers through the returned filler (which sets the length
+    /// when dropped; its slice and count live in registers, not behind `self`).
+    fn fill(&mut self, max: usize) -> Fill<'_, T> {
+        if self.buf.len() < max {
+            self.buf.resize(max, T::default());
+        }
+        Fill {
+            buf: &mut self.buf[..max],
+            n: 0,
+            len: &mut self.len,
+        }
+    }
+    fn as_slice(&self) -> &[T] {
+        &self.buf[..self.len]
+    }
+}
+
+/// Fills a [`Keep`].
+struct Fill<'a, T> {
+    buf: &'a mut [T],
+    n: usize,
+    len: &'a mut usize,
+}
+
+impl<T: Copy> Fill<'_, T> {
+    /// Write `x`; keep it if `keep`.
+    #[inline(always)]
+    fn offer(&mut self, x: T, keep: bool) {
+        self.buf[self.n] = x;
+        self.n += usize::from(keep);
+    }
+}
+
+impl<T> Drop for Fill<'_, T> {
+    fn drop(&mut self) {
+        *self.len = self.n;
+    }
 }
 
 /// What one robot's sense work found besides its readings.
@@ -972,6 +1098,8 @@ struct Scratch {
 struct Found {
     /// Visible transmitters with a higher index, in scan order.
     links: Vec<u32>,
+    /// Robots with a lower index that see this one, ascending.
+    lower: Vec<u32>,
     /// Collision candidates for the next step: robots with a higher index (ascending) …
     pairs: Vec<u32>,
     /// … and static shapes.
@@ -995,48 +1123,48 @@ impl SenseCtx<'_> {
         let reach = radius + p.ds_range;
         let ray_lim = (reach + radius) * (reach + radius);
         // Everything within IR range (plus a radius, for blockers), and within ray reach.
-        sc.near.clear();
-        sc.ray_robots.clear();
-        sc.link_cands.clear();
         let lim = ((range + radius) * (range + radius)).max(ray_lim);
         let range2 = range * range;
-        for row in self.ir_grid.around(pos) {
+        let (rows, total) = self.ir_grid.around_rows(pos);
+        let mut near = sc.near.fill(total);
+        for row in rows {
             for &j in row {
                 let v = self.pos[j as usize] - pos;
                 let l2 = v.len_sq();
-                // Branch-free pushes: write, then keep the entry only if it passes.
-                let n = sc.near.len();
-                sc.near.push((j, v, l2));
-                sc.near
-                    .truncate(n + usize::from((j as usize != i) & (l2 < lim)));
-                // Link candidates: higher index, within IR range (so also kept in `near`).
-                let c = sc.link_cands.len();
-                sc.link_cands.push(n as u32);
-                sc.link_cands
-                    .truncate(c + usize::from((j as usize > i) & (l2 <= range2)));
-                if l2 < ray_lim && j as usize != i {
-                    sc.ray_robots.push(j);
-                }
+                // Branch-free: written, then kept only if it passes.
+                near.offer((j, v, l2), (j as usize != i) & (l2 < lim));
             }
         }
-        self.links(pos, sc, &mut f.links);
+        drop(near);
+        // The robots a ray can reach (few, often none), from those kept, in scan order.
+        sc.ray_robots.clear();
+        for &e in sc.near.as_slice() {
+            if e.2 < ray_lim {
+                sc.ray_robots.push(e);
+            }
+        }
+        self.links(i, pos, range2, sc, &mut f.links);
         self.distance_readings(i, pos, dir, noise, sc, f)
     }
 
     /// IR links from robot `i` to every higher-index robot within range with a clear line of
     /// sight (each pair is found once, from its lower index: sight is symmetric).
-    fn links(&self, pos: Vec2, sc: &mut Scratch, links: &mut Vec<u32>) {
+    fn links(&self, i: usize, pos: Vec2, range2: f64, sc: &mut Scratch, links: &mut Vec<u32>) {
         links.clear();
         let p = self.p;
         let rad2 = p.radius * p.radius;
         // Obstacles that can cut a segment from here of length ≤ range, listed on first need.
         let many = self.obstacles.len() > 16;
         let mut listed = false;
-        for &c in &sc.link_cands {
-            let (j, w, l2) = sc.near[c as usize];
+        let near = sc.near.as_slice();
+        for &(j, w, l2) in near {
+            // Candidates: higher index, within IR range.
+            if !(j as usize > i && l2 <= range2) {
+                continue;
+            }
             // Other robots: a blocker's centre projects inside the segment, within r of it
             // (|v|²·l² − t² < r²·l², the squared distance from the line times l²).
-            let by_robot = sc.near.iter().any(|&(k, v, v2)| {
+            let by_robot = near.iter().any(|&(k, v, v2)| {
                 let t = v.dot(w);
                 // `&`, not `&&`: no branch per condition (they are cheap and unpredictable).
                 (k != j) & (t > 0.0) & (t < l2) & (v2 * l2 - t * t < rad2 * l2)
@@ -1055,6 +1183,7 @@ impl SenseCtx<'_> {
                     listed = true;
                 }
                 sc.obst
+                    .as_slice()
                     .iter()
                     .any(|&k| self.group_blocks(&self.obstacles[k as usize], pos, q, bbox))
             } else {
@@ -1071,16 +1200,15 @@ impl SenseCtx<'_> {
     /// The obstacles whose bounding circle comes within IR range of `pos`: the only ones that
     /// can cut a line of sight from there (its closest point to the circle's centre is within
     /// `r` of it and within `range` of `pos`).
-    fn obstacles_near(&self, pos: Vec2, out: &mut Vec<u32>) {
-        out.clear();
+    fn obstacles_near(&self, pos: Vec2, out: &mut Keep<u32>) {
         let range = self.p.ir_range;
-        for row in self.obst_grid.around(pos) {
+        let (rows, total) = self.obst_grid.around_rows(pos);
+        let mut out = out.fill(total);
+        for row in rows {
             for &k in row {
                 let o = &self.obstacles[k as usize];
                 let lim = range + o.r;
-                let n = out.len();
-                out.push(k);
-                out.truncate(n + usize::from((o.c - pos).len_sq() < lim * lim));
+                out.offer(k, (o.c - pos).len_sq() < lim * lim);
             }
         }
     }
@@ -1090,8 +1218,7 @@ impl SenseCtx<'_> {
     fn group_blocks(&self, o: &Obstacle, p: Vec2, q: Vec2, bbox: (Vec2, Vec2)) -> bool {
         // A circle clear of the segment's bounding box by more than rounding cannot meet it.
         let (lo, hi) = bbox;
-        let m = o.r + 1e-6;
-        if (o.c.x + m < lo.x) | (o.c.x - m > hi.x) | (o.c.y + m < lo.y) | (o.c.y - m > hi.y) {
+        if (o.hi.x < lo.x) | (o.lo.x > hi.x) | (o.hi.y < lo.y) | (o.lo.y > hi.y) {
             return false;
         }
         geom::segment_hits_circle(p, q, o.c, o.r)
@@ -1115,8 +1242,13 @@ impl SenseCtx<'_> {
         // Keep only the shapes a ray can reach (a wall's box spans many cells).
         let touch = (radius + 1.0) * (radius + 1.0);
         f.statics.clear();
-        sc.ray_statics.clear();
+        sc.shapes.clear();
         for &k in self.static_near.cell(sx, sy) {
+            // Outside the shape's box widened by ray reach (and then some): out of reach.
+            let (lo, hi) = self.reach_boxes[k as usize];
+            if (pos.x < lo.x) | (pos.x > hi.x) | (pos.y < lo.y) | (pos.y > hi.y) {
+                continue;
+            }
             let s = &self.statics[k as usize];
             let d2 = (s.closest(pos) - pos).len_sq();
             let inside = inside(s, pos);
@@ -1125,76 +1257,63 @@ impl SenseCtx<'_> {
                 f.statics.push(k);
             }
             if d2 < reach * reach || inside {
-                sc.ray_statics.push(k);
+                // Statics list segments before circles, so rays test them in the same order.
+                // In the robot's frame.
+                sc.shapes.push(match *s {
+                    Shape::Segment { a, b } => {
+                        let (a, e) = (to_robot(a - pos, dir), to_robot(b - a, dir));
+                        // For the sector culls: the part a ray can reach at all.
+                        let (ra, rb) = clip_to_disk(a, a + e, reach + 1e-6);
+                        RayShape {
+                            seg: true,
+                            sensors: sectors(p, ra, rb, None),
+                            a,
+                            e,
+                        }
+                    }
+                    Shape::Circle { c, r } => {
+                        let rc = to_robot(c - pos, dir);
+                        RayShape {
+                            seg: false,
+                            sensors: sectors(p, rc, rc, Some(r)),
+                            a: rc,
+                            e: Vec2::new(r, 0.0),
+                        }
+                    }
+                });
             }
         }
         let pair_reach = (2.0 * radius + 2.0) * (2.0 * radius + 2.0);
         f.pairs.clear();
-        for &j in &sc.ray_robots {
-            if j as usize > i && (self.pos[j as usize] - pos).len_sq() < pair_reach {
+        for &(j, _, l2) in &sc.ray_robots {
+            if j as usize > i && l2 < pair_reach {
                 f.pairs.push(j);
             }
         }
-        f.pairs.sort_unstable();
+        if f.pairs.len() > 1 {
+            f.pairs.sort_unstable();
+        }
+        // Robots a ray can reach, after the statics: the order in which rays test them.
+        for &(_, v, _) in &sc.ray_robots {
+            let rv = to_robot(v, dir);
+            sc.shapes.push(RayShape {
+                seg: false,
+                sensors: sectors(p, rv, rv, Some(radius)),
+                a: rv,
+                e: Vec2::new(radius, 0.0),
+            });
+        }
         let mut sum = [0.0f64; 4];
-        // Every ray is radial (from the centre, starting on the rim), so a sensor's rays sweep
-        // the sector between its first and last ray: a shape wholly outside one of the
-        // sector's bounding half-planes cannot be hit by any of them (a conservative cull).
-        let last = p.rays.len() - 1;
-        if !(sc.ray_robots.is_empty() && sc.ray_statics.is_empty()) {
-            for s in 0..4 {
-                let d_lo = p.rays[0][s].rotate(dir);
-                let d_hi = p.rays[last][s].rotate(dir);
-                let d_mid = p.sensor_dirs[s].rotate(dir);
-                let misses =
-                    |c: Vec2, r: f64| d_lo.cross(c) < -r || c.cross(d_hi) < -r || d_mid.dot(c) < -r;
-                sc.cand_static.clear();
-                for &k in &sc.ray_statics {
-                    let hit_possible = match self.statics[k as usize] {
-                        Shape::Segment { a, b } => {
-                            let (a, b) = (a - pos, b - pos);
-                            !((d_lo.cross(a) < 0.0 && d_lo.cross(b) < 0.0)
-                                || (a.cross(d_hi) < 0.0 && b.cross(d_hi) < 0.0)
-                                || (d_mid.dot(a) < 0.0 && d_mid.dot(b) < 0.0))
-                        }
-                        Shape::Circle { c, r } => !misses(c - pos, r),
-                    };
-                    if hit_possible {
-                        sc.cand_static.push(k);
-                    }
-                }
-                sc.cand_robots.clear();
-                for &j in &sc.ray_robots {
-                    if !misses(self.pos[j as usize] - pos, p.radius) {
-                        sc.cand_robots.push(j);
-                    }
-                }
-                if sc.cand_static.is_empty() && sc.cand_robots.is_empty() {
-                    continue;
-                }
-                for ray in &p.rays {
-                    let d = ray[s].rotate(dir);
-                    let o = pos + d * p.radius;
-                    let mut t = f64::INFINITY;
-                    let mut tmax = p.ds_range;
-                    for &k in &sc.cand_static {
-                        if let Some(h) = self.statics[k as usize].ray(o, d, tmax) {
-                            t = h;
-                            tmax = h;
-                        }
-                    }
-                    for &j in &sc.cand_robots {
-                        if let Some(h) =
-                            geom::ray_circle(o, d, self.pos[j as usize], p.radius, tmax)
-                        {
-                            t = h;
-                            tmax = h;
-                        }
-                    }
-                    if t.is_finite() {
-                        sum[s] += distance_response(t, p.ds_c, p.ds_max);
-                    }
-                }
+        let seen = sc.shapes.iter().fold(0u8, |m, g| m | g.sensors);
+        if seen != 0 {
+            // The usual ray counts get their own unrolled copy.
+            match p.rays.len() {
+                1 => self.cast::<1>(seen, &sc.shapes, &mut sum),
+                2 => self.cast::<2>(seen, &sc.shapes, &mut sum),
+                3 => self.cast::<3>(seen, &sc.shapes, &mut sum),
+                4 => self.cast::<4>(seen, &sc.shapes, &mut sum),
+                5 => self.cast::<5>(seen, &sc.shapes, &mut sum),
+                _ => self.cast::<16>(seen, &sc.shapes, &mut sum),
             }
         }
         let inv_n = 1.0 / p.rays.len() as f64;
@@ -1211,87 +1330,147 @@ impl SenseCtx<'_> {
         out
     }
 
+    /// Cast the rays (at most `N`) of every sensor in `seen` (a bit per sensor) at the shapes
+    /// in its sector and add up their responses. Shape by shape, each shape against every ray
+    /// of the sensor: each ray still meets the shapes in their order, keeping the last hit it
+    /// accepts (nearer than any before), so the sums are those of casting ray by ray.
+    #[inline(always)]
+    fn cast<const N: usize>(&self, seen: u8, shapes: &[RayShape], sum: &mut [f64; 4]) {
+        let p = self.p;
+        let nr = p.rays.len().min(N);
+        for (s, sum) in sum.iter_mut().enumerate() {
+            let bit = 1u8 << s;
+            if seen & bit == 0 {
+                continue;
+            }
+            // In the robot's frame: fixed directions, from fixed points on the rim.
+            let (d, o) = &p.ray_frames[s];
+            let mut t = [f64::INFINITY; N];
+            let mut tmax = [p.ds_range; N];
+            for g in shapes {
+                if g.sensors & bit == 0 {
+                    continue;
+                }
+                for k in 0..nr {
+                    let hit = if g.seg {
+                        geom::ray_segment_e(o[k], d[k], g.a, g.e, tmax[k])
+                    } else {
+                        geom::ray_circle(o[k], d[k], g.a, g.e.x, tmax[k])
+                    };
+                    if let Some(h) = hit {
+                        t[k] = h;
+                        tmax[k] = h;
+                    }
+                }
+            }
+            for &t in &t[..nr] {
+                if t.is_finite() {
+                    *sum += distance_response(t, p.ds_c, p.ds_max);
+                }
+            }
+        }
+    }
+
+    /// Sum what `N` receivers (position, facing and aperture cosine; no facing:
+    /// omnidirectional) hear of the transmitters `links`, per carrier (IDs are 4 bits), into
+    /// `acc`; returns which carriers were heard (bit per carrier).
+    #[inline(always)]
+    fn hear<const N: usize>(
+        &self,
+        links: [&[u32]; 2],
+        rx: [(Vec2, Option<(Vec2, f64)>); N],
+        noise: &mut Noise,
+        acc: &mut [IrAcc; 16],
+    ) -> u16 {
+        let p = self.p;
+        let mut seen: u16 = 0;
+        for part in links {
+            for &j in part {
+                let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
+                if tx_id as usize >= 16 {
+                    continue;
+                }
+                let mut s = [0.0f64; 3];
+                for (slot, &(rp, facing)) in s.iter_mut().zip(&rx) {
+                    let v = tx_pos - rp;
+                    let d2 = v.len_sq().max(1e-6);
+                    if let Some((f, cos_ap)) = facing {
+                        // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
+                        let dot = v.dot(f);
+                        let c2 = cos_ap * cos_ap * d2;
+                        let inside = if cos_ap >= 0.0 {
+                            dot >= 0.0 && dot * dot >= c2
+                        } else {
+                            dot >= 0.0 || dot * dot <= c2
+                        };
+                        if !inside {
+                            continue;
+                        }
+                    }
+                    let n = if p.ir_noise > 0.0 {
+                        1.0 + p.ir_noise * noise.normal()
+                    } else {
+                        1.0
+                    };
+                    *slot = (p.ir_k / d2 * n).max(0.0);
+                }
+                let best = s.iter().copied().fold(0.0, f64::max);
+                let bit = 1u16 << tx_id;
+                let e = &mut acc[usize::from(tx_id)];
+                if seen & bit == 0 {
+                    seen |= bit;
+                    *e = IrAcc {
+                        s: [0.0; 3],
+                        best: -1.0,
+                        payload: tx_payload,
+                    };
+                }
+                for (acc_k, s_k) in e.s.iter_mut().zip(s) {
+                    *acc_k += s_k;
+                }
+                if best > e.best {
+                    e.best = best;
+                    e.payload = tx_payload;
+                }
+            }
+        }
+        seen
+    }
+
     /// Robot `i`'s IR frame, written into its readings.
     fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
         let (pos, dir, kind) = (r.pos, r.dir, r.kind);
         let p = self.p;
-        // Receivers: (position, facing) in the world; facing None = omnidirectional.
+        // Receivers: (position, facing) in the world; facing None = omnidirectional. Each
+        // model gets its own copy of the link loop, unrolled over its receivers.
         let left = dir.perp();
-        let mut rx: [(Vec2, Option<(Vec2, f64)>); 3] = [(pos, None); 3];
-        let nrx = match (kind, p.tones) {
-            (Kind::Target, _) => 1,
+        let f = &self.found[i];
+        let links = [&f.lower[..], &f.links[..]];
+        let acc = &mut sc.ir_acc;
+        let mut seen = match (kind, p.tones) {
+            (Kind::Target, _) => self.hear(links, [(pos, None)], noise, acc),
             (Kind::Chaser, None) => {
-                rx[0] = (pos + left * p.half_sep, Some((dir, p.ir_cos_ap)));
-                rx[1] = (pos - left * p.half_sep, Some((dir, p.ir_cos_ap)));
-                2
+                let f = Some((dir, p.ir_cos_ap));
+                let rx = [(pos + left * p.half_sep, f), (pos - left * p.half_sep, f)];
+                self.hear(links, rx, noise, acc)
             }
             (Kind::Chaser, Some(t)) => {
-                for (slot, f) in rx.iter_mut().zip(t) {
+                let rx = t.map(|f| {
                     let facing = f.rotate(dir);
-                    *slot = (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)));
-                }
-                3
+                    (pos + facing * p.tone_radius, Some((facing, p.tone_cos_ap)))
+                });
+                self.hear(links, rx, noise, acc)
             }
         };
-        // Per-carrier sums in a reused buffer (a robot hears few carriers: linear search).
-        let acc = &mut sc.ir_acc;
-        acc.clear();
-        sc.carrier_slot = [u8::MAX; 16];
-        let links = &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize];
-        for &j in links {
-            let (tx_pos, (tx_id, tx_payload)) = (self.pos[j as usize], self.tx[j as usize]);
-            if tx_id as usize >= 16 {
-                continue;
-            }
-            let mut s = [0.0f64; 3];
-            for (slot, &(rp, facing)) in s.iter_mut().zip(&rx[..nrx]) {
-                let v = tx_pos - rp;
-                let d2 = v.len_sq().max(1e-6);
-                if let Some((f, cos_ap)) = facing {
-                    // Within the aperture: dot(v, f) ≥ cos(ap)·|v|, compared squared.
-                    let dot = v.dot(f);
-                    let c2 = cos_ap * cos_ap * d2;
-                    let inside = if cos_ap >= 0.0 {
-                        dot >= 0.0 && dot * dot >= c2
-                    } else {
-                        dot >= 0.0 || dot * dot <= c2
-                    };
-                    if !inside {
-                        continue;
-                    }
-                }
-                let n = if p.ir_noise > 0.0 {
-                    1.0 + p.ir_noise * noise.normal()
-                } else {
-                    1.0
-                };
-                *slot = (p.ir_k / d2 * n).max(0.0);
-            }
-            let best = s.iter().copied().fold(0.0, f64::max);
-            let slot = &mut sc.carrier_slot[usize::from(tx_id)];
-            if *slot == u8::MAX {
-                *slot = acc.len() as u8;
-                acc.push(IrAcc {
-                    carrier: tx_id,
-                    s: [0.0; 3],
-                    best: -1.0,
-                    payload: tx_payload,
-                });
-            }
-            let k = usize::from(*slot);
-            let e = &mut acc[k];
-            for (acc_k, s_k) in e.s.iter_mut().zip(s) {
-                *acc_k += s_k;
-            }
-            if best > e.best {
-                e.best = best;
-                e.payload = tx_payload;
-            }
-        }
+        // Loudest first, ties to the lower carrier: a total order, so the result is the same
+        // whatever order the links came in. Kept sorted by insertion (a robot hears few
+        // carriers), visited in carrier order.
         let heard = &mut sc.ir_heard;
-        heard.clear();
-        for a in acc.iter() {
-            let carrier = a.carrier;
+        let mut nh = 0;
+        while seen != 0 {
+            let carrier = seen.trailing_zeros() as u8;
+            seen &= seen - 1;
+            let a = &acc[usize::from(carrier)];
             let q = a.s.map(|v| {
                 if v >= p.ir_floor {
                     v.min(u32::MAX as f64) as u32
@@ -1299,31 +1478,35 @@ impl SenseCtx<'_> {
                     0
                 }
             });
-            if q.iter().all(|&v| v == 0) {
+            if q == [0; 3] {
                 continue;
             }
-            let mut strength = q;
-            if kind == Kind::Target {
-                strength = [q[0], 0, 0];
+            let strength = if kind == Kind::Target {
+                [q[0], 0, 0]
+            } else {
+                q
+            };
+            let loud: u64 = strength.iter().map(|&v| u64::from(v)).sum();
+            // Carriers come in ascending order: an equally loud one already listed is lower.
+            let mut k = nh;
+            while k > 0 && heard[k - 1].0 < loud {
+                heard[k] = heard[k - 1];
+                k -= 1;
             }
-            let loud = strength.iter().map(|&v| u64::from(v)).sum();
-            heard.push((
+            heard[k] = Heard(
                 loud,
-                carrier,
                 IrChannel {
                     carrier,
                     strength,
                     payload: Some(a.payload),
                 },
-            ));
+            );
+            nh += 1;
         }
-        // Loudest first, ties to the lower carrier: a total order, so the result is the same
-        // whatever order the links came in.
-        heard.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         // Filled in place (a fresh frame, as if built anew).
         let frame = &mut r.raw.ir;
         *frame = IrFrame::new();
-        for (_, _, ch) in heard.iter() {
+        for Heard(_, ch) in &heard[..nh] {
             if frame.push(*ch).is_err() {
                 break;
             }
@@ -1517,10 +1700,37 @@ fn brain_step(r: &mut Robot, now: u32, cfg: &Config) {
 /// One carrier's sums while a robot's IR frame is built.
 #[derive(Clone, Copy, Debug)]
 struct IrAcc {
-    carrier: u8,
     s: [f64; 3],
     best: f64,
     payload: Payload,
+}
+
+impl Default for IrAcc {
+    fn default() -> Self {
+        Self {
+            s: [0.0; 3],
+            best: -1.0,
+            payload: Payload::plain(0),
+        }
+    }
+}
+
+/// A carrier heard while a robot's IR frame is built: its loudness (sum of strengths), its
+/// channel.
+#[derive(Clone, Copy, Debug)]
+struct Heard(u64, IrChannel);
+
+impl Default for Heard {
+    fn default() -> Self {
+        Self(
+            0,
+            IrChannel {
+                carrier: 0,
+                strength: [0; 3],
+                payload: None,
+            },
+        )
+    }
 }
 
 /// The response of one distance ray that hits at `x` cm from the body surface:
@@ -1528,6 +1738,27 @@ struct IrAcc {
 pub fn distance_response(x: f64, c: f64, max_adc: f64) -> f64 {
     let q = c / (x.max(0.0) + c);
     max_adc * q * q
+}
+
+/// The part of the segment `a → b` inside the circle of radius `r` around the origin, or the
+/// whole segment if rounding leaves that in doubt (a cull must never drop a reachable part).
+fn clip_to_disk(a: Vec2, b: Vec2, r: f64) -> (Vec2, Vec2) {
+    let e = b - a;
+    let ee = e.len_sq();
+    let half_b = a.dot(e);
+    let c = a.len_sq() - r * r;
+    let disc = half_b * half_b - ee * c;
+    if !(ee > 0.0 && disc > 0.0) {
+        return (a, b);
+    }
+    let sq = disc.sqrt();
+    let t0 = ((-half_b - sq) / ee).max(0.0);
+    let t1 = ((-half_b + sq) / ee).min(1.0);
+    // (`max`/`min` turned a NaN into a bound.)
+    if t0 > t1 {
+        return (a, b);
+    }
+    (a + e * t0, a + e * t1)
 }
 
 /// Whether `p` is inside a cylinder (segments have no inside).
