@@ -13,6 +13,14 @@ mod run;
 mod scenario;
 mod teach;
 
+/// The current UTC time for a folder name: `2026-12-12T22-55-01Z` (RFC 3339 with `-` for `:`,
+/// which some file systems refuse).
+fn stamp() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+        .to_string()
+        .replace(':', "-")
+}
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};

@@ -12,7 +12,7 @@ pub struct Args {
     /// Shorter phases, 100 E4 trials, 4 seeds per E5 arm (about a minute).
     #[arg(long)]
     quick: bool,
-    /// Output folder (default: runs/<timestamp>/).
+    /// Output folder (default: runs/<UTC time>/, e.g. runs/2026-12-12T22-55-01Z).
     #[arg(long)]
     out: Option<PathBuf>,
     /// E4 trials (default 1000; 100 with --quick).
@@ -49,11 +49,7 @@ fn parse_shard(s: &str) -> Result<(u32, u32), String> {
 }
 
 fn default_out() -> PathBuf {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    PathBuf::from("runs").join(format!("{secs}"))
+    PathBuf::from("runs").join(crate::stamp())
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {

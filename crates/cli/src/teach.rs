@@ -36,13 +36,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !(0.25..=4.0).contains(&a.speed) {
         bail!("--speed {} is outside 0.25..=4", a.speed);
     }
-    let session = a.session.unwrap_or_else(|| {
-        let secs = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs())
-            .unwrap_or(0);
-        PathBuf::from(format!("teach-session-{secs}"))
-    });
+    let session = a
+        .session
+        .unwrap_or_else(|| PathBuf::from(format!("teach-session-{}", crate::stamp())));
     let opts = teachbots_web::Options {
         scenario: a.scenario,
         bind: a.bind,
