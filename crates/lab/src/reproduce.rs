@@ -467,7 +467,10 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         let finished: Vec<f64> = trials.iter().filter_map(|t| t.learned_s).collect();
         plot::histogram(
             &out.join("figures/e4_capture_times.png"),
-            &format!("E4: time to capture all 4 targets, {} trials", s.trials),
+            &format!(
+                "E4: time to capture all 4 targets, {} trials ({} unfinished at {:.0} s, not shown)",
+                s.trials, s.unfinished, set.limit_s
+            ),
             "seconds",
             &finished,
             10.0,
