@@ -255,9 +255,13 @@ struct Prev {
 }
 
 impl Prev {
-    /// Whether the segment goes on in this step (no decision point).
+    /// Whether the segment goes on in this step (no decision point): the same behaviour and
+    /// state, and held for fewer than `hold_steps` steps so far (so an action is held for at
+    /// most `hold_steps` control steps).
     fn continues(&self, behaviour: Behaviour, state: u8, hold_steps: u8) -> bool {
-        self.behaviour == behaviour && self.state == state && self.dwell < hold_steps
+        self.behaviour == behaviour
+            && self.state == state
+            && self.dwell.saturating_add(1) < hold_steps
     }
 }
 
@@ -380,6 +384,16 @@ impl ChaserBrain {
     /// The target this chaser captured, or [`NO_ID`].
     pub const fn captive(&self) -> u8 {
         self.captive
+    }
+
+    /// The world jumped (a robot was picked up and set down elsewhere): the segment in
+    /// progress made no transition of its own, so it ends unrewarded, and the button held now
+    /// counts as carried over (not yet the teacher's answer to what the chaser sees next).
+    pub fn interrupt(&mut self) {
+        if let Some(p) = self.prev.as_mut() {
+            p.fresh = false;
+            p.dwell = 0;
+        }
     }
 
     /// Forget capture knowledge and the target lock (a new trial with the same tables).

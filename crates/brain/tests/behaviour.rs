@@ -289,6 +289,32 @@ fn a_segment_the_teacher_cuts_short_teaches_nothing() {
     );
 }
 
+/// A jump of the world (a robot picked up and set down) is no transition: after
+/// `interrupt`, the segment in progress is not rewarded, and the button still held counts as
+/// carried over in the state seen after the jump.
+#[test]
+fn an_interrupted_segment_teaches_nothing() {
+    let (mut c, mut rng, left, goal) = learning_chaser();
+    let turn = Some(FollowAction::TurnLeft);
+    let s_left = FollowState::new(Level::High, Level::Ok).index();
+    let s_goal = FollowState::new(Level::Ok, Level::Ok).index();
+    c.step(0, &left, turn, &CFG, &mut rng);
+    c.interrupt();
+    let out = c.step(32, &goal, turn, &CFG, &mut rng);
+    assert_eq!(out.report.reward, None, "the jump is not rewarded");
+    assert_eq!(
+        c.follow_table().get(s_left, FollowAction::TurnLeft.index()),
+        Some(0)
+    );
+    // The button held over the jump is not the teacher's answer to the new state either.
+    let out = c.step(64, &left, turn, &CFG, &mut rng);
+    assert_eq!(out.report.reward, None);
+    assert_eq!(
+        c.follow_table().get(s_goal, FollowAction::TurnLeft.index()),
+        Some(0)
+    );
+}
+
 #[test]
 fn avoidance_learns_by_itself() {
     // A robot that keeps meeting a wall on its front-left learns to turn right there, and to

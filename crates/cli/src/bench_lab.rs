@@ -1,7 +1,7 @@
 //! `teachbots bench lab`: the lab's numbers to reach, measured on this machine.
 //!
 //! * simulated minutes until the follow criterion with the scripted teacher and with the
-//!   simulated human (median over 5 seeds; criterion: greedy policy = expert's in all 9 states);
+//!   simulated human (median over 20 seeds; criterion: greedy policy = expert's in all 9 states);
 //! * wall time of E4 with 1000 trials (parallel over trials) with the learned tables;
 //! * wall time of `reproduce --quick`.
 
@@ -20,6 +20,9 @@ pub struct Args {
     json: bool,
 }
 
+/// Teaching runs per teacher for the criterion figures (the seed-to-seed spread is wide).
+const SEEDS: u32 = 20;
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -35,13 +38,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut crit = Vec::new();
     for teacher in [TeacherKind::Scripted, TeacherKind::SimulatedHuman] {
         let mut v = Vec::new();
-        for seed in 1..=5 {
+        for seed in 1..=SEEDS {
             let arm = Arm {
                 scenario: &ft,
                 teacher,
                 teach_s: 600.0,
                 stop_at_criterion: true,
                 drive: Some(set.drive),
+                config: None,
             };
             let (r, _) = experiments::teach(&arm, set.human, seed, None)?;
             v.push(r.criterion_s.map(|s| s / 60.0).unwrap_or(f64::INFINITY));
@@ -59,6 +63,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         teach_s: 300.0,
         stop_at_criterion: false,
         drive: Some(set.drive),
+        config: None,
     };
     let (taught, _) = experiments::teach(&arm, set.human, 3, None)?;
     let follow = FollowTable::from_rows(taught.table.clone().try_into().unwrap_or([[0; 4]; 9]));
@@ -98,13 +103,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("{:<58} {:>10} {:>10}", "figure", "measured", "target");
         println!(
             "{:<58} {:>10} {:>10}",
-            "follow criterion, scripted teacher (sim min, median of 5)",
+            "follow criterion, scripted teacher (sim min, median of 20)",
             fmt(crit[0].1),
             "<= 2"
         );
         println!(
             "{:<58} {:>10} {:>10}",
-            "follow criterion, simulated human (sim min, median of 5)",
+            "follow criterion, simulated human (sim min, median of 20)",
             fmt(crit[1].1),
             "<= 5"
         );

@@ -40,9 +40,10 @@ pub struct Settings {
     pub e5_seeds: u32,
     /// E5 long-teaching time (excess rule vs plain cap, teacher vs none), s.
     pub e5_long_s: f64,
-    /// The simulated human.
+    /// The simulated human (`reproduce` takes it from follow-training's `[teacher]`).
     pub human: HumanParams,
-    /// How the training target moves in follow-training.
+    /// How the training target moves in follow-training (`reproduce` takes it from
+    /// follow-training's `[training]`).
     pub drive: TargetDrive,
 }
 
@@ -86,8 +87,17 @@ fn default_e3_tones_teach_s() -> f64 {
 /// `follow-training` with the real robot's locator: three tone detectors and an averaged
 /// magnitude (`model = "tones"`, the calibration in the file's `[brain.sense.tones]`).
 pub fn follow_training_tones() -> Result<Scenario, teachbots_sim::ScenarioError> {
-    let text = follow_training_tones_text();
-    Scenario::from_toml(&text, "follow-training-tones.toml", None)
+    let file = "follow-training-tones.toml";
+    let s = Scenario::from_toml(&follow_training_tones_text(), file, None)?;
+    match s.brain.sense.model {
+        teachbots_brain::SensorModel::Tones(_) => Ok(s),
+        teachbots_brain::SensorModel::Pair(_) => Err(teachbots_sim::ScenarioError::Invalid {
+            file: file.into(),
+            line: 0,
+            field: "brain.sense.model".into(),
+            message: "the built-in follow-training no longer has the line `model = \"pair\" ` to switch to the tone model".into(),
+        }),
+    }
 }
 
 /// The text of [`follow_training_tones`]: the built-in with the sensor model switched.
@@ -284,6 +294,9 @@ pub struct Arm<'a> {
     pub stop_at_criterion: bool,
     /// Drive the target with the training pattern.
     pub drive: Option<TargetDrive>,
+    /// Run the brains with this configuration instead of the scenario's (an E5 switch); the
+    /// world and the training target stay the scenario's, so every arm meets the same ones.
+    pub config: Option<teachbots_brain::Config>,
 }
 
 /// Teach one chaser (and test it for `test_s` if given).
@@ -295,6 +308,9 @@ pub fn teach(
 ) -> Result<(TeachResult, Option<Track>), SimError> {
     let s = with_seed(arm.scenario, seed);
     let mut w = World::new(&s)?;
+    if let Some(cfg) = arm.config {
+        w.set_config(cfg);
+    }
     let chaser = loops::first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
     let target = loops::first_of(&w, Kind::Target);
     let mut teacher = arm.teacher.make(human, seed);
@@ -352,7 +368,11 @@ pub fn teach(
     };
     let track = match test_s {
         Some(secs) => {
-            let (test, world) = follow_test(&s, chaser, &t, secs)?;
+            let mut tested = s.clone();
+            if let Some(cfg) = arm.config {
+                tested.brain = cfg;
+            }
+            let (test, world) = follow_test(&tested, chaser, &t, secs)?;
             result.test = Some(test);
             Some(Track { world })
         }
@@ -695,6 +715,7 @@ pub fn ablations(
         .collect();
     let run_as = |human: HumanParams,
                   sc: &Scenario,
+                  config: Option<teachbots_brain::Config>,
                   teacher: TeacherKind,
                   secs: f64,
                   stop: bool,
@@ -709,13 +730,26 @@ pub fn ablations(
                     teach_s: secs,
                     stop_at_criterion: stop,
                     drive: drive.then_some(set.drive),
+                    config,
                 };
                 teach(&arm, human, sd, None).map(|r| r.0)
             })
             .collect()
     };
     let run = |sc: &Scenario, teacher: TeacherKind, secs: f64, stop: bool, drive: bool| {
-        run_as(set.human, sc, teacher, secs, stop, drive)
+        run_as(set.human, sc, None, teacher, secs, stop, drive)
+    };
+    // An E5 switch: the same scenario (world, training target), another brain configuration.
+    let run_cfg = |cfg: teachbots_brain::Config, teacher: TeacherKind, secs: f64| {
+        run_as(
+            set.human,
+            follow_training,
+            Some(cfg),
+            teacher,
+            secs,
+            false,
+            true,
+        )
     };
     let short = set.e3_teach_s;
     let col =
@@ -730,7 +764,7 @@ pub fn ablations(
     sense.too_far = sense.too_far.without_hysteresis();
     sense.proximity = sense.proximity.without_hysteresis();
     let a = run(follow_training, TeacherKind::Scripted, short, false, true)?;
-    let b = run(&single, TeacherKind::Scripted, short, false, true)?;
+    let b = run_cfg(single.brain, TeacherKind::Scripted, short)?;
     let stops = |sc: &Scenario| -> Result<Vec<(f64, f64)>, SimError> {
         seeds.par_iter().map(|&sd| stop_test(sc, sd, 20)).collect()
     };
@@ -767,9 +801,9 @@ pub fn ablations(
     ));
 
     // State-weight vs plain reward.
-    let mut plain = follow_training.clone();
-    plain.brain.follow_reward = FollowReward::Plain;
-    let b = run(&plain, TeacherKind::Scripted, short, false, true)?;
+    let mut plain = follow_training.brain;
+    plain.follow_reward = FollowReward::Plain;
+    let b = run_cfg(plain, TeacherKind::Scripted, short)?;
     out.push(ablation(
         "state-weight-reward",
         "double-error states with the expert's greedy action (of 4)",
@@ -796,8 +830,8 @@ pub fn ablations(
 
     // Excess-training rule vs plain cap, after long teaching.
     let long = set.e5_long_s;
-    let mut cap = follow_training.clone();
-    cap.brain.follow_rule = FollowRule::PlainCap;
+    let mut cap = follow_training.brain;
+    cap.follow_rule = FollowRule::PlainCap;
     // A novice's teaching (a wrong button 40 % of the time): a script teaches only the
     // expert action, so no other action of a state could ever reach the cap and tie with it,
     // and the careful simulated human's slips (10 %) are mostly corrected before they make a
@@ -809,6 +843,7 @@ pub fn ablations(
     let a_long = run_as(
         careless,
         follow_training,
+        None,
         TeacherKind::SimulatedHuman,
         long,
         false,
@@ -816,7 +851,8 @@ pub fn ablations(
     )?;
     let b_long = run_as(
         careless,
-        &cap,
+        follow_training,
+        Some(cap),
         TeacherKind::SimulatedHuman,
         long,
         false,

@@ -12,7 +12,7 @@
 use teachbots_brain::{
     AvoidTable, FollowAction, FollowState, FollowTable, Lights, Mode, QTable, XorShift32,
 };
-use teachbots_sim::{Kind, Pose, SimError, Vec2, World};
+use teachbots_sim::{Kind, Pose, SimError, World};
 
 use crate::teacher::Teacher;
 
@@ -277,8 +277,6 @@ pub struct TargetDriver {
     relocate_at: Option<u64>,
     /// The relocation class being placed: (distance band, side, misses so far).
     class: Option<(u16, u16, u8)>,
-    /// The chaser's mode while its learning pauses for a relocation (restored next step).
-    paused: Option<Mode>,
     cmd: teachbots_brain::MotorCommand,
 }
 
@@ -291,20 +289,15 @@ impl TargetDriver {
             phase_end: 0,
             relocate_at: None,
             class: None,
-            paused: None,
             cmd: Default::default(),
         }
     }
 
+    /// A duration drawn uniformly from `[lo, hi]` ms (either order).
     fn span(&mut self, r: [u32; 2]) -> u64 {
         let (lo, hi) = (r[0].min(r[1]), r[0].max(r[1]));
-        u64::from(lo) + u64::from(self.rng.below((hi - lo).min(65_535) as u16 + 1))
-    }
-
-    /// Forget a learning pause in progress: call when the chaser's mode is changed from
-    /// outside (a test-mode switch), so the next step does not restore the old mode.
-    pub fn forget_pause(&mut self) {
-        self.paused = None;
+        let width = u64::from(hi - lo) + 1;
+        u64::from(lo) + ((u64::from(self.rng.next_u32()) * width) >> 32)
     }
 
     /// A distance band for a relocation: 0 too close, 1 in the band, 2 too far, in the
@@ -328,28 +321,31 @@ impl TargetDriver {
 
     /// A free pose for the target in front of the chaser: inside the arena, clear of every
     /// obstacle and robot, with nothing between it and the chaser. The distance band (too
-    /// close, in the band, too far) and the side (left, centre, right) are drawn uniformly, so
-    /// the nine follow states come up equally often; within a class, distance and bearing are
-    /// uniform and kept clear of the brain's thresholds.
+    /// close, in the band, too far) is drawn with the weights `relocate_bands`, the side (left,
+    /// centre, right) uniformly; within a class, distance and bearing are uniform and kept
+    /// clear of both levels of the scenario's thresholds.
     fn relocation(&mut self, world: &World, target: usize, chaser: usize) -> Option<Pose> {
         let c = &world.robots()[chaser];
         let (cp, ch) = (c.position(), c.pose().heading);
         let (lo, hi) = world.bounds();
         let r = world.scenario().body.radius;
-        let sense = &world.config().sense;
-        let (close, far) = (
-            f64::from(sense.too_close.enter),
-            f64::from(sense.too_far.enter),
-        );
+        // The scenario's levels (not an E5 arm's switched ones: every arm gets the same
+        // training target). Each class keeps clear of both levels of its thresholds, so it
+        // reads the same whatever the chaser saw before the jump.
+        let sense = &world.scenario().brain.sense;
+        let (c, f) = (sense.too_close, sense.too_far);
+        let (close_in, close_out) = (c.enter.min(c.leave), c.enter.max(c.leave));
+        let (far_out, far_in) = (f.enter.min(f.leave), f.enter.max(f.leave));
         let [d0, d1] = self.p.relocate_cm;
         let (dmin, dmax) = (
             f64::from(d0.min(d1)).max(2.0 * r + 1.0),
             f64::from(d0.max(d1)),
         );
-        // The "left/right" and "back to the centre" levels of cos(phi) x 100, as angles off
-        // the heading.
-        let angle = |level: i32| (f64::from(level) / 100.0).clamp(0.0, 1.0).asin();
-        let (side, centre) = (angle(sense.angle.enter), angle(sense.angle.leave));
+        // cos(phi) x 100 levels as angles off the heading: "left/right" beyond the larger
+        // level, "centre" inside the smaller.
+        let angle = |level: i32| libm::asin((f64::from(level) / 100.0).clamp(0.0, 1.0));
+        let a = sense.angle;
+        let (side, centre) = (angle(a.enter.max(a.leave)), angle(a.enter.min(a.leave)));
         let max_b = f64::from(self.p.relocate_deg).to_radians().max(side + 0.1);
         // The class is drawn once and kept until it could be placed (the chaser may face a
         // wall for a while); after four misses a new class is drawn.
@@ -358,9 +354,9 @@ impl TargetDriver {
             _ => (self.band(), self.rng.below(3)),
         };
         let (a, b) = match band {
-            0 => (dmin, close - 1.0),
-            1 => (close + 3.0, far - 3.0),
-            _ => (far + 1.0, dmax),
+            0 => (dmin, f64::from(close_in) - 1.0),
+            1 => (f64::from(close_out) + 1.5, f64::from(far_out) - 1.5),
+            _ => (f64::from(far_in) + 1.0, dmax),
         };
         for _ in 0..24 {
             if a >= b {
@@ -373,7 +369,7 @@ impl TargetDriver {
                 _ => -self.uniform(side + 0.05, max_b),
             };
             let heading = self.uniform(-std::f64::consts::PI, std::f64::consts::PI);
-            let p = cp + Vec2::new((ch + bearing).cos(), (ch + bearing).sin()) * d;
+            let p = cp + teachbots_sim::geom::unit(ch + bearing) * d;
             let m = r + 2.0;
             let in_arena = p.x > lo.x + m && p.y > lo.y + m && p.x < hi.x - m && p.y < hi.y - m;
             let clear = world
@@ -411,9 +407,6 @@ impl TargetDriver {
         chaser: usize,
     ) -> Result<(), SimError> {
         let now = world.time_ms();
-        if let Some(mode) = self.paused.take() {
-            world.set_mode(chaser, mode)?;
-        }
         if self.p.relocate_ms[1] > 0 {
             let due = match self.relocate_at {
                 Some(t) => now >= t,
@@ -424,19 +417,9 @@ impl TargetDriver {
             };
             if due {
                 if let Some(pose) = self.relocation(world, target, chaser) {
+                    // `place` ends the chaser's segment unrewarded: the jump is no
+                    // transition that an action caused.
                     world.place(target, pose)?;
-                    // The jump is no transition that an action caused: the chaser's learning
-                    // pauses for this step, as when a person lifts the target and the chaser
-                    // loses it for a moment (the segment that ends is not rewarded).
-                    let mode = world.robots()[chaser].mode();
-                    world.set_mode(
-                        chaser,
-                        Mode {
-                            learn_follow: false,
-                            ..mode
-                        },
-                    )?;
-                    self.paused = Some(mode);
                     // Set down and left still for a stop phase, then its usual phases.
                     self.cmd = Default::default();
                     self.phase_end = now + self.span(self.p.stop_ms);

@@ -217,6 +217,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
             teach_s: set.e3_teach_s,
             stop_at_criterion: false,
             drive: Some(set.drive),
+            config: None,
         };
         let (r, track) = experiments::teach(&arm, set.human, seed(30 + k as u32), Some(120.0))?;
         if let Some(t) = track {
@@ -256,6 +257,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         teach_s: set.e3_tones_teach_s,
         stop_at_criterion: false,
         drive: Some(set.drive),
+        config: None,
     };
     let (e3_tones, track) = experiments::teach(&arm, set.human, seed(35), Some(120.0))?;
     if let Some(t) = track {

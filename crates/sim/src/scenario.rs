@@ -436,9 +436,10 @@ impl Default for HumanParams {
 /// lab's `TargetDriver` runs it, the simulator itself does not). The "special training
 /// environment" of the paper, as the target's behaviour rather than walls: it alternates
 /// drives, stops and turns on the spot — too close when it stops, left and right when it turns
-/// and drives off — and is set down anew in front of the chaser every few seconds, in each of
-/// the nine (distance band × side) classes equally often, which also brings the "too far"
-/// states that a target slower than the chaser never opens up by driving. Its own avoidance
+/// and drives off — and is set down anew in front of the chaser every few seconds, in one of
+/// the nine (distance band × side) classes (bands weighted by `relocate_bands`, sides
+/// uniform), which also brings the "too far" states that a target slower than the chaser never
+/// opens up by driving. Its own avoidance
 /// takes over whenever a distance sensor sees something.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -810,6 +811,32 @@ impl Checker<'_> {
             if !(-100..=100).contains(&v) {
                 return Err(self.err(name, "must be in -100..=100"));
             }
+        }
+        for (name, [lo, hi]) in [
+            ("training.drive_ms", g.drive_ms),
+            ("training.stop_ms", g.stop_ms),
+            ("training.turn_ms", g.turn_ms),
+        ] {
+            if lo > hi || hi > 600_000 {
+                return Err(self.err(name, "must be [min, max] ms with min <= max <= 600000"));
+            }
+        }
+        match g.relocate_ms {
+            [0, 0] => {}
+            [lo, hi] if (200..=hi).contains(&lo) && hi <= 600_000 => {}
+            _ => {
+                return Err(self.err(
+                    "training.relocate_ms",
+                    "must be [0, 0] (never) or [min, max] ms with 200 <= min <= max <= 600000",
+                ));
+            }
+        }
+        let [near, far] = g.relocate_cm;
+        if near > far || far > 1000 {
+            return Err(self.err(
+                "training.relocate_cm",
+                "must be [min, max] cm with min <= max <= 1000",
+            ));
         }
         if g.relocate_bands.iter().all(|&b| b == 0) {
             return Err(self.err(

@@ -1619,13 +1619,20 @@ impl World {
         }
         Ok(())
     }
-    /// Put a robot at a pose (tests, the teaching UI's drag and drop); its wheels stop.
+    /// Put a robot at a pose (tests, the teaching UI's drag and drop, the lab's training
+    /// target); its wheels stop. The jump is no transition that any action caused, so every
+    /// chaser's segment in progress ends unrewarded ([`ChaserBrain::interrupt`]).
     pub fn place(&mut self, i: usize, pose: Pose) -> Result<(), SimError> {
         let r = self.robot_mut(i)?;
         r.pos = Vec2::new(pose.x, pose.y);
         r.dir = geom::unit(pose.heading);
         r.wheels = [Wheel::default(); 2];
         r.trail.push(0, r.pos);
+        for r in &mut self.robots {
+            if let Brain::Chaser(c) = &mut r.brain {
+                c.interrupt();
+            }
+        }
         self.sense();
         Ok(())
     }

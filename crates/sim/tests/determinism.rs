@@ -20,7 +20,7 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 #[test]
 fn golden_hashes() {
     let golden = [
-        ("open", 0x997b_325b_98aa_fda9_u64),
+        ("open", 0xcfc8_8343_97aa_2652_u64),
         ("follow-training", 0x88f0_5db7_4f9e_895f),
         ("multi-target", 0x021b_8310_34d5_6e9f),
     ];

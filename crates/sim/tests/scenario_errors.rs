@@ -187,3 +187,51 @@ fn teacher_and_training_sections_are_checked() {
     let (_, msg) = refuse(&text);
     assert!(msg.contains("training.turn_pct"), "{msg}");
 }
+
+/// Bad spans in `[training]` are refused, named by field and line.
+#[test]
+fn training_spans_are_checked() {
+    let ft = Scenario::builtin_text("follow-training").unwrap();
+    for (from, to, field) in [
+        (
+            "drive_ms = [1000, 3000]",
+            "drive_ms = [3000, 1000]",
+            "training.drive_ms",
+        ),
+        (
+            "stop_ms = [500, 2000]",
+            "stop_ms = [500, 700000]",
+            "training.stop_ms",
+        ),
+        (
+            "relocate_ms = [1500, 3000]",
+            "relocate_ms = [5000, 0]",
+            "training.relocate_ms",
+        ),
+        (
+            "relocate_ms = [1500, 3000]",
+            "relocate_ms = [0, 32]",
+            "training.relocate_ms",
+        ),
+        (
+            "relocate_cm = [8, 55]",
+            "relocate_cm = [55, 8]",
+            "training.relocate_cm",
+        ),
+    ] {
+        let text = ft.replace(from, to);
+        assert_ne!(text, ft, "{from}");
+        let (_, msg) = refuse(&text);
+        let want = line_of(&text, to);
+        assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
+        assert!(msg.contains(field), "{msg}");
+    }
+    let never = ft.replace("relocate_ms = [1500, 3000]", "relocate_ms = [0, 0]");
+    assert_eq!(
+        Scenario::from_toml(&never, FILE, None)
+            .unwrap()
+            .training
+            .relocate_ms,
+        [0, 0]
+    );
+}

@@ -31,8 +31,9 @@ use crate::session::{self, Job, Line, StepLine};
 /// only every 5 to 10 s, so that a person watching can follow what happens (the lab's
 /// simulated teachers get a new situation every 1.5 to 3 s in `follow-training`).
 fn web_drive(training: TargetDrive) -> TargetDrive {
+    // `max == 0` never relocates, in the lab and here alike.
     let relocate_ms = match training.relocate_ms {
-        [0, 0] => [0, 0],
+        [_, 0] => [0, 0],
         [lo, hi] => [lo.max(5000), hi.max(10_000)],
     };
     TargetDrive {
@@ -110,9 +111,6 @@ impl Core {
     }
 
     fn apply_mode(&mut self) -> Result<()> {
-        if let Some(d) = self.driver.as_mut() {
-            d.forget_pause();
-        }
         self.world.set_mode(
             self.chaser,
             Mode {

@@ -114,7 +114,7 @@ pub fn open_session(opts: &Options) -> Result<(Core, Paths, u64, Option<Resumed>
             if let Some((n, t)) = &cp {
                 if *n == i + 1 && t.follow.as_ref() != Some(core.follow_table()) {
                     bail!(
-                        "{}: the replayed table at log line {n} differs from the checkpoint",
+                        "{}: the replayed table at log line {n} differs from the checkpoint (was the session recorded by another version of teachbots? The log and learned.json are kept; start a new session with another --session folder)",
                         paths.dir.display()
                     );
                 }
