@@ -30,11 +30,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let ft = Scenario::builtin("follow-training")?;
-    let set = Settings {
-        human: ft.teacher,
-        drive: ft.training,
-        ..Settings::full(1)
-    };
+    let set = Settings::full(1).taught_in(&ft);
     let mut crit = Vec::new();
     for teacher in [TeacherKind::Scripted, TeacherKind::SimulatedHuman] {
         let mut v = Vec::new();

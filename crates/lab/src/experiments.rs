@@ -65,6 +65,16 @@ impl Settings {
         }
     }
 
+    /// These settings with the simulated person and the training target of a scenario's
+    /// `[teacher]` and `[training]` (follow-training's, for `reproduce`).
+    pub fn taught_in(self, s: &Scenario) -> Self {
+        Self {
+            human: s.teacher,
+            drive: s.training,
+            ..self
+        }
+    }
+
     /// A quick run: shorter phases, 100 trials, 4 seeds per E5 arm.
     pub fn quick(seed: u64) -> Self {
         Self {

@@ -143,11 +143,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let mt = Scenario::builtin("multi-target")?;
     // The simulated person and the training target are the follow-training scenario's
     // `[teacher]` and `[training]`.
-    let settings = Settings {
-        human: ft.teacher,
-        drive: ft.training,
-        ..opts.settings.clone()
-    };
+    let settings = opts.settings.clone().taught_in(&ft);
     let set = &settings;
     for name in ["open", "follow-training", "multi-target"] {
         if let Some(text) = Scenario::builtin_text(name) {

@@ -487,16 +487,7 @@ fn run(
                     },
                     Cmd::Save(reply) => {
                         flush(&writer, &mut buf);
-                        let (tx, rx) = mpsc::channel();
-                        let t = core.tables(format!(
-                            "taught in the browser (teachbots teach), {} s of teaching, scenario {}",
-                            core.taught_ms / 1000,
-                            core.scenario.name
-                        ));
-                        let _ = writer.send(Job::Learned(Box::new(t), tx));
-                        let r = rx
-                            .recv()
-                            .unwrap_or_else(|_| Err("the session writer stopped".into()));
+                        let r = save_learned(&writer, &core);
                         if let Ok(p) = &r {
                             saved = Some(p.display().to_string());
                         }
@@ -518,14 +509,7 @@ fn run(
                     Cmd::Shutdown(reply) => {
                         flush(&writer, &mut buf);
                         checkpoint(&core);
-                        let (tx, rx) = mpsc::channel();
-                        let t = core.tables(format!(
-                            "taught in the browser (teachbots teach), {} s of teaching, scenario {}",
-                            core.taught_ms / 1000,
-                            core.scenario.name
-                        ));
-                        let _ = writer.send(Job::Learned(Box::new(t), tx));
-                        let _ = rx.recv();
+                        let _ = save_learned(&writer, &core);
                         let (tx, rx) = mpsc::channel();
                         let _ = writer.send(Job::Sync(tx));
                         let _ = rx.recv();
@@ -593,6 +577,19 @@ fn run(
             last_checkpoint = Instant::now();
         }
     }
+}
+
+/// Write `learned.json` through the session writer and wait for it (the path, or why not).
+fn save_learned(writer: &mpsc::Sender<Job>, core: &Core) -> Result<PathBuf, String> {
+    let (tx, rx) = mpsc::channel();
+    let t = core.tables(format!(
+        "taught in the browser (teachbots teach), {} s of teaching, scenario {}",
+        core.taught_ms / 1000,
+        core.scenario.name
+    ));
+    let _ = writer.send(Job::Learned(Box::new(t), tx));
+    rx.recv()
+        .unwrap_or_else(|_| Err("the session writer stopped".into()))
 }
 
 fn flush(writer: &mpsc::Sender<Job>, buf: &mut String) {
