@@ -17,9 +17,11 @@
 //! * Lengths are in the calibration's distance unit (the built-in scenarios use 1 cm).
 //! * `L_i²` is computed in 1/16 unit² (`FRAC_BITS = 4`): `L_i²·16 = (16·K) / S_i`, one 32-bit
 //!   division. `K` must therefore be at most `2^27` ([`K_MAX`]).
-//! * `D` comes from [`SQUARES`], the squares of 1..250 as `u16` (500 bytes of flash), by
-//!   binary search on `D²` ([`isqrt_floor`]); the whole-unit distance is rounded to nearest
-//!   and saturates at 250.
+//! * `D` comes from a binary search for the largest `k ≤ 250` with `k² ≤ D²`
+//!   ([`isqrt_floor`]); each `k²` is computed (one 8 × 8-bit multiply on the megaAVR), not
+//!   looked up: a 500-byte table of squares would be copied into the SRAM of a Harvard-machine
+//!   microcontroller, which the paper's ATmega8535 (512 B) does not have. The whole-unit
+//!   distance is rounded to nearest and saturates at 250.
 //! * For the angle a finer `D` in 1/16 unit is taken by interpolating between the two squares
 //!   around `D²` (`D ≈ k + (D² − k²)/(2k+1)`), then `cos φ × 100` is rounded to nearest and
 //!   clamped to −100..100. All intermediate values fit `i32`/`u32`.
@@ -34,19 +36,8 @@
 //! the formula says. The property tests in `tests/locator.rs` check both against float
 //! geometry, with the strengths quantised to integers as the simulator delivers them.
 
-/// The squares of 1..=250, `SQUARES[i] = (i+1)²`.
-// Evaluated at compile time: an out-of-range index here would be a build error, not a panic.
-#[allow(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
-pub const SQUARES: [u16; 250] = {
-    let mut t = [0_u16; 250];
-    let mut i = 0;
-    while i < 250 {
-        let k = (i + 1) as u16;
-        t[i] = k * k;
-        i += 1;
-    }
-    t
-};
+/// The largest whole-unit distance the locator gives: `D` saturates here.
+pub const MAX_DISTANCE: u8 = 250;
 
 /// Fractional bits of the squared lengths.
 pub const FRAC_BITS: u32 = 4;
@@ -73,21 +64,25 @@ pub struct Fix {
     pub cos100: i8,
 }
 
-/// `⌊√x⌋` for `x` up to 62 500 by binary search in [`SQUARES`]; 250 for anything larger.
+/// `⌊√x⌋` for `x` up to 62 500 (= 250²) by binary search; 250 for anything larger.
+///
+/// The squares are computed as the search goes (8 steps), so no table is needed: the same
+/// results as a search in a table of the squares 1..=250, proven for every `x` in
+/// `0..=70 000` and for random and boundary `x` up to `u32::MAX` by the tests.
 pub fn isqrt_floor(x: u32) -> u8 {
-    // Count of squares ≤ x, i.e. the largest k in 0..=250 with k² ≤ x.
-    let mut lo = 0_usize; // invariant: SQUARES[..lo] are all ≤ x
-    let mut hi = SQUARES.len(); // invariant: SQUARES[hi..] are all > x
-    while lo < hi {
-        let mid = lo.saturating_add(hi.saturating_sub(lo) >> 1);
-        let sq = SQUARES.get(mid).copied().map(u32::from).unwrap_or(u32::MAX);
-        if sq <= x {
-            lo = mid.saturating_add(1);
+    // Invariant: lo² ≤ x, and hi² > x or hi = 251 (so the answer is in lo..hi).
+    let mut lo = 0_u8;
+    let mut hi = 251_u16;
+    while hi.saturating_sub(u16::from(lo)) > 1 {
+        let mid = u16::from(lo).saturating_add(hi.saturating_sub(u16::from(lo)) >> 1);
+        // mid ≤ 250, so mid² ≤ 62 500 fits u16.
+        if u32::from(mid.wrapping_mul(mid)) <= x {
+            lo = mid as u8;
         } else {
             hi = mid;
         }
     }
-    lo as u8
+    lo
 }
 
 /// `L² · 16 = 16·K / S`; None for a zero strength or an out-of-range `K`.
@@ -177,11 +172,20 @@ mod tests {
         half_sep: 3,
     };
 
-    #[test]
-    fn squares_table() {
-        assert_eq!(SQUARES[0], 1);
-        assert_eq!(SQUARES[249], 62_500);
-        assert_eq!(core::mem::size_of_val(&SQUARES), 500);
+    /// The search of the original firmware: a binary search in a table of the squares
+    /// 1..=250 (`SQUARES[i] = (i+1)²`). The table-free search must agree with it everywhere.
+    fn isqrt_by_table(x: u32) -> u8 {
+        let squares: Vec<u32> = (1..=250_u32).map(|k| k * k).collect();
+        let (mut lo, mut hi) = (0_usize, squares.len());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if squares[mid] <= x {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo as u8
     }
 
     #[test]
@@ -193,14 +197,33 @@ mod tests {
             (4, 2),
             (99, 9),
             (100, 10),
+            (62_499, 249),
             (62_500, 250),
+            (62_501, 250),
             (99_999, 250),
+            (u32::MAX, 250),
         ] {
             assert_eq!(isqrt_floor(x), r, "x = {x}");
         }
         for x in 0..=62_500_u32 {
             let r = u32::from(isqrt_floor(x));
             assert!(r * r <= x && (r + 1) * (r + 1) > x, "x = {x}");
+        }
+    }
+
+    #[test]
+    fn isqrt_equals_the_table_search_exhaustively() {
+        for x in 0..=70_000_u32 {
+            assert_eq!(isqrt_floor(x), isqrt_by_table(x), "x = {x}");
+        }
+        // Every square and its neighbours, and the top of the u32 range.
+        for k in 0..=300_u32 {
+            for x in [k * k, (k * k).saturating_sub(1), k * k + 1] {
+                assert_eq!(isqrt_floor(x), isqrt_by_table(x), "x = {x}");
+            }
+        }
+        for x in (u32::MAX - 1000)..=u32::MAX {
+            assert_eq!(isqrt_floor(x), isqrt_by_table(x), "x = {x}");
         }
     }
 

@@ -91,3 +91,16 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(20_000))]
+    /// The table-free square root is ⌊√x⌋ capped at 250, for any `u32`.
+    #[test]
+    fn isqrt_floor_is_the_capped_floor_root(x in any::<u32>()) {
+        let r = u64::from(teachbots_brain::locator::isqrt_floor(x));
+        let x = u64::from(x);
+        prop_assert!(r <= 250);
+        prop_assert!(r * r <= x);
+        prop_assert!(r == 250 || (r + 1) * (r + 1) > x);
+    }
+}

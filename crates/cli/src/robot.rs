@@ -119,11 +119,15 @@ fn command(c: &mut Port, port: &str, cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Hello => {
             let i = c.hello()?;
             println!(
-                "robot {} on {port}: protocol {}, {}",
+                "robot {} on {port}: protocol {}, {}; {}",
                 i.robot_id,
                 i.version,
-                mode_name(i.mode)
+                mode_name(i.mode),
+                i.tables.describe()
             );
+            if i.tables.fell_back() {
+                println!("warning: the robot lost its stored tables and runs on its defaults");
+            }
         }
         Cmd::Mode { mode } => {
             let m = match mode {

@@ -21,6 +21,7 @@ use teachbots_brain::{
 
 use crate::wire::{
     ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo, StateReport, TableImage,
+    TableSource,
 };
 
 /// The control step, in ms (Webots' default basic time step, as in the paper).
@@ -174,6 +175,7 @@ impl<B: Body> Emulator<B> {
                 version: PROTOCOL_VERSION,
                 robot_id: self.brain.id(),
                 mode: self.brain.mode,
+                tables: TableSource::NotStored,
             }),
             Message::SetMode(m) => {
                 self.brain.mode = m;

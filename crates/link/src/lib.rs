@@ -29,5 +29,5 @@ pub mod serial;
 
 pub use wire::{
     DecodeError, Encoded, ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo,
-    StateReport, TableImage,
+    StateReport, TableImage, TableSource,
 };

@@ -37,6 +37,12 @@ use core::fmt;
 use teachbots_brain::{AvoidTable, Behaviour, FollowAction, FollowTable, Lights, Mode, Q_MAX};
 use teachbots_brain::{MotorCommand, QTable};
 
+mod cobs;
+mod receiver;
+
+pub use cobs::{cobs_decode, cobs_decode_in_place, cobs_encode, cobs_encode_in_place};
+pub use receiver::Receiver;
+
 /// The protocol version this codec speaks (sent in [`Message::Hello`]).
 pub const PROTOCOL_VERSION: u8 = 1;
 /// Header bytes: type, sequence number, payload length.
@@ -53,14 +59,19 @@ pub const MAX_COBS: usize = MAX_RAW + 1;
 pub const MAX_WIRE: usize = MAX_COBS + 2;
 
 /// The CRC of every frame: CRC-16/CCITT-FALSE (a.k.a. CRC-16/IBM-3740).
-pub const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
+///
+/// Bitwise, without a lookup table: on a Harvard-machine microcontroller a 512-byte table
+/// would be copied into SRAM (the ATmega8535 has 512 B in all), and at 9600 baud speed does
+/// not matter.
+pub const CRC16: crc::Crc<u16, crc::NoTable> =
+    crc::Crc::<u16, crc::NoTable>::new(&crc::CRC_16_IBM_3740);
 
 /// Bytes in a [`TableImage`].
 pub const TABLE_IMAGE_LEN: usize = 16 * 3 + 9 * 4;
 /// Bytes in a [`StateReport`].
 pub const STATE_LEN: usize = 14;
 /// Bytes in a [`RobotInfo`].
-pub const INFO_LEN: usize = 6;
+pub const INFO_LEN: usize = 7;
 
 /// "No action" / "no robot" in a one-byte field.
 pub const NONE: u8 = 0xFF;
@@ -132,6 +143,52 @@ pub struct RobotInfo {
     pub robot_id: u8,
     /// Its mode now.
     pub mode: Mode,
+    /// Where its tables came from when it started.
+    pub tables: TableSource,
+}
+
+/// Where a robot's tables came from when it started (hello-reply, payload offset 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum TableSource {
+    /// Restored from its non-volatile memory (the record was intact).
+    Restored = 0,
+    /// Its non-volatile memory held no tables: it started with its built-in defaults.
+    Blank = 1,
+    /// Its non-volatile memory held a record of another version or with a bad CRC: it
+    /// started with its built-in defaults (and keeps the bad record until it saves).
+    Corrupt = 2,
+    /// It keeps no tables across a reset (the emulator): the tables it was started with.
+    NotStored = 3,
+}
+
+impl TableSource {
+    /// The source of a byte.
+    pub const fn from_u8(b: u8) -> Option<Self> {
+        match b {
+            0 => Some(Self::Restored),
+            1 => Some(Self::Blank),
+            2 => Some(Self::Corrupt),
+            3 => Some(Self::NotStored),
+            _ => None,
+        }
+    }
+
+    /// Whether the robot fell back to its defaults because its stored tables were missing or
+    /// damaged.
+    pub const fn fell_back(self) -> bool {
+        matches!(self, Self::Blank | Self::Corrupt)
+    }
+
+    /// A short description.
+    pub const fn describe(self) -> &'static str {
+        match self {
+            Self::Restored => "tables restored from EEPROM",
+            Self::Blank => "EEPROM blank: default tables loaded",
+            Self::Corrupt => "EEPROM record corrupt (version or CRC): default tables loaded",
+            Self::NotStored => "tables not stored across resets",
+        }
+    }
 }
 
 /// A state and lights report: what one control step did.
@@ -422,65 +479,6 @@ impl fmt::Display for DecodeError {
 }
 
 // ---------------------------------------------------------------------------------------------
-// COBS
-
-/// COBS-encode `src` into `dst`; the length written, or None if `dst` is too small.
-///
-/// The output contains no zero byte. It is at most `src.len() + 1 + src.len() / 254` bytes.
-pub fn cobs_encode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
-    let mut code_at = 0_usize;
-    let mut out = 1_usize;
-    let mut code = 1_u8;
-    for &b in src {
-        if b == 0 {
-            *dst.get_mut(code_at)? = code;
-            code_at = out;
-            out = out.checked_add(1)?;
-            code = 1;
-        } else {
-            *dst.get_mut(out)? = b;
-            out = out.checked_add(1)?;
-            code = code.checked_add(1)?;
-            if code == 0xFF {
-                *dst.get_mut(code_at)? = code;
-                code_at = out;
-                out = out.checked_add(1)?;
-                code = 1;
-            }
-        }
-    }
-    *dst.get_mut(code_at)? = code;
-    Some(out)
-}
-
-/// COBS-decode `src` (no delimiters) into `dst`; the length written.
-pub fn cobs_decode(src: &[u8], dst: &mut [u8]) -> Result<usize, DecodeError> {
-    let cobs = |i: usize| DecodeError::Cobs {
-        offset: u8::try_from(i).unwrap_or(u8::MAX),
-    };
-    let mut out = 0_usize;
-    let mut bytes = src.iter().copied().enumerate();
-    while let Some((at, code)) = bytes.next() {
-        if code == 0 {
-            return Err(cobs(at));
-        }
-        for _ in 1..code {
-            let (i, b) = bytes.next().ok_or(cobs(src.len()))?;
-            if b == 0 {
-                return Err(cobs(i));
-            }
-            *dst.get_mut(out).ok_or(DecodeError::Oversized)? = b;
-            out = out.saturating_add(1);
-        }
-        if code != 0xFF && bytes.len() > 0 {
-            *dst.get_mut(out).ok_or(DecodeError::Oversized)? = 0;
-            out = out.saturating_add(1);
-        }
-    }
-    Ok(out)
-}
-
-// ---------------------------------------------------------------------------------------------
 // Payloads
 
 /// Writes into a fixed buffer; the buffers are sized for the largest payload, so it never
@@ -534,6 +532,7 @@ fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u8(16);
             w.u8(9);
             w.u8(Q_MAX);
+            w.u8(i.tables as u8);
         }
         Message::State(s) => {
             w.u32(s.step);
@@ -725,10 +724,12 @@ fn read_payload(t: u8, payload: &[u8]) -> Result<Message, DecodeError> {
             r.exactly(16)?;
             r.exactly(9)?;
             r.exactly(Q_MAX)?;
+            let (at, t) = r.next()?;
             Message::HelloReply(RobotInfo {
                 version,
                 robot_id,
                 mode,
+                tables: TableSource::from_u8(t).ok_or(r.bad(at, t))?,
             })
         }
         ty::STATE => Message::State(r.state()?),
@@ -755,6 +756,12 @@ pub struct Encoded {
 }
 
 impl Encoded {
+    /// No bytes.
+    pub const EMPTY: Self = Self {
+        buf: [0; MAX_WIRE],
+        len: 0,
+    };
+
     /// The bytes to send.
     pub fn as_bytes(&self) -> &[u8] {
         self.buf.get(..usize::from(self.len)).unwrap_or(&[])
@@ -769,39 +776,59 @@ impl Frame {
 
     /// The frame before COBS: header, payload, CRC (big-endian); its length.
     pub fn to_raw(&self, raw: &mut [u8; MAX_RAW]) -> usize {
-        let mut payload = [0_u8; MAX_PAYLOAD];
-        let mut w = Writer {
-            buf: &mut payload,
-            len: 0,
+        self.write_raw(raw)
+    }
+
+    /// Write the raw frame at the start of `buf` (at least [`MAX_RAW`] bytes); its length.
+    /// The payload goes straight to its place, so no other buffer is used.
+    fn write_raw(&self, buf: &mut [u8]) -> usize {
+        let plen = match buf.get_mut(HEADER_LEN..) {
+            Some(payload) => {
+                let mut w = Writer {
+                    buf: payload,
+                    len: 0,
+                };
+                write_payload(&self.msg, &mut w);
+                w.len
+            }
+            None => 0,
         };
-        write_payload(&self.msg, &mut w);
-        let plen = w.len;
-        let mut w = Writer { buf: raw, len: 0 };
+        let mut w = Writer { buf, len: 0 };
         w.u8(self.msg.ty());
         w.u8(self.seq);
         w.u8(u8::try_from(plen).unwrap_or(u8::MAX));
-        payload.iter().take(plen).for_each(|&b| w.u8(b));
-        let body = w.len;
+        let body = HEADER_LEN.saturating_add(plen);
         let crc = CRC16.checksum(w.buf.get(..body).unwrap_or(&[]));
+        w.len = body;
         w.u16(crc);
         w.len
     }
 
     /// The frame as sent on the wire: `00 COBS(raw) 00`.
     pub fn encode(&self) -> Encoded {
-        let mut raw = [0_u8; MAX_RAW];
-        let n = self.to_raw(&mut raw);
-        let mut buf = [0_u8; MAX_WIRE];
-        let cobs = buf
+        let mut e = Encoded::EMPTY;
+        self.encode_into(&mut e);
+        e
+    }
+
+    /// Encode into `out`, replacing what it held, with no other buffer: the raw frame is
+    /// written at offset 2 and COBS-encoded in place to offset 1 (what a firmware does with
+    /// the one reply buffer it sends from).
+    pub fn encode_into(&self, out: &mut Encoded) {
+        out.buf = [0; MAX_WIRE];
+        let n = out.buf.get_mut(2..).map_or(0, |b| self.write_raw(b));
+        let cobs = out
+            .buf
             .get_mut(1..MAX_WIRE.saturating_sub(1))
-            .and_then(|dst| cobs_encode(raw.get(..n).unwrap_or(&[]), dst))
+            .and_then(|b| cobs_encode_in_place(b, n))
             .unwrap_or(0);
-        // buf[0] and buf[cobs + 1] are already the zero delimiters.
-        let len = cobs.saturating_add(2);
-        Encoded {
-            buf,
-            len: u8::try_from(len).unwrap_or(0),
+        // buf[0] is the leading delimiter; buf[cobs + 1], just past the raw frame, the
+        // closing one.
+        let end = cobs.saturating_add(1);
+        if let Some(b) = out.buf.get_mut(end) {
+            *b = 0;
         }
+        out.len = u8::try_from(end.saturating_add(1)).unwrap_or(0);
     }
 
     /// Decode a frame from its bytes before COBS.
@@ -849,86 +876,5 @@ impl Frame {
         let mut raw = [0_u8; MAX_RAW];
         let n = cobs_decode(cobs, &mut raw)?;
         Self::from_raw(raw.get(..n).unwrap_or(&[]))
-    }
-
-    /// The sequence number of a frame that arrived intact (its CRC matched) but was refused,
-    /// so that the refusal can be answered; None for corrupt frames.
-    fn intact_seq(cobs: &[u8], err: &DecodeError) -> Option<u8> {
-        err.reply()?;
-        let mut raw = [0_u8; MAX_RAW];
-        cobs_decode(cobs, &mut raw).ok()?;
-        raw.get(1).copied()
-    }
-}
-
-/// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
-/// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
-///
-/// Empty frames (two delimiters in a row) are skipped silently; a run longer than
-/// [`MAX_COBS`] is discarded and reported once, as [`DecodeError::Oversized`], at its end.
-#[derive(Clone, Debug)]
-pub struct Receiver {
-    buf: [u8; MAX_COBS],
-    len: u8,
-    overflow: bool,
-    refused_seq: Option<u8>,
-}
-
-impl Default for Receiver {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Receiver {
-    /// An empty receiver.
-    pub const fn new() -> Self {
-        Self {
-            buf: [0; MAX_COBS],
-            len: 0,
-            overflow: false,
-            refused_seq: None,
-        }
-    }
-
-    /// Feed one byte; at a delimiter, the frame it ends (None for an empty one).
-    pub fn push(&mut self, byte: u8) -> Option<Result<Frame, DecodeError>> {
-        if byte == 0 {
-            let out = if self.overflow {
-                Some(Err(DecodeError::Oversized))
-            } else if self.len == 0 {
-                None
-            } else {
-                let bytes = self.buf.get(..usize::from(self.len)).unwrap_or(&[]);
-                let r = Frame::decode(bytes);
-                self.refused_seq = r.as_ref().err().and_then(|e| Frame::intact_seq(bytes, e));
-                Some(r)
-            };
-            self.len = 0;
-            self.overflow = false;
-            return out;
-        }
-        if !self.overflow {
-            match self.buf.get_mut(usize::from(self.len)) {
-                Some(slot) => {
-                    *slot = byte;
-                    self.len = self.len.saturating_add(1);
-                }
-                None => self.overflow = true,
-            }
-        }
-        None
-    }
-
-    /// The sequence number of the last frame, if it arrived intact but was refused (a
-    /// [`DecodeError`] with a [`reply`](DecodeError::reply)): the robot answers it with an
-    /// error frame of that number.
-    pub const fn refused_seq(&self) -> Option<u8> {
-        self.refused_seq
-    }
-
-    /// Whether bytes of an unfinished frame are held.
-    pub const fn busy(&self) -> bool {
-        self.len > 0 || self.overflow
     }
 }

@@ -17,6 +17,7 @@ use proptest::test_runner::{Config, RngSeed, TestRunner};
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode, MotorCommand};
 use teachbots_link::wire::{
     DecodeError, ErrorCode, Frame, MAX_COBS, Message, Receiver, RobotInfo, StateReport, TableImage,
+    TableSource,
 };
 
 fn mode() -> impl Strategy<Value = Mode> {
@@ -91,11 +92,12 @@ pub fn message() -> impl Strategy<Value = Message> {
         2 => Just(Message::GetState),
         2 => Just(Message::ReadTables),
         2 => (any::<u8>(), any::<u32>()).prop_map(|(of, step)| Message::Ack { of, step }),
-        2 => (any::<u8>(), any::<u8>(), mode()).prop_map(|(version, robot_id, mode)| {
+        2 => (any::<u8>(), any::<u8>(), mode(), 0_u8..4).prop_map(|(version, robot_id, mode, t)| {
             Message::HelloReply(RobotInfo {
                 version,
                 robot_id,
                 mode,
+                tables: TableSource::from_u8(t).unwrap(),
             })
         }),
         3 => state().prop_map(Message::State),

@@ -4,7 +4,7 @@
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode, MotorCommand};
 use teachbots_link::wire::{
     self, CRC16, DecodeError, ErrorCode, Frame, MAX_COBS, MAX_WIRE, Message, Receiver, RobotInfo,
-    StateReport, cobs_decode, cobs_encode,
+    StateReport, TableSource, cobs_decode, cobs_decode_in_place, cobs_encode, cobs_encode_in_place,
 };
 
 use crate::util::{hex, pattern_image};
@@ -42,10 +42,11 @@ fn fixtures() -> Vec<(Frame, Vec<u8>, Vec<u8>)> {
                     version: 1,
                     robot_id: 0,
                     mode: Mode::TEST,
+                    tables: TableSource::Blank,
                 }),
             ),
-            hex("81 01 06 01 00 00 10 09 f0 f9 51"),
-            hex("00 05 81 01 06 01 01 06 10 09 f0 f9 51 00"),
+            hex("81 01 07 01 00 00 10 09 f0 01 78 c4"),
+            hex("00 05 81 01 07 01 01 07 10 09 f0 01 78 c4 00"),
         ),
         (
             Frame::new(2, Message::SetMode(LEARN)),
@@ -160,7 +161,84 @@ fn encode_gives_the_fixture_bytes() {
             "wire bytes of {frame:?}"
         );
         assert!(on_wire.len() <= MAX_WIRE);
+        // Encoding into a buffer that held another frame gives the same bytes.
+        let mut e = Frame::new(9, Message::Tables(pattern_image())).encode();
+        frame.encode_into(&mut e);
+        assert_eq!(e.as_bytes(), &on_wire[..], "encode_into of {frame:?}");
     }
+}
+
+#[test]
+fn a_hello_reply_names_where_the_tables_came_from() {
+    for t in 0..4 {
+        let src = TableSource::from_u8(t).unwrap();
+        let f = Frame::new(
+            1,
+            Message::HelloReply(RobotInfo {
+                version: 1,
+                robot_id: 3,
+                mode: Mode::TEST,
+                tables: src,
+            }),
+        );
+        let e = f.encode();
+        let b = e.as_bytes();
+        assert_eq!(Frame::decode(&b[1..b.len() - 1]), Ok(f));
+        assert_eq!(src.fell_back(), t == 1 || t == 2);
+    }
+    // Source byte 4 is out of range: a bad value at payload offset 6.
+    let mut raw = hex("81 01 07 01 00 00 10 09 f0 04");
+    let crc = CRC16.checksum(&raw).to_be_bytes();
+    raw.extend_from_slice(&crc);
+    assert_eq!(
+        Frame::from_raw(&raw),
+        Err(DecodeError::Value {
+            ty: 0x81,
+            offset: 6,
+            value: 4
+        })
+    );
+}
+
+#[test]
+fn in_place_cobs_equals_the_copying_cobs() {
+    let mut state = 0x1234_5678_u32;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state
+    };
+    for _ in 0..20_000 {
+        let n = (next() % 120) as usize;
+        // Mostly non-zero bytes, with zeros often enough to make short blocks.
+        let data: Vec<u8> = (0..n)
+            .map(|_| match next() % 5 {
+                0 => 0,
+                _ => next() as u8,
+            })
+            .collect();
+        let mut copied = [0_u8; 256];
+        let m = cobs_encode(&data, &mut copied).unwrap();
+        let mut buf = vec![0_u8; n + 1];
+        buf[1..].copy_from_slice(&data);
+        assert_eq!(cobs_encode_in_place(&mut buf, n), Some(m));
+        assert_eq!(&buf[..m], &copied[..m], "encode {data:?}");
+        // And back: decoding in place gives the data; any damage the same error as copying.
+        assert_eq!(cobs_decode_in_place(&mut buf), Ok(n));
+        assert_eq!(&buf[..n], &data[..]);
+        let mut damaged = copied[..m].to_vec();
+        if m > 0 {
+            let at = (next() as usize) % m;
+            damaged[at] = next() as u8;
+        }
+        let mut out = [0_u8; 256];
+        let want = cobs_decode(&damaged, &mut out).map(|k| out[..k].to_vec());
+        let got = cobs_decode_in_place(&mut damaged).map(|k| damaged[..k].to_vec());
+        assert_eq!(got, want);
+    }
+    let mut long = [1_u8; 300];
+    assert_eq!(cobs_encode_in_place(&mut long, 254), None);
 }
 
 #[test]
@@ -378,7 +456,7 @@ fn errors_name_the_byte_and_field() {
 
 #[test]
 fn a_receiver_and_a_frame_fit_a_small_firmware() {
-    // PROTOCOL.md section 9: one receiver per port in RAM, one encoded frame on the stack.
+    // PROTOCOL.md section 9: one receiver per port in RAM, one encoded frame to send from.
     assert_eq!(std::mem::size_of::<Receiver>(), 94);
     assert!(std::mem::size_of::<wire::Encoded>() <= MAX_WIRE + 1);
     assert_eq!((wire::MAX_RAW, MAX_COBS, MAX_WIRE), (89, 90, 92));

@@ -1,0 +1,87 @@
+//! The receiving end of a serial line: bytes in, frames out (`PROTOCOL.md` §6).
+
+use super::{DecodeError, Frame, MAX_COBS, cobs_decode_in_place};
+
+/// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
+/// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
+///
+/// Empty frames (two delimiters in a row) are skipped silently; a run longer than
+/// [`MAX_COBS`] is discarded and reported once, as [`DecodeError::Oversized`], at its end.
+#[derive(Clone, Debug)]
+pub struct Receiver {
+    buf: [u8; MAX_COBS],
+    len: u8,
+    overflow: bool,
+    refused_seq: Option<u8>,
+}
+
+impl Default for Receiver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Receiver {
+    /// An empty receiver.
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; MAX_COBS],
+            len: 0,
+            overflow: false,
+            refused_seq: None,
+        }
+    }
+
+    /// Feed one byte; at a delimiter, the frame it ends (None for an empty one).
+    pub fn push(&mut self, byte: u8) -> Option<Result<Frame, DecodeError>> {
+        if byte == 0 {
+            let out = if self.overflow {
+                Some(Err(DecodeError::Oversized))
+            } else if self.len == 0 {
+                None
+            } else {
+                // Decoded in place (a firmware has no room for a second frame buffer): the
+                // encoded bytes are not needed once decoded.
+                let bytes = self.buf.get_mut(..usize::from(self.len)).unwrap_or(&mut []);
+                let (r, seq) = match cobs_decode_in_place(bytes) {
+                    Err(e) => (Err(e), None),
+                    Ok(n) => {
+                        let raw = bytes.get(..n).unwrap_or(&[]);
+                        match Frame::from_raw(raw) {
+                            Ok(f) => (Ok(f), None),
+                            // Intact (its CRC matched) but refused: its seq can be trusted.
+                            Err(e) => (Err(e), e.reply().and(raw.get(1).copied())),
+                        }
+                    }
+                };
+                self.refused_seq = seq;
+                Some(r)
+            };
+            self.len = 0;
+            self.overflow = false;
+            return out;
+        }
+        if !self.overflow {
+            match self.buf.get_mut(usize::from(self.len)) {
+                Some(slot) => {
+                    *slot = byte;
+                    self.len = self.len.saturating_add(1);
+                }
+                None => self.overflow = true,
+            }
+        }
+        None
+    }
+
+    /// The sequence number of the last frame, if it arrived intact but was refused (a
+    /// [`DecodeError`] with a [`reply`](DecodeError::reply)): the robot answers it with an
+    /// error frame of that number.
+    pub const fn refused_seq(&self) -> Option<u8> {
+        self.refused_seq
+    }
+
+    /// Whether bytes of an unfinished frame are held.
+    pub const fn busy(&self) -> bool {
+        self.len > 0 || self.overflow
+    }
+}
