@@ -408,15 +408,26 @@ impl ChaserBrain {
 
     /// Turn raw readings into a percept: triggers, captures heard, target lock.
     pub fn perceive(&mut self, raw: &Raw, cfg: &SenseConfig) -> Percept {
-        let avoid = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.proximity);
-        for p in raw.ir.channels().iter().filter_map(|c| c.payload) {
+        self.perceive_from(&raw.distance, raw.ir.channels(), cfg)
+    }
+
+    /// [`perceive`](Self::perceive) from the parts of a [`Raw`]: the distance readings and
+    /// the IR channels heard (a firmware that hears one carrier passes a one-channel slice
+    /// instead of a whole 8-channel [`Raw`]).
+    pub fn perceive_from(
+        &mut self,
+        distance: &[u8; 4],
+        channels: &[IrChannel],
+        cfg: &SenseConfig,
+    ) -> Percept {
+        let avoid = sense::avoid_state(&mut self.triggers, distance, cfg.proximity);
+        for p in channels.iter().filter_map(|c| c.payload) {
             if p.captive != NO_ID {
                 self.captured = with_id(self.captured, p.captive);
             }
         }
         let chasable =
             |c: &&IrChannel| in_mask(cfg.targets, c.carrier) && !in_mask(self.captured, c.carrier);
-        let channels = raw.ir.channels();
         // Keep the locked target while it stays in view; otherwise lock on to the loudest.
         let locked = channels
             .iter()
@@ -454,6 +465,20 @@ impl ChaserBrain {
         rng: &mut XorShift32,
     ) -> Output {
         let percept = self.perceive(raw, &cfg.sense);
+        self.decide(now_ms, &percept, advice, cfg, rng)
+    }
+
+    /// [`step`](Self::step) from the parts of a [`Raw`] (see [`perceive_from`](Self::perceive_from)).
+    pub fn step_from(
+        &mut self,
+        now_ms: u32,
+        distance: &[u8; 4],
+        channels: &[IrChannel],
+        advice: Option<FollowAction>,
+        cfg: &Config,
+        rng: &mut XorShift32,
+    ) -> Output {
+        let percept = self.perceive_from(distance, channels, &cfg.sense);
         self.decide(now_ms, &percept, advice, cfg, rng)
     }
 

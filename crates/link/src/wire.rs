@@ -112,6 +112,12 @@ pub struct TableImage {
 }
 
 impl TableImage {
+    /// All zero.
+    pub const EMPTY: Self = Self {
+        avoid: [[0; 3]; 16],
+        follow: [[0; 4]; 9],
+    };
+
     /// The image of two tables.
     pub fn of(avoid: &AvoidTable, follow: &FollowTable) -> Self {
         Self {
@@ -430,6 +436,12 @@ pub enum DecodeError {
         /// The byte found there.
         value: u8,
     },
+    /// A reply type, refused undecoded: only a build without the `std` feature (a firmware,
+    /// which only takes requests) gives this. A host build decodes replies.
+    NotARequest {
+        /// The type byte.
+        ty: u8,
+    },
 }
 
 impl DecodeError {
@@ -440,6 +452,7 @@ impl DecodeError {
             Self::UnknownType { ty } => Some((ErrorCode::UnknownType, ty)),
             Self::PayloadLength { ty, .. } => Some((ErrorCode::BadLength, ty)),
             Self::Value { offset, .. } => Some((ErrorCode::BadValue, offset)),
+            Self::NotARequest { ty } => Some((ErrorCode::NotARequest, ty)),
             _ => None,
         }
     }
@@ -460,6 +473,7 @@ impl fmt::Display for DecodeError {
                 "CRC mismatch: frame says {received:#06x}, bytes give {computed:#06x}"
             ),
             Self::UnknownType { ty } => write!(f, "unknown message type {ty:#04x} (offset 0)"),
+            Self::NotARequest { ty } => write!(f, "{} is a reply, not a request", type_name(ty)),
             Self::PayloadLength {
                 ty,
                 expected,
@@ -511,6 +525,9 @@ fn action_byte(a: Option<FollowAction>) -> u8 {
     a.map_or(NONE, |a| a.index() as u8)
 }
 
+// Out of line: its locals stay in a small frame of their own (on the AVR, a frame
+// over 63 bytes makes every access to it several instructions long).
+#[inline(never)]
 fn write_payload(msg: &Message, w: &mut Writer<'_>) {
     match *msg {
         Message::Hello { version } => w.u8(version),
@@ -569,36 +586,26 @@ impl Reader<'_> {
             value,
         }
     }
-    /// The next byte and its offset (a checked length makes "missing" impossible; it is
-    /// reported as a length error all the same rather than trusted).
-    fn next(&mut self) -> Result<(usize, u8), DecodeError> {
+    /// The next byte and its offset. [`Frame::from_raw`] checked the payload's length
+    /// against the type before any field is read, so a byte is never missing (0 if it were).
+    fn next(&mut self) -> (usize, u8) {
         let at = self.at;
-        let b = *self.bytes.get(at).ok_or(DecodeError::PayloadLength {
-            ty: self.ty,
-            expected: u8::try_from(at.saturating_add(1)).unwrap_or(u8::MAX),
-            found: u8::try_from(self.bytes.len()).unwrap_or(u8::MAX),
-        })?;
         self.at = at.saturating_add(1);
-        Ok((at, b))
+        (at, self.bytes.get(at).copied().unwrap_or(0))
     }
-    fn u8(&mut self) -> Result<u8, DecodeError> {
-        self.next().map(|(_, b)| b)
+    fn u8(&mut self) -> u8 {
+        self.next().1
     }
     /// A byte that must be at most `max`.
     fn upto(&mut self, max: u8) -> Result<u8, DecodeError> {
-        let (at, b) = self.next()?;
+        let (at, b) = self.next();
         if b > max { Err(self.bad(at, b)) } else { Ok(b) }
     }
-    fn u16(&mut self) -> Result<u16, DecodeError> {
-        Ok(u16::from_be_bytes([self.u8()?, self.u8()?]))
+    fn u16(&mut self) -> u16 {
+        u16::from_be_bytes([self.u8(), self.u8()])
     }
-    fn u32(&mut self) -> Result<u32, DecodeError> {
-        Ok(u32::from_be_bytes([
-            self.u8()?,
-            self.u8()?,
-            self.u8()?,
-            self.u8()?,
-        ]))
+    fn u32(&mut self) -> u32 {
+        u32::from_be_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
     }
     fn mode(&mut self) -> Result<Mode, DecodeError> {
         let m = self.upto(0b11)?;
@@ -609,7 +616,7 @@ impl Reader<'_> {
     }
     /// A byte that must equal `want`.
     fn exactly(&mut self, want: u8) -> Result<(), DecodeError> {
-        let (at, b) = self.next()?;
+        let (at, b) = self.next();
         if b == want {
             Ok(())
         } else {
@@ -617,7 +624,7 @@ impl Reader<'_> {
         }
     }
     fn wheel(&mut self) -> Result<i8, DecodeError> {
-        let (at, b) = self.next()?;
+        let (at, b) = self.next();
         let v = b as i8;
         if (-100..=100).contains(&v) {
             Ok(v)
@@ -625,23 +632,23 @@ impl Reader<'_> {
             Err(self.bad(at, b))
         }
     }
-    fn table_image(&mut self) -> Result<TableImage, DecodeError> {
-        let mut img = TableImage {
-            avoid: [[0; 3]; 16],
-            follow: [[0; 4]; 9],
-        };
-        for v in img.avoid.iter_mut().flat_map(|r| r.iter_mut()) {
+    /// Fill a table image in place (through a pointer: on the AVR, a local of this size
+    /// would make every access to it several instructions long).
+    #[inline(never)]
+    fn table_image(&mut self, img: &mut TableImage) -> Result<(), DecodeError> {
+        let (avoid, follow) = (img.avoid.as_flattened_mut(), img.follow.as_flattened_mut());
+        for v in avoid.iter_mut().chain(follow.iter_mut()) {
             *v = self.upto(Q_MAX)?;
         }
-        for v in img.follow.iter_mut().flat_map(|r| r.iter_mut()) {
-            *v = self.upto(Q_MAX)?;
-        }
-        Ok(img)
+        Ok(())
     }
+    // Out of line: its locals stay in a small frame of their own (on the AVR, a frame
+    // over 63 bytes makes every access to it several instructions long).
+    #[inline(never)]
     fn state(&mut self) -> Result<StateReport, DecodeError> {
-        let step = self.u32()?;
+        let step = self.u32();
         let mode = self.mode()?;
-        let (at, b) = self.next()?;
+        let (at, b) = self.next();
         let behaviour = match b {
             0 => Behaviour::Avoid,
             1 => Behaviour::Follow,
@@ -655,7 +662,7 @@ impl Reader<'_> {
         let state = self.upto(max_state)?;
         let action = self.upto(max_action)?;
         let flags = self.upto(0b11)?;
-        let (at, r) = self.next()?;
+        let (at, r) = self.next();
         let reward = if flags & 2 != 0 {
             Some(r as i8)
         } else if r == 0 {
@@ -663,7 +670,7 @@ impl Reader<'_> {
         } else {
             return Err(self.bad(at, r));
         };
-        let (at, c) = self.next()?;
+        let (at, c) = self.next();
         let captured = match c {
             NONE => None,
             0..=15 => Some(c),
@@ -689,42 +696,61 @@ impl Reader<'_> {
     }
 }
 
-fn read_payload(t: u8, payload: &[u8]) -> Result<Message, DecodeError> {
+// Out of line: its locals stay in a small frame of their own (on the AVR, a frame
+// over 63 bytes makes every access to it several instructions long).
+#[inline(never)]
+fn read_payload(t: u8, payload: &[u8], out: &mut Message) -> Result<(), DecodeError> {
     let mut r = Reader {
         ty: t,
         bytes: payload,
         at: 0,
     };
+    // A firmware (no `std`) only takes requests: it refuses a reply type at once, with the
+    // answer it gives a decoded one (not-a-request), and carries no code to decode replies.
+    #[cfg(not(feature = "std"))]
+    if t >= 0x80 {
+        return Err(DecodeError::NotARequest { ty: t });
+    }
     let msg = match t {
-        ty::HELLO => Message::Hello { version: r.u8()? },
+        ty::HELLO => Message::Hello { version: r.u8() },
         ty::SET_MODE => Message::SetMode(r.mode()?),
         ty::ADVISE => {
-            let (at, a) = r.next()?;
+            let (at, a) = r.next();
             let action = match a {
                 NONE => None,
                 _ => Some(FollowAction::from_index(usize::from(a)).ok_or(r.bad(at, a))?),
             };
             Message::Advise {
                 action,
-                hold_ms: r.u16()?,
+                hold_ms: r.u16(),
             }
         }
         ty::GET_STATE => Message::GetState,
         ty::READ_TABLES => Message::ReadTables,
-        ty::WRITE_TABLES => Message::WriteTables(r.table_image()?),
-        ty::TABLES => Message::Tables(r.table_image()?),
+        ty::WRITE_TABLES | ty::TABLES => {
+            // Filled where it is, through a pointer (no 84-byte temporary).
+            *out = if t == ty::TABLES {
+                Message::Tables(TableImage::EMPTY)
+            } else {
+                Message::WriteTables(TableImage::EMPTY)
+            };
+            if let Message::Tables(img) | Message::WriteTables(img) = out {
+                r.table_image(img)?;
+            }
+            return Ok(());
+        }
         ty::ACK => Message::Ack {
-            of: r.u8()?,
-            step: r.u32()?,
+            of: r.u8(),
+            step: r.u32(),
         },
         ty::HELLO_REPLY => {
-            let version = r.u8()?;
-            let robot_id = r.u8()?;
+            let version = r.u8();
+            let robot_id = r.u8();
             let mode = r.mode()?;
             r.exactly(16)?;
             r.exactly(9)?;
             r.exactly(Q_MAX)?;
-            let (at, t) = r.next()?;
+            let (at, t) = r.next();
             Message::HelloReply(RobotInfo {
                 version,
                 robot_id,
@@ -734,15 +760,16 @@ fn read_payload(t: u8, payload: &[u8]) -> Result<Message, DecodeError> {
         }
         ty::STATE => Message::State(r.state()?),
         ty::ERROR => {
-            let (at, c) = r.next()?;
+            let (at, c) = r.next();
             Message::Error {
                 code: ErrorCode::from_u8(c).ok_or(r.bad(at, c))?,
-                detail: r.u8()?,
+                detail: r.u8(),
             }
         }
         _ => return Err(DecodeError::UnknownType { ty: t }),
     };
-    Ok(msg)
+    *out = msg;
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -833,6 +860,17 @@ impl Frame {
 
     /// Decode a frame from its bytes before COBS.
     pub fn from_raw(raw: &[u8]) -> Result<Self, DecodeError> {
+        let mut f = Self::new(0, Message::GetState);
+        Self::from_raw_into(raw, &mut f).map(|()| f)
+    }
+
+    /// [`from_raw`](Self::from_raw) into `out` (which holds no meaningful frame after an
+    /// error): a firmware keeps one frame in RAM and decodes into it, so no frame-sized value
+    /// passes over its small stack.
+    // Out of line: its locals stay in a small frame of their own (on the AVR, a frame over 63
+    // bytes makes every access to it several instructions long).
+    #[inline(never)]
+    pub fn from_raw_into(raw: &[u8], out: &mut Self) -> Result<(), DecodeError> {
         let short = DecodeError::Short {
             len: u8::try_from(raw.len()).unwrap_or(u8::MAX),
         };
@@ -862,10 +900,9 @@ impl Frame {
                 found: actual,
             });
         }
-        Ok(Self {
-            seq,
-            msg: read_payload(t, payload)?,
-        })
+        read_payload(t, payload, &mut out.msg)?;
+        out.seq = seq;
+        Ok(())
     }
 
     /// Decode a frame from its COBS bytes (between the delimiters).

@@ -1,6 +1,6 @@
 //! The receiving end of a serial line: bytes in, frames out (`PROTOCOL.md` §6).
 
-use super::{DecodeError, Frame, MAX_COBS, cobs_decode_in_place};
+use super::{DecodeError, Frame, MAX_COBS, Message, cobs_decode_in_place};
 
 /// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
 /// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
@@ -34,8 +34,15 @@ impl Receiver {
 
     /// Feed one byte; at a delimiter, the frame it ends (None for an empty one).
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame, DecodeError>> {
+        let mut f = Frame::new(0, Message::GetState);
+        self.push_into(byte, &mut f).map(|r| r.map(|()| f))
+    }
+
+    /// [`push`](Self::push), decoding into `out` (a firmware's one frame in RAM; it holds no
+    /// meaningful frame after an error): `Some(Ok(()))` when a frame was decoded into it.
+    pub fn push_into(&mut self, byte: u8, out: &mut Frame) -> Option<Result<(), DecodeError>> {
         if byte == 0 {
-            let out = if self.overflow {
+            let r = if self.overflow {
                 Some(Err(DecodeError::Oversized))
             } else if self.len == 0 {
                 None
@@ -47,8 +54,8 @@ impl Receiver {
                     Err(e) => (Err(e), None),
                     Ok(n) => {
                         let raw = bytes.get(..n).unwrap_or(&[]);
-                        match Frame::from_raw(raw) {
-                            Ok(f) => (Ok(f), None),
+                        match Frame::from_raw_into(raw, out) {
+                            Ok(()) => (Ok(()), None),
                             // Intact (its CRC matched) but refused: its seq can be trusted.
                             Err(e) => (Err(e), e.reply().and(raw.get(1).copied())),
                         }
@@ -59,7 +66,7 @@ impl Receiver {
             };
             self.len = 0;
             self.overflow = false;
-            return out;
+            return r;
         }
         if !self.overflow {
             match self.buf.get_mut(usize::from(self.len)) {

@@ -1,0 +1,181 @@
+// A small C face of libsimavr for the Rust harness (src/sim.rs): load an ELF, run, peek and
+// poke SRAM, UART bytes in and out, ADC and pin injection, EEPROM, the cycle counter.
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+#include <simavr/sim_io.h>
+#include <simavr/avr_uart.h>
+#include <simavr/avr_adc.h>
+#include <simavr/avr_ioport.h>
+#include <simavr/avr_eeprom.h>
+
+#define TB_BUF 4096
+
+typedef struct tb_sim {
+	avr_t *avr;
+	uint8_t out[TB_BUF];      // bytes the firmware sent on UART0, not yet taken
+	uint32_t out_len;
+	uint8_t in[TB_BUF];       // bytes waiting to go into UART0
+	uint32_t in_head, in_len;
+	int xoff;
+	uint64_t byte_cycles; // bytes go in at the line's rate, as from a real wire
+	int feeding;
+	uint16_t min_sp; uint32_t min_sp_pc; // the deepest stack seen, and where
+	uint8_t ext_mask[8], ext_value[8]; // pins driven from outside, ports 'A'..'H'
+} tb_sim;
+
+static void no_sleep(avr_t *avr, avr_cycle_count_t how_long) { (void)avr; (void)how_long; }
+
+static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param) {
+	(void)irq;
+	tb_sim *s = param;
+	if (s->out_len < TB_BUF) s->out[s->out_len++] = (uint8_t)value;
+}
+static void uart_xon(struct avr_irq_t *irq, uint32_t value, void *param) {
+	(void)irq; (void)value;
+	((tb_sim *)param)->xoff = 0;
+}
+static void uart_xoff(struct avr_irq_t *irq, uint32_t value, void *param) {
+	(void)irq; (void)value;
+	((tb_sim *)param)->xoff = 1;
+}
+
+// Load `elf` on a new `mcu` at `freq` Hz; NULL if the core or the file is not found.
+tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
+	elf_firmware_t fw;
+	memset(&fw, 0, sizeof fw);
+	if (elf_read_firmware(elf, &fw) != 0) return NULL;
+	avr_t *avr = avr_make_mcu_by_name(mcu);
+	if (!avr) return NULL;
+	avr_init(avr);
+	avr->log = LOG_NONE;
+	fw.frequency = freq;
+	strncpy(fw.mmcu, mcu, sizeof fw.mmcu - 1);
+	avr_load_firmware(avr, &fw);
+	avr->frequency = freq;
+	avr->vcc = avr->avcc = avr->aref = 5000;
+	avr->sleep = no_sleep;
+	tb_sim *s = calloc(1, sizeof *s);
+	s->avr = avr;
+	s->byte_cycles = (uint64_t)freq * 10 / 9600;
+	avr_irq_t *u = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), 0);
+	if (u) {
+		avr_irq_register_notify(u + UART_IRQ_OUTPUT, uart_out, s);
+		avr_irq_register_notify(u + UART_IRQ_OUT_XON, uart_xon, s);
+		avr_irq_register_notify(u + UART_IRQ_OUT_XOFF, uart_xoff, s);
+		uint32_t flags = 0;
+		avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+		flags &= ~(AVR_UART_FLAG_POLL_SLEEP | AVR_UART_FLAG_STDIO);
+		avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+	}
+	return s;
+}
+
+void tb_free(tb_sim *s) {
+	if (!s) return;
+	avr_terminate(s->avr);
+	free(s);
+}
+
+// Feeds UART0 one byte per byte time from a cycle timer, so the bytes also arrive (and wake
+// the core) while it sleeps: simavr skips a sleeping core straight to its next timer.
+static avr_cycle_count_t feed_uart(avr_t *avr, avr_cycle_count_t when, void *param) {
+	tb_sim *s = param;
+	avr_irq_t *u = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), 0);
+	if (!u || s->in_len == 0) { s->feeding = 0; return 0; }
+	if (!s->xoff) {
+		avr_raise_irq(u + UART_IRQ_INPUT, s->in[s->in_head]);
+		s->in_head = (s->in_head + 1) % TB_BUF;
+		s->in_len--;
+	}
+	return when + s->byte_cycles;
+}
+
+// Run until the cycle counter has advanced by `cycles`, or `data[addr] == value` when
+// `addr` is not 0. Returns 0 on reaching the condition or the cycles, 1 if the core stopped
+// or crashed.
+int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
+	avr_t *avr = s->avr;
+	avr_cycle_count_t end = avr->cycle + cycles;
+	while (avr->cycle < end) {
+		if (addr && avr->data[addr] == value) return 0;
+		int st = avr_run(avr);
+		uint16_t sp = avr->data[R_SPL] | (avr->data[R_SPH] << 8);
+		if (sp < s->min_sp || s->min_sp == 0) { s->min_sp = sp; s->min_sp_pc = avr->pc; }
+		if (st == cpu_Done || st == cpu_Crashed) return 1;
+	}
+	return (addr && avr->data[addr] != value) ? 2 : 0;
+}
+
+uint64_t tb_cycle(tb_sim *s) { return s->avr->cycle; }
+// The lowest stack pointer seen by tb_run (0 before any run) and the program counter then.
+uint16_t tb_min_sp(tb_sim *s, uint32_t *pc) { *pc = s->min_sp_pc; return s->min_sp; }
+uint16_t tb_ramend(tb_sim *s) { return s->avr->ramend; }
+uint32_t tb_pc(tb_sim *s) { return s->avr->pc; }
+uint16_t tb_sp(tb_sim *s) { return s->avr->data[R_SPL] | (s->avr->data[R_SPH] << 8); }
+
+void tb_peek(tb_sim *s, uint16_t addr, uint8_t *buf, uint16_t len) {
+	memcpy(buf, s->avr->data + addr, len);
+}
+void tb_poke(tb_sim *s, uint16_t addr, const uint8_t *buf, uint16_t len) {
+	memcpy(s->avr->data + addr, buf, len);
+}
+
+// Queue bytes for UART0's input; returns how many were queued.
+uint32_t tb_uart_send(tb_sim *s, const uint8_t *buf, uint32_t len) {
+	uint32_t n = 0;
+	while (n < len && s->in_len < TB_BUF) {
+		s->in[(s->in_head + s->in_len) % TB_BUF] = buf[n++];
+		s->in_len++;
+	}
+	if (n && !s->feeding) {
+		s->feeding = 1;
+		avr_cycle_timer_register(s->avr, s->byte_cycles, feed_uart, s);
+	}
+	return n;
+}
+uint32_t tb_uart_pending(tb_sim *s) { return s->in_len; }
+
+// The line's rate for bytes into UART0 (10 bits a byte: 8N1); 9600 baud by default.
+void tb_uart_baud(tb_sim *s, uint32_t baud) {
+	s->byte_cycles = (uint64_t)s->avr->frequency * 10 / (baud ? baud : 9600);
+}
+
+// Take the bytes UART0 sent (up to `cap`); returns how many.
+uint32_t tb_uart_take(tb_sim *s, uint8_t *buf, uint32_t cap) {
+	uint32_t n = s->out_len < cap ? s->out_len : cap;
+	memcpy(buf, s->out, n);
+	memmove(s->out, s->out + n, s->out_len - n);
+	s->out_len -= n;
+	return n;
+}
+
+// An analog input, millivolts (AVCC and AREF are 5000 mV).
+void tb_adc(tb_sim *s, uint8_t channel, uint32_t millivolts) {
+	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + channel);
+	if (irq) avr_raise_irq(irq, millivolts);
+}
+
+// Drive an input pin from outside (port 'A'..'D', bit 0..7, level 0/1).
+// The pin is then externally driven: a pull-up written later does not override it.
+void tb_pin(tb_sim *s, char port, uint8_t bit, uint8_t level) {
+	int i = port - 'A';
+	if (i < 0 || i > 7 || bit > 7) return;
+	s->ext_mask[i] |= 1 << bit;
+	s->ext_value[i] = (s->ext_value[i] & ~(1 << bit)) | ((level ? 1 : 0) << bit);
+	avr_ioport_external_t e = { .name = port, .mask = s->ext_mask[i], .value = s->ext_value[i] };
+	avr_ioctl(s->avr, AVR_IOCTL_IOPORT_SET_EXTERNAL(port), &e);
+	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ(port), bit);
+	if (irq) avr_raise_irq(irq, level);
+}
+
+// Read or write the EEPROM.
+int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len) {
+	avr_eeprom_desc_t d = { .ee = buf, .offset = offset, .size = len };
+	return avr_ioctl(s->avr, write ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
+}
+
+// Reset the core (SRAM and EEPROM are kept, as on a real reset).
+void tb_reset(tb_sim *s) { avr_reset(s->avr); }

@@ -1,0 +1,84 @@
+//! Symbols and sizes of an AVR ELF, through the AVR binutils (`avr-nm`, `avr-size`).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+use anyhow::{Context, bail};
+
+fn tool(name: &str, args: &[&str]) -> anyhow::Result<String> {
+    let out = Command::new(name)
+        .args(args)
+        .output()
+        .with_context(|| format!("cannot run {name} (install gcc-avr / binutils-avr)"))?;
+    if !out.status.success() {
+        bail!("{name} {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// Data-space addresses of the ELF's symbols (SRAM symbols have the 0x800000 offset
+/// removed), by name.
+pub fn symbols(elf: &Path) -> anyhow::Result<BTreeMap<String, (u32, u32)>> {
+    let path = elf.to_string_lossy();
+    let text = tool("avr-nm", &["-S", &path])?;
+    let mut m = BTreeMap::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if let [addr, size, _, name] = f[..] {
+            let a = u32::from_str_radix(addr, 16)?;
+            let s = u32::from_str_radix(size, 16)?;
+            m.insert(name.to_string(), (a & 0xFFFF, s));
+        } else if let [addr, _, name] = f[..] {
+            let a = u32::from_str_radix(addr, 16)?;
+            m.entry(name.to_string()).or_insert((a & 0xFFFF, 0));
+        }
+    }
+    Ok(m)
+}
+
+/// A symbol's SRAM address.
+pub fn address(syms: &BTreeMap<String, (u32, u32)>, name: &str) -> anyhow::Result<u16> {
+    let (a, _) = syms
+        .get(name)
+        .with_context(|| format!("symbol {name} not in the ELF"))?;
+    Ok(*a as u16)
+}
+
+/// Section sizes: (.text, .data, .bss).
+pub fn sizes(elf: &Path) -> anyhow::Result<(u32, u32, u32)> {
+    let text = tool("avr-size", &["-A", &elf.to_string_lossy()])?;
+    let get = |sec: &str| -> u32 {
+        text.lines()
+            .find_map(|l| {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                (f.first() == Some(&sec)).then(|| f.get(1).and_then(|s| s.parse().ok()))
+            })
+            .flatten()
+            .unwrap_or(0)
+    };
+    Ok((get(".text"), get(".data"), get(".bss")))
+}
+
+/// The largest symbols (`avr-nm --size-sort`), largest first: (bytes, type, demangled name).
+pub fn largest(elf: &Path, n: usize) -> anyhow::Result<Vec<(u32, String, String)>> {
+    let text = tool(
+        "avr-nm",
+        &["--size-sort", "-C", "-S", &elf.to_string_lossy()],
+    )?;
+    let mut v: Vec<(u32, String, String)> = text
+        .lines()
+        .filter_map(|l| {
+            let mut f = l.splitn(4, ' ');
+            let (_, size, ty, name) = (f.next()?, f.next()?, f.next()?, f.next()?);
+            Some((
+                u32::from_str_radix(size, 16).ok()?,
+                ty.to_string(),
+                name.to_string(),
+            ))
+        })
+        .collect();
+    v.sort_by(|a, b| b.0.cmp(&a.0));
+    v.truncate(n);
+    Ok(v)
+}

@@ -1,0 +1,185 @@
+//! # teachbots-simavr — AVR firmware on simavr, from Rust
+//!
+//! A thin, safe binding of the libsimavr calls a firmware test needs ([`Sim`]): load an ELF
+//! on a named core, run a number of cycles or until a byte in SRAM takes a value, peek and
+//! poke SRAM, bytes in and out of UART0, analog inputs (millivolts), input pins, the EEPROM,
+//! reset, and the cycle counter. [`elf`] reads symbols and section sizes with the AVR
+//! binutils. The `firmware-report` binary builds on both.
+
+pub mod elf;
+
+use std::ffi::{CString, c_char};
+use std::path::Path;
+
+#[repr(C)]
+struct TbSim {
+    _opaque: [u8; 0],
+}
+
+unsafe extern "C" {
+    fn tb_new(mcu: *const c_char, elf: *const c_char, freq: u32) -> *mut TbSim;
+    fn tb_free(s: *mut TbSim);
+    fn tb_run(s: *mut TbSim, cycles: u64, addr: u16, value: u8) -> i32;
+    fn tb_cycle(s: *mut TbSim) -> u64;
+    fn tb_ramend(s: *mut TbSim) -> u16;
+    fn tb_min_sp(s: *mut TbSim, pc: *mut u32) -> u16;
+    fn tb_sp(s: *mut TbSim) -> u16;
+    fn tb_pc(s: *mut TbSim) -> u32;
+    fn tb_peek(s: *mut TbSim, addr: u16, buf: *mut u8, len: u16);
+    fn tb_poke(s: *mut TbSim, addr: u16, buf: *const u8, len: u16);
+    fn tb_uart_send(s: *mut TbSim, buf: *const u8, len: u32) -> u32;
+    fn tb_uart_pending(s: *mut TbSim) -> u32;
+    fn tb_uart_baud(s: *mut TbSim, baud: u32);
+    fn tb_uart_take(s: *mut TbSim, buf: *mut u8, cap: u32) -> u32;
+    fn tb_adc(s: *mut TbSim, channel: u8, millivolts: u32);
+    fn tb_pin(s: *mut TbSim, port: c_char, bit: u8, level: u8);
+    fn tb_eeprom(s: *mut TbSim, write: i32, offset: u16, buf: *mut u8, len: u32) -> i32;
+    fn tb_reset(s: *mut TbSim);
+}
+
+/// Why a run stopped early.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The core stopped or crashed (the program counter where).
+    Crashed(u32),
+    /// The byte did not take the value within the cycles given.
+    Timeout,
+}
+
+/// One simulated AVR.
+pub struct Sim {
+    raw: *mut TbSim,
+}
+
+impl Sim {
+    /// `elf` on a new `mcu` (a simavr core name: `atmega16`, `atmega328p`, …) at `freq` Hz.
+    pub fn load(mcu: &str, elf: &Path, freq: u32) -> anyhow::Result<Self> {
+        let m = CString::new(mcu)?;
+        let e = CString::new(elf.to_string_lossy().as_bytes())?;
+        // SAFETY: both strings live for the call; a null result is handled.
+        let raw = unsafe { tb_new(m.as_ptr(), e.as_ptr(), freq) };
+        anyhow::ensure!(
+            !raw.is_null(),
+            "simavr cannot load {} on core {mcu}",
+            elf.display()
+        );
+        Ok(Self { raw })
+    }
+
+    /// Run `cycles` cycles.
+    pub fn run(&mut self, cycles: u64) -> Result<(), Stop> {
+        self.code(unsafe { tb_run(self.raw, cycles, 0, 0) })
+    }
+
+    /// Run until the byte at `addr` equals `value` (checked after every instruction), for at
+    /// most `cycles` cycles.
+    pub fn run_until(&mut self, addr: u16, value: u8, cycles: u64) -> Result<(), Stop> {
+        self.code(unsafe { tb_run(self.raw, cycles, addr, value) })
+    }
+
+    fn code(&self, c: i32) -> Result<(), Stop> {
+        match c {
+            0 => Ok(()),
+            1 => Err(Stop::Crashed(self.pc())),
+            _ => Err(Stop::Timeout),
+        }
+    }
+
+    /// Cycles since power-on (sleeping counts, as on the chip).
+    pub fn cycle(&self) -> u64 {
+        unsafe { tb_cycle(self.raw) }
+    }
+
+    /// The last SRAM address.
+    pub fn ramend(&self) -> u16 {
+        unsafe { tb_ramend(self.raw) }
+    }
+
+    /// The lowest stack pointer seen while running, and the program counter (bytes) then.
+    pub fn min_sp(&self) -> (u16, u32) {
+        let mut pc = 0;
+        let sp = unsafe { tb_min_sp(self.raw, &mut pc) };
+        (sp, pc)
+    }
+
+    /// The stack pointer.
+    pub fn sp(&self) -> u16 {
+        unsafe { tb_sp(self.raw) }
+    }
+
+    /// The program counter (bytes).
+    pub fn pc(&self) -> u32 {
+        unsafe { tb_pc(self.raw) }
+    }
+
+    /// Bytes of the data space (registers, I/O, SRAM) from `addr`.
+    pub fn peek(&self, addr: u16, len: u16) -> Vec<u8> {
+        let mut v = vec![0; usize::from(len)];
+        unsafe { tb_peek(self.raw, addr, v.as_mut_ptr(), len) };
+        v
+    }
+
+    /// Write bytes into the data space at `addr`.
+    pub fn poke(&mut self, addr: u16, bytes: &[u8]) {
+        let len = u16::try_from(bytes.len()).expect("fewer than 64 KiB");
+        unsafe { tb_poke(self.raw, addr, bytes.as_ptr(), len) };
+    }
+
+    /// Queue bytes for UART0's receiver (delivered at the baud rate the firmware set).
+    pub fn uart_send(&mut self, bytes: &[u8]) {
+        let n = unsafe { tb_uart_send(self.raw, bytes.as_ptr(), bytes.len() as u32) };
+        assert_eq!(n as usize, bytes.len(), "UART input queue full");
+    }
+
+    /// The line's rate for bytes into UART0 (8N1; 9600 baud unless set).
+    pub fn uart_baud(&mut self, baud: u32) {
+        unsafe { tb_uart_baud(self.raw, baud) }
+    }
+
+    /// Bytes queued for UART0 and not yet delivered.
+    pub fn uart_pending(&self) -> u32 {
+        unsafe { tb_uart_pending(self.raw) }
+    }
+
+    /// The bytes UART0 sent since the last call.
+    pub fn uart_take(&mut self) -> Vec<u8> {
+        let mut v = vec![0; 4096];
+        let n = unsafe { tb_uart_take(self.raw, v.as_mut_ptr(), 4096) };
+        v.truncate(n as usize);
+        v
+    }
+
+    /// An analog input in millivolts (AVCC = AREF = 5000 mV).
+    pub fn adc(&mut self, channel: u8, millivolts: u32) {
+        unsafe { tb_adc(self.raw, channel, millivolts) }
+    }
+
+    /// Drive input pin `bit` of `port` ('A'..='D') to `high`.
+    pub fn pin(&mut self, port: char, bit: u8, high: bool) {
+        unsafe { tb_pin(self.raw, port as c_char, bit, u8::from(high)) }
+    }
+
+    /// Read the EEPROM.
+    pub fn eeprom(&mut self, offset: u16, len: u32) -> Vec<u8> {
+        let mut v = vec![0; len as usize];
+        unsafe { tb_eeprom(self.raw, 0, offset, v.as_mut_ptr(), len) };
+        v
+    }
+
+    /// Write the EEPROM.
+    pub fn set_eeprom(&mut self, offset: u16, bytes: &[u8]) {
+        let mut v = bytes.to_vec();
+        unsafe { tb_eeprom(self.raw, 1, offset, v.as_mut_ptr(), v.len() as u32) };
+    }
+
+    /// Reset the core (SRAM and EEPROM keep their contents).
+    pub fn reset(&mut self) {
+        unsafe { tb_reset(self.raw) }
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        unsafe { tb_free(self.raw) }
+    }
+}

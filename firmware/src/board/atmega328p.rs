@@ -1,0 +1,205 @@
+//! ATmega328P at 16 MHz: an Arduino Uno or Nano. The six lights and the two direction pins
+//! are on a 74HC595 shift register (the Uno has too few pins for them and the buttons).
+//!
+//! | pins (Arduino) | use |
+//! |---|---|
+//! | PC0–PC3 (A0–A3) | distance sensors front-left, front-right, left, right |
+//! | PC4, PC5 (A4, A5) | receiver pair left, right magnitude; tone model: A4 = averaged magnitude |
+//! | ADC6, ADC7 (Nano A6, A7), PC5 (A5) | tone model: detectors middle, right, left (read as analog, high = not fired) |
+//! | PD0, PD1 (D0, D1) | UART: the link (RF serial module; unplug it to flash over USB) |
+//! | PD2–PD5 (D2–D5) | buttons right, left, forward, stop (active low, pull-ups) |
+//! | PD7 (D7), PB0 (D8) | buttons learn, test |
+//! | PD6 (D6, OC0A) | IR transmitter: the robot's carrier |
+//! | PB1 (D9, OC1A), PB2 (D10, OC1B) | PWM left, right wheel |
+//! | PB3 (D11), PB4 (D12), PB5 (D13) | 74HC595 data, latch, clock: Q0–Q5 lights (target, left, right, too close, too far, capture), Q6 left and Q7 right direction (high = backwards) |
+
+use avr_device::atmega328p::Peripherals;
+use teachbots_brain::{Lights, MotorCommand};
+use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::{cal, store};
+
+use crate::shared::{RX, TX};
+
+/// CPU clock.
+pub const F_CPU: u32 = 16_000_000;
+
+fn dp() -> Peripherals {
+    // SAFETY: single-core; each register is used by one context (main loop or one interrupt).
+    unsafe { Peripherals::steal() }
+}
+
+/// Set up ports, timers, ADC and UART (interrupts still disabled).
+pub fn init() {
+    let p = dp();
+    p.PORTB.ddrb().write(|w| unsafe { w.bits(0x3E) });
+    p.PORTB.portb().write(|w| unsafe { w.bits(0x01) });
+    p.PORTD.ddrd().write(|w| unsafe { w.bits(0x42) });
+    p.PORTD.portd().write(|w| unsafe { w.bits(0xBC) });
+    // Timer 0: the IR carrier, CTC toggling OC0A, clk/8.
+    let ocr0 = (F_CPU / 16 / cal::carrier_hz(cal::ROBOT_ID)).saturating_sub(1);
+    p.TC0
+        .ocr0a()
+        .write(|w| unsafe { w.bits(ocr0.min(255) as u8) });
+    p.TC0.tccr0a().write(|w| unsafe { w.bits(0x42) });
+    p.TC0.tccr0b().write(|w| unsafe { w.bits(0x02) });
+    // Timer 1: 8-bit fast PWM on OC1A/OC1B, clk/64 (977 Hz).
+    p.TC1.tccr1a().write(|w| unsafe { w.bits(0xA1) });
+    p.TC1.tccr1b().write(|w| unsafe { w.bits(0x0B) });
+    // Timer 2: CTC, clk/1024, 250 counts = 16.000 ms; two interrupts make a control tick.
+    p.TC2.ocr2a().write(|w| unsafe { w.bits(249) });
+    p.TC2.tccr2a().write(|w| unsafe { w.bits(0x02) });
+    p.TC2.tccr2b().write(|w| unsafe { w.bits(0x07) });
+    p.TC2.timsk2().write(|w| unsafe { w.bits(0x02) });
+    // UART: 9600 8N1, receive interrupt.
+    let ubrr = F_CPU / 16 / cal::BAUD - 1;
+    p.USART0.ubrr0().write(|w| unsafe { w.bits(ubrr as u16) });
+    p.USART0.ucsr0c().write(|w| unsafe { w.bits(0x06) });
+    p.USART0.ucsr0b().write(|w| unsafe { w.bits(0x98) });
+    // Sleep mode idle, sleep enabled.
+    p.CPU.smcr().write(|w| unsafe { w.bits(0x01) });
+    shift_out(0);
+}
+
+/// One ADC conversion (AVCC reference, clk/128 = 125 kHz): 10 bits, or the top 8 if `top`.
+fn adc(ch: u8, top: bool) -> u16 {
+    let p = dp();
+    let adlar = if top { 0x20 } else { 0 };
+    p.ADC
+        .admux()
+        .write(|w| unsafe { w.bits(0x40 | adlar | ch) });
+    p.ADC.adcsra().write(|w| unsafe { w.bits(0xC7) });
+    while p.ADC.adcsra().read().bits() & 0x40 != 0 {}
+    let v = p.ADC.adc().read().bits();
+    if top { v >> 8 } else { v }
+}
+
+/// Read the sensors, tone detectors and buttons.
+pub fn read() -> Readings {
+    let p = dp();
+    let mut r = Readings::default();
+    for (ch, d) in (0..4).zip(r.distance.iter_mut()) {
+        *d = adc(ch, true) as u8;
+    }
+    r.magnitude = [adc(4, false), adc(5, false)];
+    if cfg!(feature = "tones") {
+        // Active-low detector outputs through the ADC (A6 and A7 have no digital input).
+        let fired = |ch: u8| adc(ch, false) < 512;
+        r.tones = u8::from(fired(5)) | u8::from(fired(6)) << 1 | u8::from(fired(7)) << 2;
+    }
+    let (b, d) = (p.PORTB.pinb().read().bits(), p.PORTD.pind().read().bits());
+    let low = |v: u8, bit: u8| (v & (1 << bit)) == 0;
+    let pressed = [
+        (low(d, 2), button::RIGHT),
+        (low(d, 3), button::LEFT),
+        (low(d, 4), button::FORWARD),
+        (low(d, 5), button::STOP),
+        (low(d, 7), button::LEARN),
+        (low(b, 0), button::TEST),
+    ];
+    r.buttons = pressed
+        .iter()
+        .filter(|(on, _)| *on)
+        .fold(0, |m, (_, b)| m | b);
+    r
+}
+
+/// Clock a byte into the 74HC595 (Q7 first) and latch it.
+fn shift_out(v: u8) {
+    let p = dp();
+    let port = |data: bool, latch: bool, clock: bool| {
+        let keep = p.PORTB.portb().read().bits() & !0x38;
+        let bits = u8::from(data) << 3 | u8::from(latch) << 4 | u8::from(clock) << 5;
+        p.PORTB.portb().write(|w| unsafe { w.bits(keep | bits) });
+    };
+    for i in (0..8).rev() {
+        let bit = v & (1 << i) != 0;
+        port(bit, false, false);
+        port(bit, false, true);
+    }
+    port(false, true, false);
+    port(false, false, false);
+}
+
+/// Drive the wheels and lights.
+pub fn output(m: MotorCommand, l: Lights) {
+    let p = dp();
+    let ((ld, lb), (rd, rb)) = super::wheels(m);
+    p.TC1.ocr1a().write(|w| unsafe { w.bits(u16::from(ld)) });
+    p.TC1.ocr1b().write(|w| unsafe { w.bits(u16::from(rd)) });
+    shift_out((l.0 & 0x3F) | u8::from(lb) << 6 | u8::from(rb) << 7);
+}
+
+/// Start sending the transmit buffer (the data-register-empty interrupt sends each byte).
+pub fn start_tx() {
+    let p = dp();
+    let b = p.USART0.ucsr0b().read().bits();
+    p.USART0.ucsr0b().write(|w| unsafe { w.bits(b | 0x20) });
+}
+
+static HALF: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(false);
+
+#[avr_device::interrupt(atmega328p)]
+fn TIMER2_COMPA() {
+    use core::sync::atomic::Ordering;
+    let half = HALF.load(Ordering::SeqCst);
+    HALF.store(!half, Ordering::SeqCst);
+    if half {
+        crate::shared::tick();
+    }
+}
+
+#[avr_device::interrupt(atmega328p)]
+fn USART_RX() {
+    RX.push(dp().USART0.udr0().read().bits());
+}
+
+#[avr_device::interrupt(atmega328p)]
+fn USART_UDRE() {
+    let p = dp();
+    match TX.next() {
+        Some(b) => {
+            p.USART0.udr0().write(|w| unsafe { w.bits(b) });
+        }
+        None => {
+            let b = p.USART0.ucsr0b().read().bits();
+            p.USART0.ucsr0b().write(|w| unsafe { w.bits(b & !0x20) });
+        }
+    }
+}
+
+/// The EEPROM (1 KiB; the two table records take the first 185 bytes).
+pub struct Eeprom;
+
+impl Eeprom {
+    /// The one EEPROM.
+    pub fn take() -> Self {
+        Self
+    }
+}
+
+const _: () = assert!(store::EEPROM_BYTES <= 1024);
+
+impl store::Eeprom for Eeprom {
+    fn read(&mut self, addr: u16) -> u8 {
+        let p = dp();
+        while p.EEPROM.eecr().read().bits() & 0x02 != 0 {}
+        p.EEPROM.eear().write(|w| unsafe { w.bits(addr) });
+        p.EEPROM.eecr().write(|w| unsafe { w.bits(0x01) });
+        p.EEPROM.eedr().read().bits()
+    }
+
+    fn ready(&mut self) -> bool {
+        dp().EEPROM.eecr().read().bits() & 0x02 == 0
+    }
+
+    fn write(&mut self, addr: u16, value: u8) {
+        let p = dp();
+        avr_device::interrupt::free(|_| {
+            p.EEPROM.eear().write(|w| unsafe { w.bits(addr) });
+            p.EEPROM.eedr().write(|w| unsafe { w.bits(value) });
+            // EEMPE, then EEPE within four cycles.
+            p.EEPROM.eecr().write(|w| unsafe { w.bits(0x04) });
+            p.EEPROM.eecr().write(|w| unsafe { w.bits(0x06) });
+        });
+    }
+}

@@ -1,0 +1,41 @@
+//! The boards: registers through the `avr-device` crate. Each board module gives the same
+//! small interface (`init`, `read`, `output`, `start_tx`, `sleep_unless`, `Eeprom`) and its
+//! own interrupts; the pin maps are in `firmware/README.md`.
+
+#[cfg(feature = "atmega16")]
+mod atmega16;
+#[cfg(feature = "atmega16")]
+pub use atmega16::*;
+
+#[cfg(feature = "atmega328p")]
+mod atmega328p;
+#[cfg(feature = "atmega328p")]
+pub use atmega328p::*;
+
+use teachbots_brain::MotorCommand;
+use teachbots_firmware::cal;
+
+/// A wheel's PWM compare value and direction (true = backwards) for a speed in percent.
+pub fn wheel(v: i8) -> (u8, bool) {
+    let duty = u16::from(v.unsigned_abs().min(100)) * cal::PWM_FULL / 100;
+    (duty.min(255) as u8, v < 0)
+}
+
+/// Both wheels.
+pub fn wheels(m: MotorCommand) -> ((u8, bool), (u8, bool)) {
+    (wheel(m.left), wheel(m.right))
+}
+
+/// Sleep (idle: timers and the UART keep running) unless `wake` already holds; an interrupt
+/// that makes it hold cannot slip in between the check and the sleep, because `sei` takes
+/// effect only after the instruction that follows it (`sleep`).
+pub fn sleep_unless(wake: impl Fn() -> bool) {
+    avr_device::interrupt::disable();
+    if wake() {
+        // SAFETY: the main loop runs with interrupts enabled.
+        unsafe { avr_device::interrupt::enable() };
+    } else {
+        // SAFETY: as above; `sei; sleep` is the race-free idiom.
+        unsafe { core::arch::asm!("sei", "sleep") };
+    }
+}

@@ -1,0 +1,206 @@
+//! What the board reads each control step, and how it becomes the brain's [`Raw`] and the
+//! remote's buttons.
+
+use teachbots_brain::{FollowAction, IrChannel, Raw, SensorModel};
+
+use crate::cal;
+
+/// The board's readings in one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Readings {
+    /// Distance sensors, 8-bit ADC (higher = nearer): front-left, front-right, left, right.
+    pub distance: [u8; 4],
+    /// Target magnitudes, 10-bit ADC. Receiver pair: `[left, right]`; tone detectors:
+    /// `[averaged magnitude, unused]`.
+    pub magnitude: [u16; 2],
+    /// Tone detectors that fired: bit 0 left, bit 1 middle, bit 2 right.
+    pub tones: u8,
+    /// Buttons held (after the board's inversion of active-low inputs), see [`button`].
+    pub buttons: u8,
+}
+
+/// Button bits of [`Readings::buttons`].
+pub mod button {
+    /// The remote's "turn right" button.
+    pub const RIGHT: u8 = 1 << 0;
+    /// "Turn left".
+    pub const LEFT: u8 = 1 << 1;
+    /// "Forward".
+    pub const FORWARD: u8 = 1 << 2;
+    /// "Stop".
+    pub const STOP: u8 = 1 << 3;
+    /// Learning mode (the follow table learns from the teacher).
+    pub const LEARN: u8 = 1 << 4;
+    /// Test mode (nothing learns).
+    pub const TEST: u8 = 1 << 5;
+}
+
+/// The target as the brain hears it: at most one IR channel, on [`cal::TARGET_CARRIER`]
+/// (the receivers' filters pass only that carrier; the real robot decodes no payload).
+pub fn target_channel(r: &Readings, model: &SensorModel) -> Option<IrChannel> {
+    let strength = match model {
+        SensorModel::Pair(_) => {
+            let floor = |m: u16| if m < cal::PAIR_FLOOR { 0 } else { u32::from(m) };
+            let (a, b) = (floor(r.magnitude[0]), floor(r.magnitude[1]));
+            if a == 0 && b == 0 {
+                return None;
+            }
+            [a, b, 0]
+        }
+        SensorModel::Tones(_) => tone_strengths(r.tones, r.magnitude[0])?,
+    };
+    Some(IrChannel {
+        carrier: cal::TARGET_CARRIER,
+        strength,
+        payload: None,
+    })
+}
+
+/// The three detectors' strengths for the brain's tone model: the brain fires a detector
+/// whose strength passes `detect` and averages the three strengths for the distance. The
+/// hardware gives each detector's decision and one averaged magnitude `m`, so `3·max(m, 1)`
+/// is shared out over the detectors that fired (the first ones get the remainder): each fired
+/// one gets at least 1, the others 0, and the average is `max(m, 1)` exactly. None when no
+/// detector fired.
+pub fn tone_strengths(fired: u8, m: u16) -> Option<[u32; 3]> {
+    let n = (fired & 7).count_ones();
+    if n == 0 {
+        return None;
+    }
+    let total = 3 * u32::from(m.max(1));
+    let (share, mut extra) = (total / n, total % n);
+    let mut s = [0_u32; 3];
+    for (i, v) in s.iter_mut().enumerate() {
+        if fired & (1 << i) != 0 {
+            *v = share + u32::from(extra > 0);
+            extra = extra.saturating_sub(1);
+        }
+    }
+    Some(s)
+}
+
+/// The brain's raw input (the four distances and the target channel, if any).
+pub fn raw(r: &Readings, model: &SensorModel) -> Raw {
+    let mut raw = Raw {
+        distance: r.distance,
+        ..Raw::default()
+    };
+    if let Some(ch) = target_channel(r, model) {
+        // One channel in an empty frame always fits.
+        let _ = raw.ir.push(ch);
+    }
+    raw
+}
+
+/// Debounced buttons: a bit changes only after it read the same in
+/// [`cal::DEBOUNCE_STEPS`] consecutive samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Debounce {
+    stable: u8,
+    candidate: u8,
+    count: [u8; 6],
+}
+
+impl Debounce {
+    /// Feed one sample; the debounced state and the buttons that became pressed in it.
+    pub fn feed(&mut self, sample: u8) -> (u8, u8) {
+        let before = self.stable;
+        for (i, c) in self.count.iter_mut().enumerate() {
+            let bit = 1 << i;
+            if (sample ^ self.stable) & bit == 0 {
+                *c = 0;
+                continue;
+            }
+            // Differs from the stable state: count the run of equal readings.
+            if (sample ^ self.candidate) & bit != 0 {
+                *c = 0;
+            }
+            *c = c.saturating_add(1);
+            if *c >= cal::DEBOUNCE_STEPS {
+                self.stable ^= bit;
+                *c = 0;
+            }
+        }
+        self.candidate = sample;
+        (self.stable, self.stable & !before)
+    }
+
+    /// The debounced state.
+    pub const fn state(&self) -> u8 {
+        self.stable
+    }
+}
+
+/// The teacher's action held on the remote: the first of right, left, forward, stop held.
+pub fn held_action(buttons: u8) -> Option<FollowAction> {
+    [
+        (button::RIGHT, FollowAction::TurnRight),
+        (button::LEFT, FollowAction::TurnLeft),
+        (button::FORWARD, FollowAction::Forward),
+        (button::STOP, FollowAction::Stop),
+    ]
+    .into_iter()
+    .find(|(b, _)| buttons & b != 0)
+    .map(|(_, a)| a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teachbots_brain::FollowAction;
+
+    #[test]
+    fn tone_strengths_average_to_the_magnitude() {
+        for fired in 1..8_u8 {
+            for m in [0_u16, 1, 2, 5, 100, 1023] {
+                let s = tone_strengths(fired, m).unwrap();
+                assert_eq!(
+                    s.iter().sum::<u32>() / 3,
+                    u32::from(m.max(1)),
+                    "{fired} {m}"
+                );
+                for (i, v) in s.iter().enumerate() {
+                    assert_eq!(*v > 0, fired & (1 << i) != 0, "{fired} {m}");
+                }
+            }
+        }
+        assert_eq!(tone_strengths(0, 500), None);
+    }
+
+    #[test]
+    fn pair_channel_ignores_noise() {
+        let model = SensorModel::Pair(cal::PAIR);
+        let mut r = Readings::default();
+        r.magnitude = [cal::PAIR_FLOOR - 1, 3];
+        assert_eq!(target_channel(&r, &model), None);
+        r.magnitude = [900, cal::PAIR_FLOOR - 1];
+        let ch = target_channel(&r, &model).unwrap();
+        assert_eq!(
+            (ch.carrier, ch.strength),
+            (cal::TARGET_CARRIER, [900, 0, 0])
+        );
+        assert_eq!(raw(&r, &model).ir.channels(), &[ch]);
+    }
+
+    #[test]
+    fn debounce_needs_two_equal_samples() {
+        let mut d = Debounce::default();
+        assert_eq!(d.feed(button::LEARN), (0, 0));
+        assert_eq!(d.feed(0), (0, 0), "a one-sample glitch is ignored");
+        assert_eq!(d.feed(button::LEARN), (0, 0));
+        assert_eq!(d.feed(button::LEARN), (button::LEARN, button::LEARN));
+        assert_eq!(d.feed(button::LEARN), (button::LEARN, 0));
+        assert_eq!(d.feed(0), (button::LEARN, 0));
+        assert_eq!(d.feed(0), (0, 0));
+    }
+
+    #[test]
+    fn the_first_held_button_is_the_advice() {
+        assert_eq!(held_action(0), None);
+        assert_eq!(
+            held_action(button::STOP | button::LEFT),
+            Some(FollowAction::TurnLeft)
+        );
+        assert_eq!(held_action(button::LEARN), None);
+    }
+}

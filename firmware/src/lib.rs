@@ -1,0 +1,18 @@
+//! # teachbots-firmware — the robot program, board-independent half
+//!
+//! The firmware of a teachbots chaser on an 8-bit AVR: the same brain the simulator runs
+//! (`teachbots-brain`) and the link protocol's codec (`teachbots-link`, `default-features =
+//! false`), with what a real robot adds around them: sensing from ADC counts and tone
+//! detectors ([`inputs`]), debounced remote buttons, the Q-tables in EEPROM ([`store`]), the
+//! protocol's requests answered ([`robot`]), and the calibrations of the real parts ([`cal`]).
+//!
+//! Nothing here touches a register: the board modules of the `teachbots-robot` binary do,
+//! and this library is tested on the host (`scripts/firmware test`).
+#![cfg_attr(not(test), no_std)]
+#![deny(unsafe_code, missing_docs)]
+
+pub mod cal;
+pub mod inputs;
+pub mod probe;
+pub mod robot;
+pub mod store;

@@ -1,0 +1,252 @@
+//! The probe: the brain behind a byte mailbox, for the differential test and the cycle counts.
+//!
+//! The same function, [`Probe::run`], is compiled twice: into the `teachbots-probe` AVR image,
+//! where the simulator harness writes a command into the mailbox and reads the answer back,
+//! and into the harness itself on the host. The differential test feeds both the same
+//! commands and compares every answer byte for byte, so any difference between the brain on
+//! x86-64 and on the AVR (integer widths, `usize` of 16 bits, code generation) shows.
+//!
+//! Commands (first byte), all numbers big-endian:
+//!
+//! | byte | command | then | answer |
+//! |---|---|---|---|
+//! | 1 | reset | chaser id, target id, seed u32, config byte (below) | — |
+//! | 2 | load tables | 84-byte image (chaser both tables; the target takes the avoid part) | — |
+//! | 3 | set modes | chaser mode byte, target mode byte | — |
+//! | 4 | chaser step | now u32, advice (0..=3 or 0xFF), [`Raw`] (below) | [`OUTPUT_LEN`] bytes |
+//! | 5 | target step | now u32, [`Raw`] | [`OUTPUT_LEN`] bytes |
+//! | 6 | read tables | — | chaser's 84-byte image, then the target's 48 avoid bytes |
+//!
+//! Raw: 4 distance bytes, channel count (0..=8), then per channel carrier, 3 strengths
+//! (u32), payload flag (0/1), from, captive.
+//!
+//! Config byte: bit 0 = tone model (else the receiver pair), bit 1 = plain-cap follow rule,
+//! bit 2 = roulette in test mode, bit 3 = plain ±1 follow reward, bit 4 = no capture,
+//! bit 5 = no hysteresis.
+
+use teachbots_brain::{
+    Behaviour, ChaserBrain, Config, DEFAULT_CONFIG, FollowAction, FollowReward, FollowRule,
+    IrChannel, Levels, Mode, Output, Payload, QTable, Raw, Selection, SensorModel, TargetBrain,
+    ToneCal, XorShift32,
+};
+use teachbots_link::wire::TableImage;
+
+/// Bytes of a step's answer.
+pub const OUTPUT_LEN: usize = 16;
+/// The largest command (a chaser step with 8 channels).
+pub const MAX_COMMAND: usize = 1 + 4 + 1 + 5 + 8 * 16;
+/// The largest answer (read tables).
+pub const MAX_ANSWER: usize = 84 + 48;
+
+/// The tone calibration of the probe's tone model (that of `scenarios/follow-training.toml`).
+pub const PROBE_TONES: ToneCal = ToneCal {
+    detect: Levels::new(8000, 7000),
+    close: Levels::new(250_000, 200_000),
+    far: Levels::new(50_000, 60_000),
+};
+
+/// The configuration a config byte stands for.
+pub fn config(b: u8) -> Config {
+    let mut c = DEFAULT_CONFIG;
+    if b & 1 != 0 {
+        c.sense.model = SensorModel::Tones(PROBE_TONES);
+    }
+    if b & 2 != 0 {
+        c.follow_rule = FollowRule::PlainCap;
+    }
+    if b & 4 != 0 {
+        c.test_selection = Selection::Roulette;
+    }
+    if b & 8 != 0 {
+        c.follow_reward = FollowReward::Plain;
+    }
+    if b & 16 != 0 {
+        c.capture_hold_ms = 0;
+    }
+    if b & 32 != 0 {
+        let s = &mut c.sense;
+        s.proximity = s.proximity.without_hysteresis();
+        s.angle = s.angle.without_hysteresis();
+        s.too_close = s.too_close.without_hysteresis();
+        s.too_far = s.too_far.without_hysteresis();
+    }
+    c
+}
+
+/// Reads a command.
+struct Cursor<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn u8(&mut self) -> u8 {
+        let v = self.b.get(self.at).copied().unwrap_or(0);
+        self.at = self.at.saturating_add(1);
+        v
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_be_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+    fn mode(&mut self) -> Mode {
+        let m = self.u8();
+        Mode {
+            learn_avoid: m & 1 != 0,
+            learn_follow: m & 2 != 0,
+        }
+    }
+    fn raw(&mut self) -> Raw {
+        let mut raw = Raw::default();
+        for d in raw.distance.iter_mut() {
+            *d = self.u8();
+        }
+        let n = self.u8();
+        for _ in 0..n.min(8) {
+            let carrier = self.u8();
+            let strength = [self.u32(), self.u32(), self.u32()];
+            let has = self.u8() != 0;
+            let (from, captive) = (self.u8(), self.u8());
+            let _ = raw.ir.push(IrChannel {
+                carrier,
+                strength,
+                payload: has.then_some(Payload { from, captive }),
+            });
+        }
+        raw
+    }
+}
+
+/// Writes an answer.
+struct Out<'a> {
+    b: &'a mut [u8],
+    len: usize,
+}
+
+impl Out<'_> {
+    fn u8(&mut self, v: u8) {
+        if let Some(s) = self.b.get_mut(self.len) {
+            *s = v;
+            self.len = self.len.saturating_add(1);
+        }
+    }
+    fn output(&mut self, o: &Output, extra: [u8; 4]) {
+        self.u8(o.motor.left as u8);
+        self.u8(o.motor.right as u8);
+        self.u8(o.lights.0);
+        self.u8(o.payload.from);
+        self.u8(o.payload.captive);
+        self.u8(match o.report.behaviour {
+            Behaviour::Avoid => 0,
+            Behaviour::Follow => 1,
+            Behaviour::Captured => 2,
+        });
+        self.u8(o.report.state);
+        self.u8(o.report.action);
+        self.u8(u8::from(o.report.advised));
+        self.u8(u8::from(o.report.reward.is_some()));
+        self.u8(o.report.reward.unwrap_or(0) as u8);
+        self.u8(o.report.captured.unwrap_or(0xFF));
+        for e in extra {
+            self.u8(e);
+        }
+    }
+}
+
+/// The probe's state: a chaser, a target, their random generators and configuration.
+pub struct Probe {
+    chaser: ChaserBrain,
+    target: TargetBrain,
+    rng: XorShift32,
+    cfg: Config,
+}
+
+impl Default for Probe {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Probe {
+    /// A probe with zero tables and the default configuration.
+    pub const fn new() -> Self {
+        Self {
+            chaser: ChaserBrain::new(0, QTable::zeroed(), QTable::zeroed()),
+            target: TargetBrain::new(4, QTable::zeroed()),
+            rng: XorShift32::new(1),
+            cfg: DEFAULT_CONFIG,
+        }
+    }
+
+    /// Run one command; the answer's length (written to `out`).
+    pub fn run(&mut self, cmd: &[u8], out: &mut [u8]) -> usize {
+        self.run_marked(cmd, out, |_| {})
+    }
+
+    /// [`run`](Self::run), calling `mark(2)` just before a brain step and `mark(1)` just
+    /// after it (the AVR image sets its status byte, so the harness counts the step's cycles).
+    pub fn run_marked(&mut self, cmd: &[u8], out: &mut [u8], mark: impl Fn(u8)) -> usize {
+        let mut c = Cursor { b: cmd, at: 1 };
+        let mut o = Out { b: out, len: 0 };
+        match cmd.first().copied().unwrap_or(0) {
+            1 => {
+                let (cid, tid, seed) = (c.u8(), c.u8(), c.u32());
+                self.cfg = config(c.u8());
+                self.chaser = ChaserBrain::new(cid, QTable::zeroed(), QTable::zeroed());
+                self.target = TargetBrain::new(tid, QTable::zeroed());
+                self.rng = XorShift32::new(seed);
+            }
+            2 => {
+                let mut img = TableImage {
+                    avoid: [[0; 3]; 16],
+                    follow: [[0; 4]; 9],
+                };
+                for v in img.avoid.iter_mut().flatten() {
+                    *v = c.u8().min(teachbots_brain::Q_MAX);
+                }
+                for v in img.follow.iter_mut().flatten() {
+                    *v = c.u8().min(teachbots_brain::Q_MAX);
+                }
+                let (a, f) = img.tables();
+                self.target.load_table(a);
+                self.chaser.load_tables(a, f);
+            }
+            3 => {
+                self.chaser.mode = c.mode();
+                self.target.mode = c.mode();
+            }
+            4 => {
+                let now = c.u32();
+                let advice = FollowAction::from_index(usize::from(c.u8()));
+                let raw = c.raw();
+                mark(2);
+                let r = self
+                    .chaser
+                    .step(now, &raw, advice, &self.cfg, &mut self.rng);
+                mark(1);
+                let ch = &self.chaser;
+                let known = ch.known_captured().to_be_bytes();
+                o.output(&r, [known[0], known[1], ch.locked(), ch.captive()]);
+            }
+            5 => {
+                let now = c.u32();
+                let raw = c.raw();
+                mark(2);
+                let r = self.target.step(now, &raw, &self.cfg, &mut self.rng);
+                mark(1);
+                o.output(&r, [self.target.captured_by(), 0, 0, 0]);
+            }
+            6 => {
+                let ch = &self.chaser;
+                let rows = ch.avoid_table().rows().iter().flatten();
+                for &v in rows.chain(ch.follow_table().rows().iter().flatten()) {
+                    o.u8(v);
+                }
+                for &v in self.target.avoid_table().rows().iter().flatten() {
+                    o.u8(v);
+                }
+            }
+            _ => {}
+        }
+        o.len
+    }
+}

@@ -1,0 +1,147 @@
+//! What the main loop shares with the interrupts: the tick count, the receive ring and the
+//! transmit buffer. Single producer, single consumer each; on a one-core AVR a byte-sized
+//! atomic load or store is one instruction, so no locks are needed.
+
+use core::cell::UnsafeCell;
+use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+
+use teachbots_link::wire::Encoded;
+
+/// Timer ticks (32 ms each) since reset, mod 256: written by the timer interrupt.
+static TICKS: AtomicU8 = AtomicU8::new(0);
+
+/// The latest control step (for a simulator or debugger to read).
+#[unsafe(no_mangle)]
+static mut TEACHBOTS_STEP: u32 = 0;
+
+/// The tick count.
+pub fn ticks() -> u8 {
+    TICKS.load(Ordering::SeqCst)
+}
+
+/// Called by the timer interrupt once per 32 ms.
+pub fn tick() {
+    TICKS.store(
+        TICKS.load(Ordering::SeqCst).wrapping_add(1),
+        Ordering::SeqCst,
+    );
+}
+
+/// Publish the latest control step.
+pub fn mark_step(step: u32) {
+    // SAFETY: written by the main loop only; read from outside the program.
+    unsafe { core::ptr::write_volatile(core::ptr::addr_of_mut!(TEACHBOTS_STEP), step) }
+}
+
+/// Bytes of the receive ring (9600 baud is a byte per 1.04 ms; the main loop empties the
+/// ring after each control step, which takes well under 2 ms).
+const RING: usize = 16;
+
+/// The receive ring: the UART interrupt pushes, the main loop pops.
+pub struct Ring {
+    buf: UnsafeCell<[u8; RING]>,
+    head: AtomicU8,
+    tail: AtomicU8,
+}
+
+// SAFETY: one producer (the interrupt) writes only `buf[head]` and `head`; one consumer (the
+// main loop) reads `buf[tail]` and writes `tail`.
+unsafe impl Sync for Ring {}
+
+/// The one receive ring.
+pub static RX: Ring = Ring {
+    buf: UnsafeCell::new([0; RING]),
+    head: AtomicU8::new(0),
+    tail: AtomicU8::new(0),
+};
+
+impl Ring {
+    /// From the interrupt: store a byte (dropped when the ring is full; the frame it belonged
+    /// to then fails its CRC and the host retries).
+    pub fn push(&self, b: u8) {
+        let h = self.head.load(Ordering::SeqCst);
+        let next = (h + 1) % RING as u8;
+        if next == self.tail.load(Ordering::SeqCst) {
+            return;
+        }
+        // SAFETY: only the producer writes this slot, and the consumer does not read it
+        // before `head` moves past it.
+        unsafe { (*self.buf.get())[usize::from(h) % RING] = b };
+        self.head.store(next, Ordering::SeqCst);
+    }
+
+    /// From the main loop: the oldest byte.
+    pub fn pop(&self) -> Option<u8> {
+        let t = self.tail.load(Ordering::SeqCst);
+        if t == self.head.load(Ordering::SeqCst) {
+            return None;
+        }
+        // SAFETY: the slot was written before `head` moved past it.
+        let b = unsafe { (*self.buf.get())[usize::from(t) % RING] };
+        self.tail.store((t + 1) % RING as u8, Ordering::SeqCst);
+        Some(b)
+    }
+
+    /// Whether no byte waits.
+    pub fn is_empty(&self) -> bool {
+        self.tail.load(Ordering::SeqCst) == self.head.load(Ordering::SeqCst)
+    }
+}
+
+/// The transmit buffer: the main loop encodes a reply into it while it is idle; the UART's
+/// data-register-empty interrupt sends it.
+pub struct Tx {
+    frame: UnsafeCell<Encoded>,
+    pos: AtomicU8,
+    busy: AtomicBool,
+}
+
+// SAFETY: the main loop touches `frame` only while `busy` is false; the interrupt only while
+// it is true.
+unsafe impl Sync for Tx {}
+
+/// The one transmit buffer.
+pub static TX: Tx = Tx {
+    frame: UnsafeCell::new(Encoded::EMPTY),
+    pos: AtomicU8::new(0),
+    busy: AtomicBool::new(false),
+};
+
+impl Tx {
+    /// Whether a reply is being sent.
+    pub fn busy(&self) -> bool {
+        self.busy.load(Ordering::SeqCst)
+    }
+
+    /// From the main loop, while idle: work on the buffer.
+    pub fn with<R>(&self, f: impl FnOnce(&mut Encoded) -> R) -> R {
+        // SAFETY: called only while not busy, when the interrupt leaves the buffer alone.
+        f(unsafe { &mut *self.frame.get() })
+    }
+
+    /// From the main loop: send what the buffer holds.
+    pub fn start(&self) {
+        self.pos.store(0, Ordering::SeqCst);
+        self.busy.store(true, Ordering::SeqCst);
+    }
+
+    /// From the interrupt: the next byte to send, or None when done (then idle again).
+    pub fn next(&self) -> Option<u8> {
+        if !self.busy() {
+            return None;
+        }
+        let p = self.pos.load(Ordering::SeqCst);
+        // SAFETY: busy, so the main loop leaves the buffer alone.
+        let b = unsafe { (*self.frame.get()).as_bytes().get(usize::from(p)).copied() };
+        match b {
+            Some(b) => {
+                self.pos.store(p.wrapping_add(1), Ordering::SeqCst);
+                Some(b)
+            }
+            None => {
+                self.busy.store(false, Ordering::SeqCst);
+                None
+            }
+        }
+    }
+}

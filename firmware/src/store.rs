@@ -1,0 +1,370 @@
+//! The Q-tables in EEPROM: two alternating, versioned, CRC-checked records, so a reset (or a
+//! power cut in the middle of a save) never loses the last complete save.
+//!
+//! Record layout (89 bytes; record A at address 0, record B at [`SLOT_B`]):
+//!
+//! | offset | bytes | field |
+//! |---|---|---|
+//! | 0 | 1 | magic `0x54` ('T') |
+//! | 1 | 1 | record version, [`VERSION`] |
+//! | 2 | 1 | sequence number: the record with the later one (mod 256) is the newer |
+//! | 3 | 84 | the table image, as `PROTOCOL.md` §4 lays it out (avoid 16×3, follow 9×4) |
+//! | 87 | 2 | CRC-16/IBM-3740 of bytes 0..87, big-endian (the link's CRC) |
+//!
+//! Loading takes the newer of the intact records (magic, version, CRC and every value ≤ 240).
+//! With none intact the defaults are used and the hello-reply says why: both records erased
+//! (all `0xFF`) is *blank*, anything else *corrupt*.
+//!
+//! Saving writes the older record's place, one byte per call, skipping bytes that already
+//! hold the value (EEPROM wear), and the CRC of the bytes as written last: a save cut short
+//! leaves that record with a bad CRC and the other, older one intact.
+
+use teachbots_brain::Q_MAX;
+use teachbots_link::wire::{CRC16, TABLE_IMAGE_LEN, TableImage, TableSource};
+
+/// The record's magic byte.
+pub const MAGIC: u8 = 0x54;
+/// The record layout's version.
+pub const VERSION: u8 = 1;
+/// Bytes of one record.
+pub const RECORD_LEN: u16 = 3 + TABLE_IMAGE_LEN as u16 + 2;
+/// Address of record B (record A is at 0).
+pub const SLOT_B: u16 = 96;
+/// EEPROM bytes the two records take.
+pub const EEPROM_BYTES: u16 = SLOT_B + RECORD_LEN;
+
+/// The board's EEPROM.
+pub trait Eeprom {
+    /// The byte at `addr`.
+    fn read(&mut self, addr: u16) -> u8;
+    /// Whether a write may start now (the previous one has finished).
+    fn ready(&mut self) -> bool;
+    /// Start writing `value` at `addr` (only when [`ready`](Self::ready)).
+    fn write(&mut self, addr: u16, value: u8);
+}
+
+/// The byte at `i` of a table image, in wire order.
+pub fn image_byte(img: &TableImage, i: usize) -> u8 {
+    let (a, f) = (img.avoid.as_flattened(), img.follow.as_flattened());
+    match i.checked_sub(a.len()) {
+        None => a.get(i).copied().unwrap_or(0),
+        Some(j) => f.get(j).copied().unwrap_or(0),
+    }
+}
+
+fn set_image_byte(img: &mut TableImage, i: usize, v: u8) {
+    let len = img.avoid.as_flattened().len();
+    let slot = match i.checked_sub(len) {
+        None => img.avoid.as_flattened_mut().get_mut(i),
+        Some(j) => img.follow.as_flattened_mut().get_mut(j),
+    };
+    if let Some(s) = slot {
+        *s = v;
+    }
+}
+
+/// What a record's place holds.
+enum Slot {
+    Intact { seq: u8 },
+    Erased,
+    Bad,
+}
+
+fn check(e: &mut impl Eeprom, base: u16) -> Slot {
+    let mut crc = CRC16.digest();
+    let mut erased = true;
+    let mut in_range = true;
+    let mut head = [0_u8; 3];
+    for i in 0..RECORD_LEN - 2 {
+        let b = e.read(base + i);
+        erased &= b == 0xFF;
+        if let Some(h) = head.get_mut(usize::from(i)) {
+            *h = b;
+        } else {
+            in_range &= b <= Q_MAX;
+        }
+        crc.update(&[b]);
+    }
+    let stored = u16::from_be_bytes([e.read(base + RECORD_LEN - 2), e.read(base + RECORD_LEN - 1)]);
+    erased &= stored == 0xFFFF;
+    if erased {
+        return Slot::Erased;
+    }
+    let [magic, version, seq] = head;
+    if magic == MAGIC && version == VERSION && in_range && crc.finalize() == stored {
+        Slot::Intact { seq }
+    } else {
+        Slot::Bad
+    }
+}
+
+/// The tables stored, if a record is intact, and what the robot reports about them; with
+/// none intact, `defaults` and why. Also the sequence number of the record loaded (the next
+/// save writes the other place with the next number).
+pub fn load(
+    e: &mut impl Eeprom,
+    defaults: &TableImage,
+) -> (TableImage, TableSource, Option<(u16, u8)>) {
+    let a = check(e, 0);
+    let b = check(e, SLOT_B);
+    let newest = match (&a, &b) {
+        (Slot::Intact { seq: x }, Slot::Intact { seq: y }) => {
+            // The later of two sequence numbers, mod 256.
+            if y.wrapping_sub(*x) as i8 > 0 {
+                Some((SLOT_B, *y))
+            } else {
+                Some((0, *x))
+            }
+        }
+        (Slot::Intact { seq }, _) => Some((0, *seq)),
+        (_, Slot::Intact { seq }) => Some((SLOT_B, *seq)),
+        _ => None,
+    };
+    match newest {
+        Some((base, seq)) => {
+            let mut img = *defaults;
+            for i in 0..TABLE_IMAGE_LEN {
+                set_image_byte(&mut img, i, e.read(base + 3 + i as u16));
+            }
+            (img, TableSource::Restored, Some((base, seq)))
+        }
+        None => {
+            let src = if matches!((a, b), (Slot::Erased, Slot::Erased)) {
+                TableSource::Blank
+            } else {
+                TableSource::Corrupt
+            };
+            (*defaults, src, None)
+        }
+    }
+}
+
+/// A save in progress: which place, which byte next, the CRC so far.
+#[derive(Clone, Debug)]
+pub struct Saver {
+    /// The place of the last complete (or loaded) record; the next save goes to the other.
+    last: Option<(u16, u8)>,
+    job: Option<Job>,
+}
+
+#[derive(Clone, Debug)]
+struct Job {
+    base: u16,
+    seq: u8,
+    next: u16,
+    crc: u16,
+    crc_bytes: [u8; 2],
+}
+
+impl Saver {
+    /// A saver that knows which record was loaded (None: none was intact).
+    pub const fn new(loaded: Option<(u16, u8)>) -> Self {
+        Self {
+            last: loaded,
+            job: None,
+        }
+    }
+
+    /// Start saving (a save already running starts over with the current tables).
+    pub fn start(&mut self) {
+        let (base, seq) = match self.last {
+            Some((0, s)) => (SLOT_B, s.wrapping_add(1)),
+            Some((_, s)) => (0, s.wrapping_add(1)),
+            None => (0, 0),
+        };
+        // Starting over keeps the same place: the other record stays intact meanwhile.
+        let (base, seq) = match &self.job {
+            Some(j) => (j.base, j.seq),
+            None => (base, seq),
+        };
+        self.job = Some(Job {
+            base,
+            seq,
+            next: 0,
+            crc: CRC16.algorithm.init,
+            crc_bytes: [0; 2],
+        });
+    }
+
+    /// Whether a save is in progress.
+    pub const fn busy(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Do the next piece of the save: skip the bytes that already hold their value and start
+    /// at most one write. `tables` is read as it is now; the CRC covers the bytes as written,
+    /// so a record is always self-consistent. True when the save is complete.
+    pub fn work(&mut self, e: &mut impl Eeprom, tables: impl Fn(usize) -> u8) -> bool {
+        let Some(job) = self.job.as_mut() else {
+            return false;
+        };
+        while job.next < RECORD_LEN {
+            if !e.ready() {
+                return false;
+            }
+            let i = job.next;
+            let body = RECORD_LEN - 2;
+            let v = match i {
+                0 => MAGIC,
+                1 => VERSION,
+                2 => job.seq,
+                _ if i < body => tables(usize::from(i - 3)),
+                _ => *job.crc_bytes.get(usize::from(i - body)).unwrap_or(&0),
+            };
+            if i < body {
+                let mut d = CRC16.digest_with_initial(job.crc);
+                d.update(&[v]);
+                // Keep the running value: finalize is the identity for this CRC (no xorout,
+                // no reflection), so it can be fed back as the next initial value.
+                job.crc = d.finalize();
+                if i + 1 == body {
+                    job.crc_bytes = job.crc.to_be_bytes();
+                }
+            }
+            job.next += 1;
+            if e.read(job.base + i) != v {
+                e.write(job.base + i, v);
+                return false;
+            }
+        }
+        self.last = Some((job.base, job.seq));
+        self.job = None;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An EEPROM in memory that takes `busy` calls to finish each write.
+    struct Mem {
+        bytes: Vec<u8>,
+        busy: u8,
+        writes: usize,
+    }
+
+    impl Mem {
+        fn erased() -> Self {
+            Self {
+                bytes: vec![0xFF; 512],
+                busy: 0,
+                writes: 0,
+            }
+        }
+    }
+
+    impl Eeprom for Mem {
+        fn read(&mut self, addr: u16) -> u8 {
+            self.bytes[usize::from(addr)]
+        }
+        fn ready(&mut self) -> bool {
+            if self.busy > 0 {
+                self.busy -= 1;
+                false
+            } else {
+                true
+            }
+        }
+        fn write(&mut self, addr: u16, value: u8) {
+            assert!(self.ready(), "write while busy");
+            self.bytes[usize::from(addr)] = value;
+            self.busy = 2;
+            self.writes += 1;
+        }
+    }
+
+    fn image(k: u8) -> TableImage {
+        let mut img = TableImage {
+            avoid: [[0; 3]; 16],
+            follow: [[0; 4]; 9],
+        };
+        for i in 0..TABLE_IMAGE_LEN {
+            set_image_byte(
+                &mut img,
+                i,
+                ((i as u8).wrapping_mul(7).wrapping_add(k)) % 241,
+            );
+        }
+        img
+    }
+
+    fn save(e: &mut Mem, s: &mut Saver, img: &TableImage) {
+        s.start();
+        for _ in 0..10_000 {
+            if s.work(e, |i| image_byte(img, i)) {
+                return;
+            }
+        }
+        panic!("save did not finish");
+    }
+
+    #[test]
+    fn the_crc_runs_like_the_links() {
+        let img = image(3);
+        let mut e = Mem::erased();
+        let mut s = Saver::new(None);
+        save(&mut e, &mut s, &img);
+        let body = &e.bytes[..usize::from(RECORD_LEN - 2)];
+        let crc = CRC16.checksum(body).to_be_bytes();
+        assert_eq!(
+            &e.bytes[usize::from(RECORD_LEN - 2)..usize::from(RECORD_LEN)],
+            &crc
+        );
+    }
+
+    #[test]
+    fn blank_saved_restored_and_alternating() {
+        let defaults = image(0);
+        let mut e = Mem::erased();
+        let (img, src, last) = load(&mut e, &defaults);
+        assert_eq!((img, src, last), (defaults, TableSource::Blank, None));
+        let mut s = Saver::new(last);
+        for k in 1..6 {
+            save(&mut e, &mut s, &image(k));
+            let (img, src, _) = load(&mut e, &defaults);
+            assert_eq!((img, src), (image(k), TableSource::Restored), "save {k}");
+        }
+        // Saves alternate between the two places.
+        assert_eq!(e.bytes[2], 4);
+        assert_eq!(e.bytes[usize::from(SLOT_B) + 2], 3);
+        // Saving the same tables again rewrites only the header and CRC bytes.
+        let before = e.writes;
+        save(&mut e, &mut s, &image(5));
+        save(&mut e, &mut s, &image(5));
+        assert!(e.writes - before <= 6 + 84, "{}", e.writes - before);
+    }
+
+    #[test]
+    fn a_save_cut_short_keeps_the_previous_record() {
+        let defaults = image(0);
+        let mut e = Mem::erased();
+        let mut s = Saver::new(None);
+        save(&mut e, &mut s, &image(1));
+        s.start();
+        for _ in 0..100 {
+            s.work(&mut e, |i| image_byte(&image(2), i));
+        }
+        assert!(s.busy());
+        // Power lost here: the half-written record fails its CRC, the first one loads.
+        let (img, src, _) = load(&mut e, &defaults);
+        assert_eq!((img, src), (image(1), TableSource::Restored));
+    }
+
+    #[test]
+    fn damage_and_other_versions_fall_back_to_the_defaults() {
+        let defaults = image(0);
+        for (at, v) in [(0, 0x55), (1, 2), (10, 0xF1), (50, 0x00)] {
+            let mut e = Mem::erased();
+            let mut s = Saver::new(None);
+            save(&mut e, &mut s, &image(1));
+            e.bytes[at] = if e.bytes[at] == v { v ^ 1 } else { v };
+            let (img, src, last) = load(&mut e, &defaults);
+            assert_eq!(
+                (img, src, last),
+                (defaults, TableSource::Corrupt, None),
+                "byte {at}"
+            );
+        }
+    }
+}
