@@ -92,36 +92,29 @@ pub fn raw(r: &Readings, model: &SensorModel) -> Raw {
     raw
 }
 
-/// Debounced buttons: a bit changes only after it read the same in
-/// [`cal::DEBOUNCE_STEPS`] consecutive samples.
+/// Debounced buttons: a bit changes only after it read the same in two consecutive samples
+/// (32–64 ms; `cal::DEBOUNCE_STEPS` is 2).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Debounce {
     stable: u8,
-    candidate: u8,
-    count: [u8; 6],
+    last: u8,
 }
 
+const _: () = assert!(cal::DEBOUNCE_STEPS == 2);
+
 impl Debounce {
+    /// Released buttons.
+    pub const fn new() -> Self {
+        Self { stable: 0, last: 0 }
+    }
+
     /// Feed one sample; the debounced state and the buttons that became pressed in it.
     pub fn feed(&mut self, sample: u8) -> (u8, u8) {
         let before = self.stable;
-        for (i, c) in self.count.iter_mut().enumerate() {
-            let bit = 1 << i;
-            if (sample ^ self.stable) & bit == 0 {
-                *c = 0;
-                continue;
-            }
-            // Differs from the stable state: count the run of equal readings.
-            if (sample ^ self.candidate) & bit != 0 {
-                *c = 0;
-            }
-            *c = c.saturating_add(1);
-            if *c >= cal::DEBOUNCE_STEPS {
-                self.stable ^= bit;
-                *c = 0;
-            }
-        }
-        self.candidate = sample;
+        // Where the sample agrees with the previous one, it is the new state.
+        let agree = !(sample ^ self.last);
+        self.stable = (self.stable & !agree) | (sample & agree);
+        self.last = sample;
         (self.stable, self.stable & !before)
     }
 

@@ -6,8 +6,10 @@
 //!   ([`Robot::control_step`]); drive the wheels and lights; write a byte of a pending EEPROM
 //!   save.
 //! * Between ticks: bytes received on the UART (interrupt, into a small ring) are fed to the
-//!   protocol's receiver; a reply is encoded into the one transmit buffer and sent by the
-//!   UART's data-register-empty interrupt.
+//!   protocol's receiver, which decodes each request into the one frame in RAM; the robot
+//!   answers it in place, the reply is encoded into the receiver's own buffer and sent from
+//!   there by the UART's data-register-empty interrupt (no byte is taken from the ring until
+//!   it has gone: the protocol has one request outstanding at a time).
 //!
 //! All board-specific code is in `board/`; this file is the same for both boards.
 #![no_std]
@@ -21,7 +23,7 @@ mod board;
 mod shared;
 
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::{Frame, Message, Receiver};
+use teachbots_link::wire::{Frame, Message, Receiver, TableImage};
 
 use shared::{RX, TX};
 
@@ -35,6 +37,9 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     unsafe { teachbots_firmware_has_a_panic_path() }
 }
 
+/// The robot: brain, advice, buttons, save state (static, built at compile time: no
+/// robot-sized value on the stack).
+static mut ROBOT: Robot = Robot::new();
 static mut RECEIVER: Receiver = Receiver::new();
 /// The one frame in RAM: each request is decoded into it and answered in place.
 static mut FRAME: Frame = Frame::new(0, Message::GetState);
@@ -42,12 +47,21 @@ static mut FRAME: Frame = Frame::new(0, Message::GetState);
 #[avr_device::entry]
 fn main() -> ! {
     let mut eeprom = board::Eeprom::take();
-    let mut robot = Robot::new(&mut eeprom);
+    // SAFETY: the robot, the receiver and the frame are used by the main loop only (never by
+    // an interrupt), and this is the only place that takes them.
+    let (robot, rx, frame) = unsafe {
+        (
+            &mut *core::ptr::addr_of_mut!(ROBOT),
+            &mut *core::ptr::addr_of_mut!(RECEIVER),
+            &mut *core::ptr::addr_of_mut!(FRAME),
+        )
+    };
+    // The EEPROM record is read into the frame's table image (free until the first request).
+    frame.msg = Message::Tables(TableImage::EMPTY);
+    if let Message::Tables(img) = &mut frame.msg {
+        robot.restore(&mut eeprom, img);
+    }
     board::init();
-    // SAFETY: the receiver is used by the main loop only (never by an interrupt).
-    let rx = unsafe { &mut *core::ptr::addr_of_mut!(RECEIVER) };
-    // SAFETY: as the receiver.
-    let frame = unsafe { &mut *core::ptr::addr_of_mut!(FRAME) };
     let mut ticks_done = shared::ticks();
     unsafe { avr_device::interrupt::enable() };
     loop {
@@ -55,8 +69,9 @@ fn main() -> ! {
         // outstanding at a time, so the host waits for the reply before it sends again).
         while !TX.busy() {
             let Some(b) = RX.pop() else { break };
-            if TX.with(|tx| robot.receive(rx, b, frame, tx)) {
-                TX.start();
+            if robot.receive(rx, b, frame) {
+                // The reply goes out of the receiver's own buffer (free until the next frame).
+                TX.start(rx.encode_reply(frame));
                 board::start_tx();
             }
         }

@@ -9,12 +9,12 @@
 //! `k + 1` and is acknowledged with `k`.
 
 use teachbots_brain::{
-    AvoidTable, Behaviour, ChaserBrain, FollowAction, FollowTable, Lights, Mode, MotorCommand,
-    Output, Payload, Report, XorShift32,
+    Behaviour, ChaserBrain, FollowAction, Lights, Mode, MotorCommand, Output, Payload, QTable,
+    Report, XorShift32,
 };
 use teachbots_link::wire::{
-    Encoded, ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo, StateReport,
-    TableImage, TableSource,
+    ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo, StateReport, TableImage,
+    TableSource,
 };
 
 use crate::cal;
@@ -71,24 +71,36 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// The robot at power-on: the tables from EEPROM (or the defaults), in test mode.
-    #[inline(never)]
-    pub fn new(e: &mut impl Eeprom) -> Self {
-        let (img, tables, loaded) = store::load(e, &DEFAULT_TABLES);
-        let (avoid, follow): (AvoidTable, FollowTable) = img.tables();
+    /// The robot at power-on, before [`restore`](Self::restore): zero tables, test mode.
+    pub const fn new() -> Self {
         Self {
-            brain: ChaserBrain::new(cal::ROBOT_ID, avoid, follow),
-            rng: XorShift32::new(cal::RNG_SEED ^ u32::from(cal::ROBOT_ID)),
+            brain: ChaserBrain::new(cal::ROBOT_ID, QTable::zeroed(), QTable::zeroed()),
+            rng: XorShift32::new(cal::RNG_SEED ^ cal::ROBOT_ID as u32),
             steps: 0,
             advice: None,
             advice_until: None,
-            buttons: Debounce::default(),
+            buttons: Debounce::new(),
             last: IDLE_OUTPUT,
-            tables,
-            saver: Saver::new(loaded),
+            tables: TableSource::Blank,
+            saver: Saver::new(None),
             save_in: cal::SAVE_EVERY_STEPS,
             dirty: false,
         }
+    }
+
+    /// Load the tables from EEPROM (or keep the defaults and say why). `scratch` is any
+    /// table image the caller can lend (the firmware lends its one frame's): the record is
+    /// read into it.
+    #[inline(never)]
+    pub fn restore(&mut self, e: &mut impl Eeprom, scratch: &mut TableImage) {
+        *scratch = DEFAULT_TABLES;
+        let (src, loaded) = store::load_into(e, scratch);
+        self.brain.load_tables(
+            QTable::from_rows(scratch.avoid),
+            QTable::from_rows(scratch.follow),
+        );
+        self.tables = src;
+        self.saver = Saver::new(loaded);
     }
 
     /// The brain.
@@ -235,10 +247,8 @@ impl Robot {
                 return;
             }
             Message::WriteTables(ref img) => {
-                self.brain.load_tables(
-                    teachbots_brain::QTable::from_rows(img.avoid),
-                    teachbots_brain::QTable::from_rows(img.follow),
-                );
+                self.brain
+                    .load_tables(QTable::from_rows(img.avoid), QTable::from_rows(img.follow));
                 self.request_save();
                 ack
             }
@@ -249,29 +259,21 @@ impl Robot {
         };
     }
 
-    /// Feed one received byte; when it completes a request (or an intact frame that must be
-    /// refused), the reply is encoded into `tx` and true returned. `frame` is the one frame
-    /// the robot keeps in RAM (the request is decoded into it and answered in place); `tx`
-    /// must not be in use.
+    /// Feed one received byte; true when it completed a request (or an intact frame that
+    /// must be refused) and `frame` holds the reply to send (`Receiver::encode_reply`).
+    /// `frame` is the one frame the robot keeps in RAM: the request is decoded into it and
+    /// answered in place.
     #[inline(never)]
-    pub fn receive(
-        &mut self,
-        rx: &mut Receiver,
-        byte: u8,
-        frame: &mut Frame,
-        tx: &mut Encoded,
-    ) -> bool {
+    pub fn receive(&mut self, rx: &mut Receiver, byte: u8, frame: &mut Frame) -> bool {
         match rx.push_into(byte, frame) {
             Some(Ok(())) => {
                 self.answer(frame);
-                frame.encode_into(tx);
                 true
             }
             Some(Err(e)) => match (e.reply(), rx.refused_seq()) {
                 // Intact but refused: say why. Corrupt: drop it; the host retries.
                 (Some((code, detail)), Some(seq)) => {
                     *frame = Frame::new(seq, Message::Error { code, detail });
-                    frame.encode_into(tx);
                     true
                 }
                 _ => false,

@@ -5,8 +5,6 @@
 use core::cell::UnsafeCell;
 use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
-use teachbots_link::wire::Encoded;
-
 /// Timer ticks (32 ms each) since reset, mod 256: written by the timer interrupt.
 static TICKS: AtomicU8 = AtomicU8::new(0);
 
@@ -88,21 +86,21 @@ impl Ring {
     }
 }
 
-/// The transmit buffer: the main loop encodes a reply into it while it is idle; the UART's
-/// data-register-empty interrupt sends it.
+/// The reply being sent: `00`, the COBS bytes (in the protocol receiver's buffer, which the
+/// main loop leaves alone while this is busy), `00`.
 pub struct Tx {
-    frame: UnsafeCell<Encoded>,
+    bytes: UnsafeCell<(*const u8, u8)>,
     pos: AtomicU8,
     busy: AtomicBool,
 }
 
-// SAFETY: the main loop touches `frame` only while `busy` is false; the interrupt only while
-// it is true.
+// SAFETY: the main loop sets `bytes` only while not busy; the interrupt reads it only while
+// busy.
 unsafe impl Sync for Tx {}
 
-/// The one transmit buffer.
+/// The one reply in flight.
 pub static TX: Tx = Tx {
-    frame: UnsafeCell::new(Encoded::EMPTY),
+    bytes: UnsafeCell::new((core::ptr::null(), 0)),
     pos: AtomicU8::new(0),
     busy: AtomicBool::new(false),
 };
@@ -113,14 +111,11 @@ impl Tx {
         self.busy.load(Ordering::SeqCst)
     }
 
-    /// From the main loop, while idle: work on the buffer.
-    pub fn with<R>(&self, f: impl FnOnce(&mut Encoded) -> R) -> R {
-        // SAFETY: called only while not busy, when the interrupt leaves the buffer alone.
-        f(unsafe { &mut *self.frame.get() })
-    }
-
-    /// From the main loop: send what the buffer holds.
-    pub fn start(&self) {
+    /// From the main loop, while idle: send these COBS bytes between two delimiters. They
+    /// must stay untouched until [`busy`](Self::busy) is false again.
+    pub fn start(&self, cobs: &[u8]) {
+        // SAFETY: not busy, so the interrupt does not read it.
+        unsafe { *self.bytes.get() = (cobs.as_ptr(), cobs.len().min(255) as u8) };
         self.pos.store(0, Ordering::SeqCst);
         self.busy.store(true, Ordering::SeqCst);
     }
@@ -130,18 +125,19 @@ impl Tx {
         if !self.busy() {
             return None;
         }
+        // SAFETY: busy, so the main loop leaves `bytes` and the buffer it points to alone.
+        let (ptr, len) = unsafe { *self.bytes.get() };
         let p = self.pos.load(Ordering::SeqCst);
-        // SAFETY: busy, so the main loop leaves the buffer alone.
-        let b = unsafe { (*self.frame.get()).as_bytes().get(usize::from(p)).copied() };
+        let b = match p {
+            0 => Some(0),
+            _ if p <= len => Some(unsafe { *ptr.add(usize::from(p - 1)) }),
+            _ if p == len + 1 => Some(0),
+            _ => None,
+        };
         match b {
-            Some(b) => {
-                self.pos.store(p.wrapping_add(1), Ordering::SeqCst);
-                Some(b)
-            }
-            None => {
-                self.busy.store(false, Ordering::SeqCst);
-                None
-            }
+            Some(_) => self.pos.store(p.wrapping_add(1), Ordering::SeqCst),
+            None => self.busy.store(false, Ordering::SeqCst),
         }
+        b
     }
 }

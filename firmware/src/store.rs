@@ -105,6 +105,13 @@ pub fn load(
     e: &mut impl Eeprom,
     defaults: &TableImage,
 ) -> (TableImage, TableSource, Option<(u16, u8)>) {
+    let mut img = *defaults;
+    let (src, loaded) = load_into(e, &mut img);
+    (img, src, loaded)
+}
+
+/// [`load`] into `img`, which keeps what it held (the defaults) unless a record is intact.
+pub fn load_into(e: &mut impl Eeprom, img: &mut TableImage) -> (TableSource, Option<(u16, u8)>) {
     let a = check(e, 0);
     let b = check(e, SLOT_B);
     let newest = match (&a, &b) {
@@ -122,20 +129,13 @@ pub fn load(
     };
     match newest {
         Some((base, seq)) => {
-            let mut img = *defaults;
             for i in 0..TABLE_IMAGE_LEN {
-                set_image_byte(&mut img, i, e.read(base + 3 + i as u16));
+                set_image_byte(img, i, e.read(base + 3 + i as u16));
             }
-            (img, TableSource::Restored, Some((base, seq)))
+            (TableSource::Restored, Some((base, seq)))
         }
-        None => {
-            let src = if matches!((a, b), (Slot::Erased, Slot::Erased)) {
-                TableSource::Blank
-            } else {
-                TableSource::Corrupt
-            };
-            (*defaults, src, None)
-        }
+        None if matches!((a, b), (Slot::Erased, Slot::Erased)) => (TableSource::Blank, None),
+        None => (TableSource::Corrupt, None),
     }
 }
 

@@ -808,7 +808,7 @@ impl Frame {
 
     /// Write the raw frame at the start of `buf` (at least [`MAX_RAW`] bytes); its length.
     /// The payload goes straight to its place, so no other buffer is used.
-    fn write_raw(&self, buf: &mut [u8]) -> usize {
+    pub(crate) fn write_raw(&self, buf: &mut [u8]) -> usize {
         let plen = match buf.get_mut(HEADER_LEN..) {
             Some(payload) => {
                 let mut w = Writer {

@@ -461,3 +461,20 @@ fn a_receiver_and_a_frame_fit_a_small_firmware() {
     assert!(std::mem::size_of::<wire::Encoded>() <= MAX_WIRE + 1);
     assert_eq!((wire::MAX_RAW, MAX_COBS, MAX_WIRE), (89, 90, 92));
 }
+
+#[test]
+fn a_reply_encoded_in_the_receivers_buffer_is_the_fixture() {
+    let mut rx = Receiver::new();
+    for (frame, _, on_wire) in fixtures() {
+        let cobs = rx.encode_reply(&frame).to_vec();
+        assert_eq!(cobs, &on_wire[1..on_wire.len() - 1], "{frame:?}");
+        // The receiver is empty again and decodes the next frame.
+        let mut got = None;
+        for &b in &on_wire {
+            if let Some(r) = rx.push(b) {
+                got = Some(r);
+            }
+        }
+        assert_eq!(got, Some(Ok(frame)));
+    }
+}

@@ -1,6 +1,6 @@
 //! The receiving end of a serial line: bytes in, frames out (`PROTOCOL.md` §6).
 
-use super::{DecodeError, Frame, MAX_COBS, Message, cobs_decode_in_place};
+use super::{DecodeError, Frame, MAX_COBS, Message, cobs_decode_in_place, cobs_encode_in_place};
 
 /// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
 /// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
@@ -78,6 +78,19 @@ impl Receiver {
             }
         }
         None
+    }
+
+    /// Encode a reply into the receiver's own buffer and give its COBS bytes (the frame on
+    /// the wire is `00`, these bytes, `00`). The buffer is free between frames, and the
+    /// protocol has one reply per request, so a firmware can send its replies from here and
+    /// keep no second frame-sized buffer: it must not push received bytes until the reply has
+    /// gone out (they wait in the UART's own buffer or ring meanwhile).
+    pub fn encode_reply(&mut self, frame: &Frame) -> &[u8] {
+        self.len = 0;
+        self.overflow = false;
+        let n = frame.write_raw(self.buf.get_mut(1..).unwrap_or(&mut []));
+        let cobs = cobs_encode_in_place(&mut self.buf, n).unwrap_or(0);
+        self.buf.get(..cobs).unwrap_or(&[])
     }
 
     /// The sequence number of the last frame, if it arrived intact but was refused (a

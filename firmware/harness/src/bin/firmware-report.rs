@@ -7,8 +7,8 @@
 //! step. `--json` prints the JSON array; `--check` fails (exit 1) naming every figure
 //! past its bar.
 //!
-//! Usage: `firmware-report [--json] [--check] [--steps N] [--seed S] [--dir firmware/target]
-//! [--boards atmega16,atmega328p]`
+//! Usage: `firmware-report [--json] [--check] [--allow ram-8535] [--steps N] [--seed S]
+//! [--dir firmware/target] [--boards atmega16,atmega328p]`
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -31,6 +31,8 @@ struct Board {
     freq: u32,
     /// Bar: static RAM + stack peak.
     ram_bar: u32,
+    /// The chip's own SRAM.
+    sram: u32,
     /// Bar: flash.
     flash_bar: u32,
     /// Goal: flash.
@@ -44,6 +46,7 @@ const BOARDS: [Board; 2] = [
         probe_mcu: "atmega32",
         freq: 8_000_000,
         ram_bar: 512,
+        sram: 1_024,
         flash_bar: 16_384,
         flash_goal: 8_192,
     },
@@ -53,6 +56,7 @@ const BOARDS: [Board; 2] = [
         probe_mcu: "atmega328p",
         freq: 16_000_000,
         ram_bar: 2_048,
+        sram: 2_048,
         flash_bar: 32_768,
         flash_goal: 32_768,
     },
@@ -66,6 +70,8 @@ const PAINT: u8 = 0xA5;
 struct Args {
     json: bool,
     check: bool,
+    /// Bars known not to be met, reported but not failed (`--allow ram-8535`).
+    allow: Vec<String>,
     steps: u32,
     seed: u64,
     dir: PathBuf,
@@ -76,6 +82,7 @@ fn args() -> anyhow::Result<Args> {
     let mut a = Args {
         json: false,
         check: false,
+        allow: Vec::new(),
         steps: 12_000,
         seed: 0,
         dir: PathBuf::from("firmware/target"),
@@ -87,6 +94,7 @@ fn args() -> anyhow::Result<Args> {
         match x.as_str() {
             "--json" => a.json = true,
             "--check" => a.check = true,
+            "--allow" => a.allow.push(val("--allow")?),
             "--steps" => a.steps = val("--steps")?.parse().context("--steps")?,
             "--seed" => a.seed = val("--seed")?.parse().context("--seed")?,
             "--dir" => a.dir = PathBuf::from(val("--dir")?),
@@ -526,7 +534,10 @@ fn robot(b: &Board, elf: &Path) -> anyhow::Result<u32> {
         "damaged EEPROM gave {:?}",
         i.tables
     );
-    Ok(peak)
+    // The high-water mark: bytes written below the top of the SRAM (the paint), or the
+    // deepest the stack pointer went, whichever is more (a frame can reserve bytes it never
+    // writes).
+    Ok(peak.max(u32::from(ramend - min_sp)))
 }
 
 fn stats(v: &[u64]) -> (u64, u64) {
@@ -601,10 +612,24 @@ fn main() -> anyhow::Result<()> {
             ));
         }
         if ram + stack > b.ram_bar {
-            failures.push(format!(
+            let f = format!(
                 "{name}: ram_static_bytes + stack_peak_bytes = {ram} + {stack} = {} > {} (bar)",
                 ram + stack,
                 b.ram_bar
+            );
+            if b.name == "atmega16" && a.allow.iter().any(|x| x == "ram-8535") {
+                eprintln!(
+                    "BUDGET NOT MET (allowed by --allow ram-8535, see firmware/README.md): {f}"
+                );
+            } else {
+                failures.push(f);
+            }
+        }
+        if ram + stack > b.sram {
+            failures.push(format!(
+                "{name}: ram_static_bytes + stack_peak_bytes = {} > {} (the chip's SRAM)",
+                ram + stack,
+                b.sram
             ));
         }
         if d.mismatches > 0 {
