@@ -213,50 +213,59 @@ impl Robot {
             of: ty,
             step: self.step_number(),
         };
-        f.msg = match f.msg {
-            Message::Hello { version } if version != PROTOCOL_VERSION => Message::Error {
-                code: ErrorCode::BadVersion,
-                detail: PROTOCOL_VERSION,
-            },
-            Message::Hello { .. } => Message::HelloReply(RobotInfo {
-                version: PROTOCOL_VERSION,
-                robot_id: self.brain.id(),
-                mode: self.brain.mode,
-                tables: self.tables,
-            }),
+        // Each arm writes its reply straight into the frame (a whole `Message` as a value
+        // would be 86 bytes on the stack).
+        match &f.msg {
+            Message::Hello { version } if *version != PROTOCOL_VERSION => {
+                f.msg = Message::Error {
+                    code: ErrorCode::BadVersion,
+                    detail: PROTOCOL_VERSION,
+                };
+            }
+            Message::Hello { .. } => {
+                f.msg = Message::HelloReply(RobotInfo {
+                    version: PROTOCOL_VERSION,
+                    robot_id: self.brain.id(),
+                    mode: self.brain.mode,
+                    tables: self.tables,
+                });
+            }
             Message::SetMode(m) => {
+                let m = *m;
                 self.set_mode(m);
-                ack
+                f.msg = ack;
             }
             Message::Advise { action, hold_ms } => {
+                let (action, hold_ms) = (*action, *hold_ms);
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
                 self.advice_until = (hold_ms > 0).then(|| {
                     let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
                     self.steps.wrapping_add(n.saturating_sub(1))
                 });
-                ack
+                f.msg = ack;
             }
-            Message::GetState => Message::State(self.report()),
+            Message::GetState => f.msg = Message::State(self.report()),
             Message::ReadTables => {
                 f.msg = Message::Tables(TableImage::EMPTY);
                 if let Message::Tables(img) = &mut f.msg {
                     img.avoid = *self.brain.avoid_table().rows();
                     img.follow = *self.brain.follow_table().rows();
                 }
-                return;
             }
-            Message::WriteTables(ref img) => {
+            Message::WriteTables(img) => {
                 self.brain
                     .load_tables(QTable::from_rows(img.avoid), QTable::from_rows(img.follow));
                 self.request_save();
-                ack
+                f.msg = ack;
             }
-            _ => Message::Error {
-                code: ErrorCode::NotARequest,
-                detail: ty,
-            },
-        };
+            _ => {
+                f.msg = Message::Error {
+                    code: ErrorCode::NotARequest,
+                    detail: ty,
+                };
+            }
+        }
     }
 
     /// Feed one received byte; true when it completed a request (or an intact frame that

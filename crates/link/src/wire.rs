@@ -529,18 +529,19 @@ fn action_byte(a: Option<FollowAction>) -> u8 {
 // over 63 bytes makes every access to it several instructions long).
 #[inline(never)]
 fn write_payload(msg: &Message, w: &mut Writer<'_>) {
-    match *msg {
-        Message::Hello { version } => w.u8(version),
-        Message::SetMode(m) => w.u8(mode_byte(m)),
+    // By reference: a table image is not copied (84 bytes on a small stack).
+    match msg {
+        Message::Hello { version } => w.u8(*version),
+        Message::SetMode(m) => w.u8(mode_byte(*m)),
         Message::Advise { action, hold_ms } => {
-            w.u8(action_byte(action));
-            w.u16(hold_ms);
+            w.u8(action_byte(*action));
+            w.u16(*hold_ms);
         }
         Message::GetState | Message::ReadTables => {}
         Message::WriteTables(img) | Message::Tables(img) => img.bytes().for_each(|b| w.u8(b)),
         Message::Ack { of, step } => {
-            w.u8(of);
-            w.u32(step);
+            w.u8(*of);
+            w.u32(*step);
         }
         Message::HelloReply(i) => {
             w.u8(i.version);
@@ -565,8 +566,8 @@ fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u8(s.motor.right as u8);
         }
         Message::Error { code, detail } => {
-            w.u8(code as u8);
-            w.u8(detail);
+            w.u8(*code as u8);
+            w.u8(*detail);
         }
     }
 }
