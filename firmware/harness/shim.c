@@ -1,6 +1,8 @@
-// A small C face of libsimavr for the Rust harness (src/sim.rs): load an ELF, run, peek and
+// A small C face of libsimavr for the Rust harness (src/lib.rs): load an ELF, run, peek and
 // poke SRAM, UART bytes in and out, ADC and pin injection, EEPROM, the cycle counter.
+#include <stdarg.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <simavr/sim_avr.h>
@@ -28,6 +30,12 @@ typedef struct tb_sim {
 
 static void no_sleep(avr_t *avr, avr_cycle_count_t how_long) { (void)avr; (void)how_long; }
 
+// simavr's messages go to stderr, errors only: stdout stays the caller's (the report's JSON).
+static void to_stderr(avr_t *avr, const int level, const char *format, va_list ap) {
+	(void)avr;
+	if (level <= LOG_ERROR) vfprintf(stderr, format, ap);
+}
+
 static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param) {
 	(void)irq;
 	tb_sim *s = param;
@@ -44,6 +52,7 @@ static void uart_xoff(struct avr_irq_t *irq, uint32_t value, void *param) {
 
 // Load `elf` on a new `mcu` at `freq` Hz; NULL if the core or the file is not found.
 tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
+	avr_global_logger_set(to_stderr);
 	elf_firmware_t fw;
 	memset(&fw, 0, sizeof fw);
 	if (elf_read_firmware(elf, &fw) != 0) return NULL;
