@@ -18,7 +18,8 @@
 //! * **Data, not code.** Every parameter is in a TOML scenario ([`scenario`]); the built-ins
 //!   live in `scenarios/` at the workspace root.
 //!
-//! Modules: [`world`] (the step loop: act → physics → sense → control; dynamics, sensors, IR),
+//! Modules: [`world`] (the step loop: act → physics → sense → control; robots, wheel dynamics,
+//! collisions, statics, placement), [`sensing`] (distance sensors and IR),
 //! [`scenario`] (TOML files, checks, built-ins), [`pen`] (trails), [`render`] (PNG/SVG/CSV),
 //! [`pace`] (real-time pacing), [`tables`] (built-in starting tables), [`rng`] (noise),
 //! [`geom`], [`grid`], [`bench`] (scaled scenarios for the benchmark).
@@ -32,6 +33,7 @@ pub mod pen;
 pub mod render;
 pub mod rng;
 pub mod scenario;
+pub mod sensing;
 pub mod tables;
 pub mod world;
 

@@ -1,0 +1,309 @@
+//! The sense phase: every robot's distance readings ([`distance`]) and IR frame ([`ir`]),
+//! and the neighbour scan both start from.
+//!
+//! Each robot's readings depend only on the shared positions and payloads and on its own noise
+//! stream, so the work is split into chunks of robots (run on rayon's pool in large worlds)
+//! without changing a bit. Phase 1 scans each robot's neighbours, finds its IR links to
+//! higher-index robots and casts its distance rays (and lists collision candidates for the next
+//! step); phase 2 builds its IR frame from the links of both directions and, in a control
+//! step, steps its brain right away.
+
+use rayon::prelude::*;
+use teachbots_brain::Payload;
+
+use crate::geom::Shape;
+use crate::geom::Vec2;
+use crate::grid::Grid;
+use crate::rng::Noise;
+use crate::world::params::Params;
+use crate::world::statics::Obstacle;
+use crate::world::{PARALLEL_MIN_ROBOTS, Robot, World, brain_step};
+
+pub mod distance;
+pub mod ir;
+
+use distance::RayShape;
+use ir::{Heard, IrAcc};
+
+impl World {
+    // ---- sense ------------------------------------------------------------------------
+
+    /// Whether this world runs its per-robot sense and control work on rayon's pool.
+    pub(crate) fn parallel_now(&self) -> bool {
+        self.parallel
+            && self.robots.len() >= PARALLEL_MIN_ROBOTS
+            && rayon::current_num_threads() > 1
+    }
+
+    pub(crate) fn sense(&mut self) {
+        self.sense_then(false);
+    }
+
+    /// Sense; with `control`, also step each robot's brain right after its IR frame is built
+    /// (it reads only its own readings; the transmitted payloads were copied to `tx` first).
+    pub(crate) fn sense_then(&mut self, control: bool) {
+        let now = self.time_ms() as u32;
+        let cfg = self.cfg;
+        // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a
+        // whole `Robot` (this keeps 1 000-robot worlds in cache).
+        self.pos.clear();
+        self.pos.extend(self.robots.iter().map(|r| r.pos));
+        self.tx.clear();
+        self.tx
+            .extend(self.robots.iter().map(|r| (r.id, r.payload)));
+        self.ir_grid.rebuild_points(self.pos.iter().copied());
+        let n = self.robots.len();
+        let parallel = self.parallel_now();
+        // Work is split into chunks of robots, each with its own scratch buffers; a robot's
+        // readings depend only on the shared positions and its own noise stream, never on
+        // the chunking, so serial and parallel runs give the same bits.
+        let chunks = if parallel {
+            rayon::current_num_threads() * 8
+        } else {
+            1
+        };
+        let cs = n.div_ceil(chunks).max(1);
+        if self.scratches.len() < chunks {
+            self.scratches.resize_with(chunks, Scratch::default);
+        }
+        if self.found.len() != n {
+            self.found.resize_with(n, Found::default);
+        }
+        let World {
+            p,
+            statics,
+            obstacles,
+            obst_grid,
+            static_near,
+            reach_boxes,
+            ir_grid,
+            pos,
+            tx,
+            robots,
+            noise,
+            found,
+            scratches,
+            near_pairs,
+            near_static,
+            ..
+        } = self;
+        let ctx = SenseCtx {
+            p,
+            statics,
+            obstacles,
+            obst_grid,
+            static_near,
+            reach_boxes,
+            ir_grid,
+            pos,
+            tx,
+            found: &[],
+        };
+        // Phase 1: neighbours, IR links to higher-index robots, distance readings, collision
+        // candidates for the next step.
+        let near_phase =
+            |c: usize, rs: &mut [Robot], ns: &mut [Noise], fs: &mut [Found], sc: &mut Scratch| {
+                for (k, ((r, nz), f)) in rs.iter_mut().zip(ns).zip(fs).enumerate() {
+                    r.raw.distance = ctx.near_and_distance(c * cs + k, r.pos, r.dir, nz, sc, f);
+                }
+            };
+        if parallel {
+            robots
+                .par_chunks_mut(cs)
+                .zip(noise.par_chunks_mut(cs))
+                .zip(found.par_chunks_mut(cs))
+                .zip(scratches.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, (((rs, ns), fs), sc))| near_phase(c, rs, ns, fs, sc));
+        } else {
+            near_phase(0, robots, noise, found, &mut scratches[0]);
+        }
+        // Each robot's lower-index partners, ascending: its IR links are those, then its own
+        // (higher ones, in scan order).
+        for f in found.iter_mut() {
+            f.lower.clear();
+        }
+        for i in 0..n {
+            let (lo, hi) = found.split_at_mut(i + 1);
+            for &j in &lo[i].links {
+                hi[j as usize - i - 1].lower.push(i as u32);
+            }
+        }
+        // Phase 2: IR frames.
+        let ctx = SenseCtx {
+            found: &found[..],
+            ..ctx
+        };
+        let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
+            for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
+                ctx.ir_frame(c * cs + k, r, nz, sc);
+                if control {
+                    brain_step(r, now, &cfg);
+                }
+            }
+        };
+        if parallel {
+            robots
+                .par_chunks_mut(cs)
+                .zip(noise.par_chunks_mut(cs))
+                .zip(scratches.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((rs, ns), sc))| ir_phase(c, rs, ns, sc));
+        } else {
+            ir_phase(0, robots, noise, &mut scratches[0]);
+        }
+        // Collision candidates in (robot, other) order.
+        near_pairs.clear();
+        near_static.clear();
+        for (i, f) in found.iter().enumerate() {
+            // Mostly none.
+            if !f.pairs.is_empty() {
+                near_pairs.extend(f.pairs.iter().map(|&j| (i as u32, j)));
+            }
+            if !f.statics.is_empty() {
+                near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            }
+        }
+    }
+}
+
+/// The read-only state every robot's sense work shares in one step.
+#[derive(Clone, Copy)]
+pub(crate) struct SenseCtx<'a> {
+    p: &'a Params,
+    statics: &'a [Shape],
+    obstacles: &'a [Obstacle],
+    obst_grid: &'a Grid,
+    static_near: &'a Grid,
+    reach_boxes: &'a [(Vec2, Vec2)],
+    ir_grid: &'a Grid,
+    pos: &'a [Vec2],
+    tx: &'a [(u8, Payload)],
+    /// Each robot's links (phase 2).
+    found: &'a [Found],
+}
+
+/// Scratch buffers for the sense work of a run of robots (one per chunk).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scratch {
+    /// The robots within IR range plus a radius: `(index, offset, squared distance)`, in scan
+    /// order.
+    near: Keep<(u32, Vec2, f64)>,
+    /// Robots a distance ray can reach: `(index, offset, squared distance)`.
+    ray_robots: Vec<(u32, Vec2, f64)>,
+    /// The static shapes and robots a distance ray can reach.
+    shapes: Vec<RayShape>,
+    /// Obstacles that can cut a line of sight from the robot (large worlds).
+    obst: Keep<u32>,
+    /// IR sums by carrier, and the carriers heard (loudness, channel).
+    ir_acc: [IrAcc; 16],
+    ir_heard: [Heard; 16],
+}
+
+/// `v` (relative to a robot heading `dir`) in the robot's frame: x ahead, y to the left.
+pub(crate) fn to_robot(v: Vec2, dir: Vec2) -> Vec2 {
+    Vec2::new(v.dot(dir), dir.cross(v))
+}
+
+/// A reused list filled without a branch per candidate: every candidate is written to the next
+/// free slot, and the slot is kept only if the candidate passes.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Keep<T> {
+    buf: Vec<T>,
+    len: usize,
+}
+
+impl<T: Copy + Default> Keep<T> {
+    /// Empty it, for at most `max` offers through the returned filler (which sets the length
+    /// when dropped; its slice and count live in registers, not behind `self`).
+    fn fill(&mut self, max: usize) -> Fill<'_, T> {
+        if self.buf.len() < max {
+            self.buf.resize(max, T::default());
+        }
+        Fill {
+            buf: &mut self.buf[..max],
+            n: 0,
+            len: &mut self.len,
+        }
+    }
+    fn as_slice(&self) -> &[T] {
+        &self.buf[..self.len]
+    }
+}
+
+/// Fills a [`Keep`].
+struct Fill<'a, T> {
+    buf: &'a mut [T],
+    n: usize,
+    len: &'a mut usize,
+}
+
+impl<T: Copy> Fill<'_, T> {
+    /// Write `x`; keep it if `keep`.
+    #[inline(always)]
+    fn offer(&mut self, x: T, keep: bool) {
+        self.buf[self.n] = x;
+        self.n += usize::from(keep);
+    }
+}
+
+impl<T> Drop for Fill<'_, T> {
+    fn drop(&mut self) {
+        *self.len = self.n;
+    }
+}
+
+/// What one robot's sense work found besides its readings.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Found {
+    /// Visible transmitters with a higher index, in scan order.
+    links: Vec<u32>,
+    /// Robots with a lower index that see this one, ascending.
+    lower: Vec<u32>,
+    /// Collision candidates for the next step: robots with a higher index (ascending) …
+    pairs: Vec<u32>,
+    /// … and static shapes.
+    statics: Vec<u32>,
+}
+
+impl SenseCtx<'_> {
+    /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
+    /// (into `f`), and its distance readings.
+    fn near_and_distance(
+        &self,
+        i: usize,
+        pos: Vec2,
+        dir: Vec2,
+        noise: &mut Noise,
+        sc: &mut Scratch,
+        f: &mut Found,
+    ) -> [u8; 4] {
+        let p = self.p;
+        let (radius, range) = (p.radius, p.ir_range);
+        let reach = radius + p.ds_range;
+        let ray_lim = (reach + radius) * (reach + radius);
+        // Everything within IR range (plus a radius, for blockers), and within ray reach.
+        let lim = ((range + radius) * (range + radius)).max(ray_lim);
+        let range2 = range * range;
+        let (rows, total) = self.ir_grid.around_rows(pos);
+        let mut near = sc.near.fill(total);
+        for row in rows {
+            for &j in row {
+                let v = self.pos[j as usize] - pos;
+                let l2 = v.len_sq();
+                // Branch-free: written, then kept only if it passes.
+                near.offer((j, v, l2), (j as usize != i) & (l2 < lim));
+            }
+        }
+        drop(near);
+        // The robots a ray can reach (few, often none), from those kept, in scan order.
+        sc.ray_robots.clear();
+        for &e in sc.near.as_slice() {
+            if e.2 < ray_lim {
+                sc.ray_robots.push(e);
+            }
+        }
+        self.links(i, pos, range2, sc, &mut f.links);
+        self.distance_readings(i, pos, dir, noise, sc, f)
+    }
+}

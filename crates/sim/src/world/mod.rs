@@ -1,0 +1,458 @@
+//! The world: robots, walls and obstacles, stepped in named phases.
+//!
+//! One control step (32 ms by default), as in Enki's step loop and ARGoS's control interface:
+//!
+//! 1. **act** — each robot's wheel targets are set from the command its brain returned in the
+//!    previous step (a command computed at tick t acts at t+1, as in ARGoS);
+//! 2. **physics** — `substeps` sub-steps of wheel dynamics, kinematics and collisions
+//!    ([`physics`]);
+//! 3. **sense** — distance rays and IR reception fill each robot's `teachbots_brain::Raw`
+//!    ([`crate::sensing`]);
+//! 4. **control** — every brain steps, unchanged (each on its own state and readings, right
+//!    after its robot's IR frame is built; captures are listed in robot index order).
+//!
+//! Where things are: [`robot`] (one robot: body state, brain, readings, trail), [`physics`]
+//! (the act and physics phases: wheel dynamics, kinematics, collisions), [`statics`] (walls,
+//! boxes and cylinders as shapes), [`placement`] (where robots start, moving one by hand),
+//! [`params`] (numbers derived once from the scenario), and [`crate::sensing`] (distance
+//! sensors and IR).
+
+use teachbots_brain::{
+    AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Mode, MotorCommand, Payload, Raw,
+    TargetBrain, XorShift32,
+};
+
+use crate::geom::{self, Shape, Vec2};
+use crate::grid::Grid;
+use crate::pen::Trail;
+use crate::rng::{Noise, derive};
+use crate::scenario::{Kind, Scenario};
+use crate::sensing::{Found, Scratch};
+
+pub mod params;
+pub mod physics;
+pub mod placement;
+pub mod robot;
+pub mod statics;
+
+use params::{Params, params};
+use robot::Wheel;
+pub use robot::{Brain, Capture, Pose, Robot};
+use statics::{Obstacle, obstacle_groups};
+pub use statics::{box_corners, static_shapes};
+
+pub use crate::sensing::distance::distance_response;
+
+/// What can go wrong when building or driving a world.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Random placement found no free spot.
+    #[error(
+        "cannot place robot {index} (ID {id}) clear of walls, obstacles and robots after {tries} tries: the arena is too full"
+    )]
+    Placement {
+        /// Robot index.
+        index: usize,
+        /// Robot ID.
+        id: u8,
+        /// Tries made.
+        tries: u32,
+    },
+    /// No robot with this index.
+    #[error("no robot with index {0}")]
+    NoSuchRobot(usize),
+    /// The robot is not a chaser.
+    #[error("robot {0} is not a chaser")]
+    NotAChaser(usize),
+}
+
+/// Worlds with at least this many robots run their per-robot sense and control work on
+/// rayon's thread pool (unless [`World::set_parallel`] forbids it). Each robot's readings and
+/// brain step depend only on shared read-only state and write only its own robot, with the
+/// same floating-point operations in the same order and its own noise stream, so the result
+/// is bit-for-bit the serial one. Smaller worlds stay serial: there the thread hand-offs would
+/// cost more than they save.
+pub const PARALLEL_MIN_ROBOTS: usize = 128;
+
+pub(crate) const PURPOSE_PLACE: u32 = 1;
+pub(crate) const PURPOSE_NOISE: u32 = 2;
+pub(crate) const PURPOSE_BRAIN: u32 = 3;
+
+/// The simulated world.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub(crate) scenario: Scenario,
+    pub(crate) cfg: Config,
+    pub(crate) p: Params,
+    pub(crate) statics: Vec<Shape>,
+    /// Obstacle groups (their centres) for line of sight, in a grid of cells at least IR
+    /// range plus the largest group radius.
+    pub(crate) obst_grid: Grid,
+    pub(crate) static_near: Grid,
+    /// Each static shape's bounding box widened by more than ray reach.
+    pub(crate) reach_boxes: Vec<(Vec2, Vec2)>,
+    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) robots: Vec<Robot>,
+    pub(crate) noise: Vec<Noise>,
+    pub(crate) ir_grid: Grid,
+    pub(crate) near_pairs: Vec<(u32, u32)>,
+    pub(crate) near_static: Vec<(u32, u32)>,
+    pub(crate) pos: Vec<Vec2>,
+    /// Each robot's carrier and payload, compact (read for every IR link).
+    pub(crate) tx: Vec<(u8, Payload)>,
+    /// Per-robot results of the sense work, and per-chunk scratch buffers.
+    pub(crate) found: Vec<Found>,
+    pub(crate) scratches: Vec<Scratch>,
+    /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
+    pub(crate) parallel: bool,
+    pub(crate) steps: u64,
+    pub(crate) trial: u32,
+    pub(crate) captures: Vec<Capture>,
+    pub(crate) bounds: (Vec2, Vec2),
+}
+
+impl World {
+    /// Build a world from a scenario, placing the robots for trial 0.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let p = params(scenario);
+        let statics = static_shapes(scenario);
+        let mut lo = Vec2::new(0.0, 0.0);
+        let mut hi = Vec2::new(scenario.world.width, scenario.world.height);
+        let boxes: Vec<(Vec2, Vec2)> = statics.iter().map(Shape::bbox).collect();
+        for (a, b) in &boxes {
+            lo = Vec2::new(lo.x.min(a.x), lo.y.min(a.y));
+            hi = Vec2::new(hi.x.max(b.x), hi.y.max(b.y));
+        }
+        let pad = Vec2::new(p.radius, p.radius);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let obstacles = obstacle_groups(scenario, &statics);
+        // Obstacle centres in cells of IR range plus the largest radius: every obstacle that
+        // can cut a line of sight from a point is in the 3×3 cells around it.
+        let max_r = obstacles.iter().map(|o| o.r).fold(0.0, f64::max);
+        let mut obst_grid = Grid::new(lo, hi, p.ir_range + max_r + 1.0);
+        obst_grid.rebuild_points(obstacles.iter().map(|o| o.c));
+        // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
+        // in that cell: one lookup per robot, no de-duplication.
+        let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
+        let inflated: Vec<(Vec2, Vec2)> = boxes.iter().map(|(a, b)| (*a - m, *b + m)).collect();
+        let mut static_near = Grid::new(lo, hi, 20.0);
+        static_near.rebuild_boxes(&inflated);
+        let reach_boxes = inflated;
+        // Robot grid: the 3×3 cells around a robot hold every robot it can hear, and every
+        // robot a distance ray or a collision can reach.
+        let reach = 2.0 * p.radius + p.ds_range + 2.0;
+        let robots = Vec::new();
+        let mut w = Self {
+            scenario: scenario.clone(),
+            cfg: scenario.brain,
+            ir_grid: Grid::new(lo, hi, p.ir_range.max(reach)),
+            p,
+            statics,
+            obst_grid,
+            static_near,
+            reach_boxes,
+            obstacles,
+            robots,
+            noise: Vec::new(),
+            near_pairs: Vec::new(),
+            near_static: Vec::new(),
+            pos: Vec::new(),
+            tx: Vec::new(),
+            found: Vec::new(),
+            scratches: Vec::new(),
+            parallel: true,
+            steps: 0,
+            trial: 0,
+            captures: Vec::new(),
+            bounds: (lo, hi),
+        };
+        w.build_robots();
+        w.reset_trial(0)?;
+        Ok(w)
+    }
+
+    fn build_robots(&mut self) {
+        let s = &self.scenario;
+        self.robots = s
+            .robots
+            .iter()
+            .map(|r| {
+                let mut brain = match r.kind {
+                    Kind::Chaser => Brain::Chaser(ChaserBrain::new(r.id, r.avoid, r.follow)),
+                    Kind::Target => Brain::Target(TargetBrain::new(r.id, r.avoid)),
+                };
+                match &mut brain {
+                    Brain::Chaser(b) => b.mode = r.mode,
+                    Brain::Target(b) => b.mode = r.mode,
+                }
+                Robot {
+                    kind: r.kind,
+                    id: r.id,
+                    pos: Vec2::default(),
+                    dir: Vec2::new(1.0, 0.0),
+                    wheels: [Wheel::default(); 2],
+                    slip: [1.0; 2],
+                    target: [0.0; 2],
+                    max_speed: r.max_speed.unwrap_or(s.dynamics.max_speed),
+                    brain,
+                    rng: XorShift32::new(1),
+                    advice: None,
+                    manual: None,
+                    command: MotorCommand::default(),
+                    output: None,
+                    raw: Raw::default(),
+                    payload: Payload::plain(r.id),
+                    contacts: 0,
+                    contact_steps: 0,
+                    touching: false,
+                    touched: false,
+                    trail: Trail::new(s.pen.min_step, s.pen.max_points),
+                }
+            })
+            .collect();
+    }
+
+    /// Start trial `trial`: new placement (random, or the scenario's poses), brains' episodes
+    /// reset (tables and modes kept), time, contacts, trails and captures cleared. Every random
+    /// stream is derived from `(seed, trial, robot index)`, so a trial can be re-run alone.
+    pub fn reset_trial(&mut self, trial: u32) -> Result<(), SimError> {
+        self.trial = trial;
+        self.steps = 0;
+        self.captures.clear();
+        let seed = self.scenario.seed;
+        self.noise = (0..self.robots.len())
+            .map(|i| Noise::new(derive(seed, trial, i as u32, PURPOSE_NOISE)))
+            .collect();
+        let poses = self.placement(trial)?;
+        for (i, (r, pose)) in self.robots.iter_mut().zip(poses).enumerate() {
+            r.pos = Vec2::new(pose.x, pose.y);
+            r.dir = geom::unit(pose.heading);
+            r.wheels = [Wheel::default(); 2];
+            r.slip = [1.0; 2];
+            r.rng = XorShift32::new(derive(seed, trial, i as u32, PURPOSE_BRAIN) as u32);
+            r.command = MotorCommand::default();
+            r.output = None;
+            r.raw = Raw::default();
+            r.payload = Payload::plain(r.id);
+            r.contacts = 0;
+            r.contact_steps = 0;
+            r.touching = false;
+            r.touched = false;
+            r.trail.clear();
+            r.trail.push(0, r.pos);
+            match &mut r.brain {
+                Brain::Chaser(b) => b.reset_episode(),
+                Brain::Target(b) => b.reset_episode(),
+            }
+        }
+        self.sense();
+        Ok(())
+    }
+
+    /// One control step: act → physics sub-steps → sense → control. Returns how many captures
+    /// happened in it (read them with [`captures`](Self::captures)).
+    pub fn step(&mut self) -> usize {
+        self.act();
+        self.prepare_collisions();
+        for _ in 0..self.p.substeps {
+            self.physics_substep();
+        }
+        self.steps += 1;
+        let t = self.time_ms();
+        for r in &mut self.robots {
+            let was = r.touching;
+            r.touching = r.touched;
+            if r.touched {
+                r.contact_steps += 1;
+                if !was {
+                    r.contacts += 1;
+                }
+            }
+            r.trail.push(t, r.pos);
+        }
+        // The brains step in the same pass as their robot's IR frame (phase 2 of `sense`).
+        self.sense_then(true);
+        self.control()
+    }
+
+    /// Step until `ms` of simulated time have passed.
+    pub fn run_for_ms(&mut self, ms: u64) {
+        let end = self.time_ms() + ms;
+        while self.time_ms() < end {
+            self.step();
+        }
+    }
+}
+
+impl World {
+    // ---- control ----------------------------------------------------------------------
+
+    /// The control phase's captures (the brains stepped in `sense_then`), in robot index order.
+    fn control(&mut self) -> usize {
+        let now = self.time_ms() as u32;
+        // Captures in robot index order.
+        let mut new = 0;
+        for (i, r) in self.robots.iter().enumerate() {
+            if let Some(t) = r.output.as_ref().and_then(|o| o.report.captured) {
+                self.captures.push(Capture {
+                    time_ms: u64::from(now),
+                    chaser_index: i,
+                    chaser: r.id,
+                    target: t,
+                    at: r.pos,
+                });
+                new += 1;
+            }
+        }
+        new
+    }
+
+    // ---- the API for lab, web and link ------------------------------------------------
+
+    /// The scenario this world was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// The brain configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+    /// Replace the brain configuration (e.g. an E5 switch) from the next control step on.
+    pub fn set_config(&mut self, cfg: Config) {
+        self.cfg = cfg;
+    }
+    /// Allow (the default) or forbid running the per-robot work of a world with at least
+    /// [`PARALLEL_MIN_ROBOTS`] robots on rayon's pool. The trajectories are the same either way.
+    pub fn set_parallel(&mut self, allow: bool) {
+        self.parallel = allow;
+    }
+    /// How many threads a step uses: rayon's pool size for worlds with at least
+    /// [`PARALLEL_MIN_ROBOTS`] robots (when allowed), else 1.
+    pub fn threads(&self) -> usize {
+        if self.parallel_now() {
+            rayon::current_num_threads()
+        } else {
+            1
+        }
+    }
+    /// The robots, in index order.
+    pub fn robots(&self) -> &[Robot] {
+        &self.robots
+    }
+    /// One robot.
+    pub fn robot(&self, i: usize) -> Result<&Robot, SimError> {
+        self.robots.get(i).ok_or(SimError::NoSuchRobot(i))
+    }
+    fn robot_mut(&mut self, i: usize) -> Result<&mut Robot, SimError> {
+        self.robots.get_mut(i).ok_or(SimError::NoSuchRobot(i))
+    }
+    /// The index of the robot with this ID.
+    pub fn index_of(&self, id: u8) -> Option<usize> {
+        self.robots.iter().position(|r| r.id == id)
+    }
+    /// Set a chaser's teacher advice; it stays until changed (a held button).
+    pub fn set_advice(&mut self, i: usize, advice: Option<FollowAction>) -> Result<(), SimError> {
+        let r = self.robot_mut(i)?;
+        if r.kind != Kind::Chaser {
+            return Err(SimError::NotAChaser(i));
+        }
+        r.advice = advice;
+        Ok(())
+    }
+    /// Drive a robot by hand (its brain still runs, but its wheels take this command), or
+    /// give the wheels back to the brain with None.
+    pub fn set_manual(&mut self, i: usize, cmd: Option<MotorCommand>) -> Result<(), SimError> {
+        self.robot_mut(i)?.manual = cmd;
+        Ok(())
+    }
+    /// Set which tables learn.
+    pub fn set_mode(&mut self, i: usize, mode: Mode) -> Result<(), SimError> {
+        match &mut self.robot_mut(i)?.brain {
+            Brain::Chaser(b) => b.mode = mode,
+            Brain::Target(b) => b.mode = mode,
+        }
+        Ok(())
+    }
+    /// Replace a robot's tables (a target ignores `follow`).
+    pub fn set_tables(
+        &mut self,
+        i: usize,
+        avoid: AvoidTable,
+        follow: Option<FollowTable>,
+    ) -> Result<(), SimError> {
+        match &mut self.robot_mut(i)?.brain {
+            Brain::Chaser(b) => {
+                let f = follow.unwrap_or(*b.follow_table());
+                b.load_tables(avoid, f);
+            }
+            Brain::Target(b) => b.load_table(avoid),
+        }
+        Ok(())
+    }
+    /// Simulated time, ms.
+    pub fn time_ms(&self) -> u64 {
+        self.steps * u64::from(self.p.step_ms)
+    }
+    /// Control steps since the trial began.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// The control step, ms.
+    pub fn step_ms(&self) -> u32 {
+        self.p.step_ms
+    }
+    /// The current trial.
+    pub fn trial(&self) -> u32 {
+        self.trial
+    }
+    /// Captures of this trial, in order.
+    pub fn captures(&self) -> &[Capture] {
+        &self.captures
+    }
+    /// Whether every target has been captured in this trial.
+    pub fn all_captured(&self) -> bool {
+        let mut any = false;
+        let all = self
+            .robots
+            .iter()
+            .filter(|r| r.kind == Kind::Target)
+            .all(|t| {
+                any = true;
+                self.captures.iter().any(|c| c.target == t.id)
+            });
+        any && all
+    }
+    /// The static shapes (arena walls, walls, box edges, cylinders).
+    pub fn statics(&self) -> &[Shape] {
+        &self.statics
+    }
+    /// The bounds of everything, padded.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        self.bounds
+    }
+    /// FNV-1a hash of every robot's position and heading bits: a trajectory fingerprint.
+    pub fn pose_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for r in &self.robots {
+            for v in [r.pos.x, r.pos.y, r.dir.x, r.dir.y] {
+                for b in v.to_bits().to_le_bytes() {
+                    h ^= u64::from(b);
+                    h = h.wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        h
+    }
+}
+
+/// The control phase for one robot: its brain steps on its readings, unchanged; the command
+/// acts at the next step.
+pub(crate) fn brain_step(r: &mut Robot, now: u32, cfg: &Config) {
+    let out = match &mut r.brain {
+        Brain::Chaser(b) => b.step(now, &r.raw, r.advice, cfg, &mut r.rng),
+        Brain::Target(b) => b.step(now, &r.raw, cfg, &mut r.rng),
+    };
+    r.command = out.motor;
+    r.payload = out.payload;
+    r.output = Some(out);
+}

@@ -1,0 +1,106 @@
+//! The act and physics phases: wheel targets from the commands, then sub-steps of wheel
+//! dynamics, kinematics and collisions.
+//!
+//! # Drive dynamics (why robots shake)
+//! Each wheel's ground speed `v` follows its command `u` (percent × `max_speed`) through an
+//! underdamped second-order response, the lumped model of a torque-limited motor driving a
+//! compliant drivetrain and a body that pitches on its wheels:
+//!
+//! ```text
+//! a' = ω²·(u − v) − 2ζω·a,   a = clamp(a, ±max_accel),   v' = a
+//! ```
+//!
+//! with `ω = 2π·natural_hz` and `ζ = damping` (semi-implicit Euler per sub-step). The clamp is
+//! the motor's torque limit; `ζ < 1` makes a sudden stop overshoot: the robot rolls back and
+//! forth for a moment, the paper's "shaking", which flips a single-threshold follow state.
+//! Each control step every wheel also gets a multiplicative slip `1 + speed_noise·n`.
+//! Kinematics: `v = (v_l+v_r)/2`, `ω_z = (v_r−v_l)/wheel_base`; the heading is kept as a
+//! unit vector and turned with [`geom::turn_small`], so the hot loop has no trigonometry.
+//!
+//! # Collisions (no tunnelling)
+//! After every sub-step, robot pairs are pushed apart (half each), then every robot is pushed
+//! out of walls and obstacles. Walls have zero thickness but a sub-step moves a robot by less
+//! than a quarter of its radius (checked when a scenario is read), so its centre never crosses
+//! a wall. Candidate pairs and shapes are culled once per control step with a uniform grid.
+//! A robot's contact counter counts the steps at which it starts touching something.
+
+use crate::geom;
+
+use super::World;
+use super::robot::Wheel;
+
+impl World {
+    // ---- act --------------------------------------------------------------------------
+
+    pub(super) fn act(&mut self) {
+        let sigma = self.p.speed_noise;
+        for (r, noise) in self.robots.iter_mut().zip(&mut self.noise) {
+            if let Some(m) = r.manual {
+                r.command = m;
+            }
+            r.slip = if sigma > 0.0 {
+                [1.0 + sigma * noise.normal(), 1.0 + sigma * noise.normal()]
+            } else {
+                [1.0; 2]
+            };
+            let cmd = [r.command.left, r.command.right];
+            r.target = cmd.map(|c| f64::from(c.clamp(-100, 100)) * 0.01 * r.max_speed);
+            r.touched = false;
+        }
+    }
+
+    // ---- physics ----------------------------------------------------------------------
+
+    /// Cull collision candidates for the whole control step: robot pairs and robot–shape pairs
+    /// that could touch within it (a robot moves well under 1 cm per step).
+    pub(super) fn prepare_collisions(&mut self) {
+        // Nothing to do: the last sense phase listed the candidate pairs and shapes
+        // (`near_pairs`, `near_static`) at these very positions, while gathering the
+        // neighbours of its distance rays (whose reach is far larger).
+    }
+
+    pub(super) fn physics_substep(&mut self) {
+        let p = &self.p;
+        let dt = p.dt;
+        for r in &mut self.robots {
+            let mut ground = [0.0; 2];
+            for (k, g) in ground.iter_mut().enumerate() {
+                let u = r.target[k];
+                let w = &mut r.wheels[k];
+                let jerk = p.wn2 * (u - w.v) - p.two_zeta_wn * w.a;
+                w.a = (w.a + jerk * dt).clamp(-p.max_accel, p.max_accel);
+                w.v += w.a * dt;
+                // A wheel at rest decays towards 0 forever; flush it before the values turn
+                // subnormal (which is slow on every CPU, and nothing physical).
+                if u == 0.0 && w.v.abs() < 1e-9 && w.a.abs() < 1e-9 {
+                    *w = Wheel::default();
+                }
+                *g = w.v * r.slip[k];
+            }
+            let lin = (ground[0] + ground[1]) * 0.5;
+            let omega = (ground[1] - ground[0]) / p.wheel_base;
+            let old = r.dir;
+            r.dir = geom::turn_small(old, omega * dt);
+            r.pos = r.pos + (old + r.dir) * (0.5 * lin * dt);
+        }
+        let rad = p.radius;
+        for &(i, j) in &self.near_pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (self.robots[i].pos, self.robots[j].pos);
+            if let Some(push) = geom::push_apart(a, b, 2.0 * rad) {
+                let half = push * 0.5;
+                self.robots[i].pos = a + half;
+                self.robots[j].pos = b - half;
+                self.robots[i].touched = true;
+                self.robots[j].touched = true;
+            }
+        }
+        for &(i, s) in &self.near_static {
+            let r = &mut self.robots[i as usize];
+            if let Some(push) = self.statics[s as usize].push_out(r.pos, rad) {
+                r.pos = r.pos + push;
+                r.touched = true;
+            }
+        }
+    }
+}

@@ -1,0 +1,85 @@
+//! Where robots start (the scenario's poses, or random free spots per trial), and putting a
+//! robot somewhere by hand.
+
+use crate::geom::{self, Vec2};
+use crate::rng::{Noise, derive};
+
+use super::robot::{Brain, Pose, Wheel};
+use super::statics::inside;
+use super::{PURPOSE_PLACE, SimError, World};
+
+impl World {
+    pub(super) fn placement(&self, trial: u32) -> Result<Vec<Pose>, SimError> {
+        let s = &self.scenario;
+        let r = self.p.radius;
+        if !s.placement.random {
+            return Ok(s
+                .robots
+                .iter()
+                .map(|rs| {
+                    let [x, y, h] =
+                        rs.pose
+                            .unwrap_or([s.world.width / 2.0, s.world.height / 2.0, 0.0]);
+                    Pose {
+                        x,
+                        y,
+                        heading: h.to_radians(),
+                    }
+                })
+                .collect());
+        }
+        let mut rng = Noise::new(derive(s.seed, trial, 0, PURPOSE_PLACE));
+        let m = self.p.margin;
+        let mut placed: Vec<Pose> = Vec::new();
+        const TRIES: u32 = 100_000;
+        for (i, rs) in s.robots.iter().enumerate() {
+            let mut ok = None;
+            for _ in 0..TRIES {
+                let x = r + m + rng.uniform() * (s.world.width - 2.0 * (r + m));
+                let y = r + m + rng.uniform() * (s.world.height - 2.0 * (r + m));
+                let h = rng.uniform() * 2.0 * core::f64::consts::PI;
+                let p = Vec2::new(x, y);
+                let clear_static = self
+                    .statics
+                    .iter()
+                    .all(|sh| (sh.closest(p) - p).len_sq() >= (r + m) * (r + m) && !inside(sh, p));
+                let clear_robots = placed
+                    .iter()
+                    .all(|q| (Vec2::new(q.x, q.y) - p).len_sq() >= (2.0 * r + m) * (2.0 * r + m));
+                if clear_static && clear_robots {
+                    ok = Some(Pose { x, y, heading: h });
+                    break;
+                }
+            }
+            match ok {
+                Some(p) => placed.push(p),
+                None => {
+                    return Err(SimError::Placement {
+                        index: i,
+                        id: rs.id,
+                        tries: TRIES,
+                    });
+                }
+            }
+        }
+        Ok(placed)
+    }
+
+    /// Put a robot at a pose (tests, the teaching UI's drag and drop, the lab's training
+    /// target); its wheels stop. The jump is no transition that any action caused, so every
+    /// chaser's segment in progress ends unrewarded ([`ChaserBrain::interrupt`]).
+    pub fn place(&mut self, i: usize, pose: Pose) -> Result<(), SimError> {
+        let r = self.robot_mut(i)?;
+        r.pos = Vec2::new(pose.x, pose.y);
+        r.dir = geom::unit(pose.heading);
+        r.wheels = [Wheel::default(); 2];
+        r.trail.push(0, r.pos);
+        for r in &mut self.robots {
+            if let Brain::Chaser(c) = &mut r.brain {
+                c.interrupt();
+            }
+        }
+        self.sense();
+        Ok(())
+    }
+}
