@@ -443,9 +443,13 @@ fn run(
         } else {
             pacer.due_in(core.world().time_ms() + step_ms)
         };
+        // Whether the next step is taken in this pass: when it is due, or pulled forward by
+        // a new button. Every pass, whatever message woke it, then steps if due and flushes
+        // and checkpoints if due: a stream of messages that do not step (a watching tab's
+        // `hello`s, a speed slider being dragged) must not hold the simulation or the log up.
+        let mut step_now = false;
         match rx.recv_timeout(timeout) {
             Ok(cmd) => {
-                let mut step_now = false;
                 match cmd {
                     Cmd::Press(a, at) => {
                         if remote.held() != a {
@@ -466,14 +470,24 @@ fn run(
                             eprintln!("teachbots teach: {e:#}");
                         }
                     }
-                    Cmd::Speed(s) => {
+                    Cmd::Speed(s) if s != speed => {
+                        // The step due next keeps its deadline if that is sooner than one step
+                        // at the new speed, so changing the speed again and again (a dragged
+                        // slider) never holds the steps back.
+                        let next = core.world().time_ms() + step_ms;
+                        let wait = pacer
+                            .due_in(next)
+                            .min(Duration::from_secs_f64(step_ms as f64 / 1000.0 / s));
                         speed = s;
-                        pacer = Pacer::new(core.world().time_ms(), speed);
+                        let ahead = (wait.as_secs_f64() * 1000.0 * speed).round() as u64;
+                        pacer = Pacer::new(next.saturating_sub(ahead), speed);
                     }
-                    Cmd::Pause(p) => {
+                    Cmd::Speed(_) => {}
+                    Cmd::Pause(p) if p != paused => {
                         paused = p;
                         pacer = Pacer::new(core.world().time_ms(), speed);
                     }
+                    Cmd::Pause(_) => {}
                     Cmd::Reset => match core.reset() {
                         Ok(line) => {
                             buf.push_str(&serde_json::to_string(&line).unwrap_or_default());
@@ -517,11 +531,8 @@ fn run(
                         return;
                     }
                 }
-                if !step_now {
-                    if paused {
-                        send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
-                    }
-                    continue;
+                if paused {
+                    send_frame(&core, &remote, &latency, speed, paused, controlled, &saved);
                 }
             }
             Err(RecvTimeoutError::Disconnected) => {
@@ -529,9 +540,10 @@ fn run(
                 checkpoint(&core);
                 return;
             }
-            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Timeout) => step_now = true,
         }
-        if !paused {
+        let due = pacer.due_in(core.world().time_ms() + step_ms).is_zero();
+        if !paused && (step_now || due) {
             let now = core.world().time_ms() as u32;
             let lights = core.world().robots()[core.chaser()]
                 .output()

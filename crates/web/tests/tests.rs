@@ -6,6 +6,8 @@ mod common;
 mod protocol;
 // The server over real sockets: roles, refusals, safety, frames, latency.
 mod server;
+// The engine thread: it keeps stepping, logging and checkpointing whatever messages come.
+mod engine;
 // The session: log and checkpoint, exact resume, SIGKILL loses at most a second.
 mod session;
 // The page in real headless Chromium (CDP): keys, movement, table, test mode, screenshot.
