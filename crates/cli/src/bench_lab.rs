@@ -30,7 +30,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let ft = Scenario::builtin("follow-training")?;
-    let set = Settings::full(1).taught_in(&ft);
+    let set = Settings::full(1).taught_in(&ft)?;
     let mut crit = Vec::new();
     for teacher in [TeacherKind::Scripted, TeacherKind::SimulatedHuman] {
         let mut v = Vec::new();
@@ -40,7 +40,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 teacher,
                 teach_s: 600.0,
                 stop_at_criterion: true,
-                drive: Some(set.drive),
+                training: Some(set.training),
                 config: None,
             };
             let (r, _) = experiments::teach(&arm, set.human, seed, None)?;
@@ -58,7 +58,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         teacher: TeacherKind::Scripted,
         teach_s: 300.0,
         stop_at_criterion: false,
-        drive: Some(set.drive),
+        training: Some(set.training),
         config: None,
     };
     let (taught, _) = experiments::teach(&arm, set.human, 3, None)?;

@@ -3,10 +3,18 @@
 //! Everything the paper measured, re-run from one command, with figures.
 #![deny(missing_docs)]
 
+pub mod ablations;
+pub mod avoidance;
 pub mod experiments;
-pub mod loops;
+pub mod expert;
+pub mod follow;
+pub mod lesson;
+pub mod multi_target;
 pub mod plot;
 pub mod progress;
 pub mod reproduce;
+pub mod sections;
+pub mod settings;
 pub mod stats;
 pub mod teacher;
+pub mod trainer;

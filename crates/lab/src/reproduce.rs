@@ -143,7 +143,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let mt = Scenario::builtin("multi-target")?;
     // The simulated person and the training target are the follow-training scenario's
     // `[teacher]` and `[training]`.
-    let settings = opts.settings.clone().taught_in(&ft);
+    let settings = opts.settings.clone().taught_in(&ft)?;
     let set = &settings;
     for name in ["open", "follow-training", "multi-target"] {
         if let Some(text) = Scenario::builtin_text(name) {
@@ -166,7 +166,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(1))?;
     write_png_bytes(
         &out.join("figures/e1_track.png"),
-        &render::png(&e1_track.world, 900).map_err(|e| file_err(out, e))?,
+        &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
     )?;
     let e1_avoid = AvoidTable::from_rows(rows3(&e1.tables[0]));
     plot::qtable_heatmap(
@@ -181,7 +181,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(2))?;
     write_png_bytes(
         &out.join("figures/e2_tracks.png"),
-        &render::png(&e2_track.world, 900).map_err(|e| file_err(out, e))?,
+        &render::png(&e2_track, 900).map_err(|e| file_err(out, e))?,
     )?;
     let series: Vec<Series> = e2
         .rewards
@@ -212,14 +212,14 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
             teacher,
             teach_s: set.e3_teach_s,
             stop_at_criterion: false,
-            drive: Some(set.drive),
+            training: Some(set.training),
             config: None,
         };
         let (r, track) = experiments::teach(&arm, set.human, seed(30 + k as u32), Some(120.0))?;
         if let Some(t) = track {
             write_png_bytes(
                 &out.join(format!("figures/e3_track_{}.png", teacher.name())),
-                &render::png(&t.world, 900).map_err(|e| file_err(out, e))?,
+                &render::png(&t, 900).map_err(|e| file_err(out, e))?,
             )?;
         }
         plot::qtable_heatmap(
@@ -252,14 +252,14 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         teacher: TeacherKind::SimulatedHuman,
         teach_s: set.e3_tones_teach_s,
         stop_at_criterion: false,
-        drive: Some(set.drive),
+        training: Some(set.training),
         config: None,
     };
     let (e3_tones, track) = experiments::teach(&arm, set.human, seed(35), Some(120.0))?;
     if let Some(t) = track {
         write_png_bytes(
             &out.join("figures/e3_track_tones.png"),
-            &render::png(&t.world, 900).map_err(|e| file_err(out, e))?,
+            &render::png(&t, 900).map_err(|e| file_err(out, e))?,
         )?;
     }
     plot::qtable_heatmap(

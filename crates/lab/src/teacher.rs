@@ -67,7 +67,33 @@ impl Teacher for Nobody {
     }
 }
 
-pub use teachbots_sim::scenario::HumanParams;
+/// How a simulated person teaches (`[teacher]` of a scenario, read by
+/// [`crate::sections`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HumanParams {
+    /// Time from a change of the lights to the person's response, ms.
+    pub reaction_ms: u32,
+    /// Chance that a response is a wrong button (uniform over the other three), 0..1.
+    pub error_rate: f64,
+    /// Attention lapses per minute (the person looks away and keeps holding the button).
+    pub lapses_per_min: f64,
+    /// How long a lapse lasts, ms.
+    pub lapse_ms: u32,
+}
+
+impl Default for HumanParams {
+    /// A person watching closely: 400 ms to react, 10 % wrong buttons, a 2 s lapse twice a
+    /// minute. (Our numbers: the paper does not measure its teachers.)
+    fn default() -> Self {
+        Self {
+            reaction_ms: 400,
+            error_rate: 0.10,
+            lapses_per_min: 2.0,
+            lapse_ms: 2000,
+        }
+    }
+}
 
 /// A simulated person: sees the lights `reaction_ms` late, presses a wrong button at
 /// `error_rate`, notices a wrong button after another reaction time and corrects it, and looks

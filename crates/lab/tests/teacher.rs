@@ -149,6 +149,7 @@ fn teach_seeds(
 ) -> Vec<f64> {
     use teachbots_lab::experiments::{Arm, teach};
     let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
+    let lab = teachbots_lab::sections::LabSections::of(&ft).unwrap();
     let mut out: Vec<f64> = (1..=10)
         .map(|seed| {
             let arm = Arm {
@@ -156,10 +157,10 @@ fn teach_seeds(
                 teacher,
                 teach_s: secs,
                 stop_at_criterion,
-                drive: Some(ft.training),
+                training: Some(lab.training),
                 config: None,
             };
-            let (r, _) = teach(&arm, ft.teacher, seed, None).unwrap();
+            let (r, _) = teach(&arm, lab.teacher, seed, None).unwrap();
             f(&r).unwrap_or(f64::INFINITY)
         })
         .collect();

@@ -2,6 +2,8 @@
 
 // Teachers: the scripted expert, the simulated human's delay, mistakes and lapses, the remote.
 mod teacher;
+// The lab's sections of a scenario file ([teacher], [training]): defaults and errors.
+mod sections;
 // Summary statistics and intervals.
 mod stats;
 // Figures are drawn and are real PNGs.

@@ -157,81 +157,34 @@ fn a_table_file_is_loaded_relative_to_the_scenario() {
     );
 }
 
-/// The teacher and the training target live in the scenario too (`[teacher]`, `[training]`):
-/// read with their defaults when absent, and a bad value is refused with its line and field.
+/// `[teacher]` and `[training]` belong to teachbots-lab: the simulator accepts them as tables
+/// (their fields are the lab's to check), keeps the text for the lab, and refuses any other
+/// unknown section.
 #[test]
-fn teacher_and_training_sections_are_checked() {
+fn the_lab_sections_are_passed_through() {
     let ft = Scenario::builtin_text("follow-training").unwrap();
-    let s = Scenario::builtin("follow-training").unwrap();
-    assert_eq!(s.teacher.reaction_ms, 400);
-    assert_eq!(s.training.relocate_ms, [1500, 3000]);
-    // Absent sections give the defaults.
-    let mt = Scenario::builtin("multi-target").unwrap();
-    assert_eq!(mt.teacher, teachbots_sim::scenario::HumanParams::default());
-    assert_eq!(mt.training, teachbots_sim::scenario::TargetDrive::DEFAULT);
-    // A partial section keeps the other defaults.
-    let text = base().replacen("[[robot]]", "[teacher]\nreaction_ms = 250\n\n[[robot]]", 1);
-    let t = Scenario::from_toml(&text, FILE, None).unwrap().teacher;
-    assert_eq!((t.reaction_ms, t.error_rate), (250, 0.10));
-    let text = ft.replace("error_rate = 0.10 ", "error_rate = 1.5 ");
-    let (_, msg) = refuse(&text);
-    let want = line_of(&text, "error_rate = 1.5");
-    assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
-    assert!(msg.contains("teacher.error_rate"), "{msg}");
-    let text = ft.replace("relocate_bands = [1, 1, 2]", "relocate_bands = [0, 0, 0]");
-    let (_, msg) = refuse(&text);
-    let want = line_of(&text, "relocate_bands = [0, 0, 0]");
-    assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
-    assert!(msg.contains("training.relocate_bands"), "{msg}");
-    let text = ft.replace("turn_pct = 40 ", "turn_pct = 120 ");
-    let (_, msg) = refuse(&text);
-    assert!(msg.contains("training.turn_pct"), "{msg}");
-}
-
-/// Bad spans in `[training]` are refused, named by field and line.
-#[test]
-fn training_spans_are_checked() {
-    let ft = Scenario::builtin_text("follow-training").unwrap();
-    for (from, to, field) in [
-        (
-            "drive_ms = [1000, 3000]",
-            "drive_ms = [3000, 1000]",
-            "training.drive_ms",
-        ),
-        (
-            "stop_ms = [500, 2000]",
-            "stop_ms = [500, 700000]",
-            "training.stop_ms",
-        ),
-        (
-            "relocate_ms = [1500, 3000]",
-            "relocate_ms = [5000, 0]",
-            "training.relocate_ms",
-        ),
-        (
-            "relocate_ms = [1500, 3000]",
-            "relocate_ms = [0, 32]",
-            "training.relocate_ms",
-        ),
-        (
-            "relocate_cm = [8, 55]",
-            "relocate_cm = [55, 8]",
-            "training.relocate_cm",
-        ),
-    ] {
-        let text = ft.replace(from, to);
-        assert_ne!(text, ft, "{from}");
-        let (_, msg) = refuse(&text);
-        let want = line_of(&text, to);
-        assert!(msg.starts_with(&format!("{FILE}:{want}:")), "{msg}");
-        assert!(msg.contains(field), "{msg}");
-    }
-    let never = ft.replace("relocate_ms = [1500, 3000]", "relocate_ms = [0, 0]");
-    assert_eq!(
-        Scenario::from_toml(&never, FILE, None)
-            .unwrap()
-            .training
-            .relocate_ms,
-        [0, 0]
+    let s = Scenario::from_toml(ft, FILE, None).unwrap();
+    assert_eq!(&*s.text, ft);
+    let odd = ft.replace("error_rate = 0.10 ", "error_rate = 1.5 ");
+    assert!(
+        Scenario::from_toml(&odd, FILE, None).is_ok(),
+        "the lab checks it"
     );
+    let (_, msg) = refuse(&base().replacen(
+        "[[robot]]",
+        "teacher = 3
+
+[[robot]]",
+        1,
+    ));
+    assert!(msg.contains("teacher"), "{msg}");
+    let (_, msg) = refuse(&base().replacen(
+        "[[robot]]",
+        "[teachr]
+reaction_ms = 1
+
+[[robot]]",
+        1,
+    ));
+    assert!(msg.contains("teachr"), "{msg}");
 }

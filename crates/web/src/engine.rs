@@ -17,30 +17,15 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use serde_json::{Value, json};
 use teachbots_brain::{Behaviour, FollowAction, FollowState, Mode};
-use teachbots_lab::loops::{
-    TargetDrive, TargetDriver, first_of, initial_follow, meets_criterion, states_like_expert,
-};
+use teachbots_lab::lesson::{first_of, initial_follow, meets_criterion, states_like_expert};
+use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::{Remote, Teacher};
+use teachbots_lab::trainer::{Trainer, TrainingTarget};
 use teachbots_sim::{Kind, Pacer, Scenario, Shape, World};
 use teachbots_tables::Tables;
 use tokio::sync::{broadcast, oneshot};
 
 use crate::session::{self, Job, Line, StepLine};
-
-/// The training target on the teaching page: the scenario's `[training]`, but set down anew
-/// only every 5 to 10 s, so that a person watching can follow what happens (the lab's
-/// simulated teachers get a new situation every 1.5 to 3 s in `follow-training`).
-fn web_drive(training: TargetDrive) -> TargetDrive {
-    // `max == 0` never relocates, in the lab and here alike.
-    let relocate_ms = match training.relocate_ms {
-        [_, 0] => [0, 0],
-        [lo, hi] => [lo.max(5000), hi.max(10_000)],
-    };
-    TargetDrive {
-        relocate_ms,
-        ..training
-    }
-}
 
 /// The deterministic teaching state: world, target drive, statistics.
 pub struct Core {
@@ -49,7 +34,9 @@ pub struct Core {
     world: World,
     chaser: usize,
     target: Option<usize>,
-    driver: Option<TargetDriver>,
+    /// The training target, as a person teaching gets it (set down every 5 to 10 s).
+    training: TrainingTarget,
+    trainer: Option<Trainer>,
     learn: bool,
     /// Simulated time spent in learning mode, ms.
     pub taught_ms: u64,
@@ -70,6 +57,7 @@ impl Core {
     /// the compact method does, and the target drives the lab's stop-and-go training pattern.
     pub fn new(scenario: Scenario) -> Result<Self> {
         let seed = scenario.seed as u32;
+        let training = LabSections::of(&scenario)?.training.for_a_person();
         let world = World::new(&scenario)?;
         let chaser = first_of(&world, Kind::Chaser).context("the scenario has no chaser")?;
         let target = first_of(&world, Kind::Target);
@@ -79,7 +67,8 @@ impl Core {
             world,
             chaser,
             target,
-            driver: None,
+            training,
+            trainer: None,
             learn: true,
             taught_ms: 0,
             met: [false; 9],
@@ -97,9 +86,7 @@ impl Core {
         let avoid = *self.world.robots()[self.chaser].avoid_table();
         self.world
             .set_tables(self.chaser, avoid, Some(initial_follow(self.seed)))?;
-        self.driver = self
-            .target
-            .map(|_| TargetDriver::new(web_drive(self.scenario.training), self.seed));
+        self.trainer = self.target.map(|_| Trainer::new(self.training, self.seed));
         self.learn = true;
         self.apply_mode()?;
         self.taught_ms = 0;
@@ -145,8 +132,8 @@ impl Core {
     pub fn step(&mut self, advice: Option<FollowAction>) -> Result<StepLine> {
         let advice = if self.learn { advice } else { None };
         self.world.set_advice(self.chaser, advice)?;
-        if let (Some(t), Some(d)) = (self.target, self.driver.as_mut()) {
-            d.drive(&mut self.world, t, self.chaser)?;
+        if let (Some(t), Some(d)) = (self.target, self.trainer.as_mut()) {
+            d.before_step(&mut self.world, t, self.chaser)?;
         }
         self.world.step();
         let step_ms = u64::from(self.world.step_ms());

@@ -1,0 +1,156 @@
+//! E1 and E2: robots learn avoidance by themselves (roulette wheel + Algorithm 1), then a test
+//! with the learned tables (paper Figs. 10–12).
+
+use serde::{Deserialize, Serialize};
+use teachbots_brain::{AvoidTable, Mode, QTable, XorShift32};
+use teachbots_sim::{Scenario, SimError, World};
+
+use crate::settings::with_seed;
+
+/// Small random initial avoidance values 0..=9 (seeded).
+pub fn initial_avoid(seed: u32) -> AvoidTable {
+    QTable::randomized(&mut XorShift32::new(seed ^ 0xA701_0000), 9)
+}
+
+/// One robot's reward record: cumulative reward against time.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct RewardRecord {
+    /// Robot ID.
+    pub id: u8,
+    /// (seconds, cumulative reward), one point per second.
+    pub points: Vec<(f64, i64)>,
+}
+
+/// The outcome of avoidance learning.
+#[derive(Clone, Debug)]
+pub struct AvoidanceRun {
+    /// Each learning robot's table at the end, by robot index.
+    pub tables: Vec<(usize, AvoidTable)>,
+    /// Each learning robot's reward record.
+    pub rewards: Vec<RewardRecord>,
+    /// Contacts (collisions) per robot during learning.
+    pub contacts: Vec<u32>,
+}
+
+/// Let the robots at `learners` (indices) learn avoidance from small random tables for
+/// `seconds` of simulated time.
+pub fn train_avoidance(
+    world: &mut World,
+    learners: &[usize],
+    seconds: f64,
+    seed: u32,
+) -> Result<AvoidanceRun, SimError> {
+    for (k, &i) in learners.iter().enumerate() {
+        world.set_tables(i, initial_avoid(seed.wrapping_add(k as u32)), None)?;
+        world.set_mode(
+            i,
+            Mode {
+                learn_avoid: true,
+                learn_follow: false,
+            },
+        )?;
+    }
+    let step_ms = u64::from(world.step_ms());
+    let steps = (seconds * 1000.0 / step_ms as f64).round() as u64;
+    let per_second = (1000 / step_ms).max(1);
+    let mut sums = vec![0_i64; learners.len()];
+    let mut rewards: Vec<RewardRecord> = learners
+        .iter()
+        .map(|&i| RewardRecord {
+            id: world.robots()[i].id(),
+            points: vec![(0.0, 0)],
+        })
+        .collect();
+    for n in 1..=steps {
+        world.step();
+        for (k, &i) in learners.iter().enumerate() {
+            if let Some(r) = world.robots()[i].output().and_then(|o| o.report.reward) {
+                sums[k] += i64::from(r);
+            }
+            if n % per_second == 0 {
+                rewards[k]
+                    .points
+                    .push((world.time_ms() as f64 / 1000.0, sums[k]));
+            }
+        }
+    }
+    let tables = learners
+        .iter()
+        .map(|&i| (i, *world.robots()[i].avoid_table()))
+        .collect();
+    for &i in learners {
+        world.set_mode(i, Mode::TEST)?;
+    }
+    let contacts = learners
+        .iter()
+        .map(|&i| world.robots()[i].contacts())
+        .collect();
+    Ok(AvoidanceRun {
+        tables,
+        rewards,
+        contacts,
+    })
+}
+
+/// E1/E2 result.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AvoidResult {
+    /// Robots that learned.
+    pub robots: usize,
+    /// Learning time, s.
+    pub learn_s: f64,
+    /// Test time, s.
+    pub test_s: f64,
+    /// Collisions per minute during the test, per robot.
+    pub collisions_per_min: Vec<f64>,
+    /// Collisions per minute during learning, per robot.
+    pub learning_collisions_per_min: Vec<f64>,
+    /// Reward records during learning.
+    pub rewards: Vec<RewardRecord>,
+    /// The learned tables (rows), per robot.
+    pub tables: Vec<Vec<[u8; 3]>>,
+}
+
+/// Learn avoidance in `open` with the first `robots` robots, then test for `test_s`.
+pub fn avoidance(
+    open: &Scenario,
+    robots: usize,
+    learn_s: f64,
+    test_s: f64,
+    seed: u32,
+) -> Result<(AvoidResult, World), SimError> {
+    let mut s = with_seed(open, seed);
+    s.robots.truncate(robots);
+    let mut w = World::new(&s)?;
+    let learners: Vec<usize> = (0..s.robots.len()).collect();
+    let run = train_avoidance(&mut w, &learners, learn_s, seed)?;
+    let per_min = |c: u32, secs: f64| f64::from(c) * 60.0 / secs.max(1e-9);
+    let learning_collisions_per_min = run.contacts.iter().map(|&c| per_min(c, learn_s)).collect();
+    // Test: a fresh start from the same poses, tables learned, nothing learning.
+    w.reset_trial(1)?;
+    let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
+    for _ in 0..steps {
+        w.step();
+    }
+    let collisions_per_min = learners
+        .iter()
+        .map(|&i| per_min(w.robots()[i].contacts(), test_s))
+        .collect();
+    Ok((
+        AvoidResult {
+            robots: learners.len(),
+            learn_s,
+            test_s,
+            collisions_per_min,
+            learning_collisions_per_min,
+            rewards: run.rewards,
+            tables: run
+                .tables
+                .iter()
+                .map(|(_, t)| *t.rows())
+                .map(|r| r.to_vec())
+                .collect(),
+        },
+        w,
+    ))
+}

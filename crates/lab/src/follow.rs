@@ -1,0 +1,249 @@
+//! E3: following, taught (paper Fig. 13): a teacher teaches the chaser in `follow-training`,
+//! then a 2-minute test with the taught table.
+
+use serde::{Deserialize, Serialize};
+use teachbots_brain::{Behaviour, FollowTable};
+use teachbots_sim::{Kind, Scenario, SimError, World};
+
+use crate::lesson::{first_of, initial_follow, states_like_expert, teach_follow};
+use crate::settings::with_seed;
+use crate::teacher::{HumanParams, Nobody, Scripted, SimulatedHuman, Teacher};
+use crate::trainer::{Trainer, TrainingTarget};
+
+/// Which teacher.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TeacherKind {
+    /// The scripted expert.
+    Scripted,
+    /// The simulated human.
+    SimulatedHuman,
+    /// Nobody (self-learning).
+    None,
+}
+
+impl TeacherKind {
+    /// All three, in report order.
+    pub const ALL: [TeacherKind; 3] = [Self::Scripted, Self::SimulatedHuman, Self::None];
+
+    /// The name used in files (`scripted`, `simulated_human`, `none`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scripted => "scripted",
+            Self::SimulatedHuman => "simulated_human",
+            Self::None => "none",
+        }
+    }
+
+    fn make(self, human: HumanParams, seed: u32) -> Box<dyn Teacher> {
+        match self {
+            Self::Scripted => Box::new(Scripted),
+            Self::SimulatedHuman => Box::new(SimulatedHuman::new(human, seed)),
+            Self::None => Box::new(Nobody),
+        }
+    }
+}
+
+/// One teaching session and its test.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TeachResult {
+    /// Teacher.
+    pub teacher: TeacherKind,
+    /// Teaching time, s.
+    pub teach_s: f64,
+    /// Seconds until the greedy follow policy equalled the expert's in all 9 states.
+    pub criterion_s: Option<f64>,
+    /// States met out of 9.
+    pub states_met: usize,
+    /// Which states were met (row indices).
+    pub met: Vec<u8>,
+    /// Seconds until all 9 had been met.
+    pub all_met_s: Option<f64>,
+    /// States whose greedy action is the expert's at the end.
+    pub like_expert: usize,
+    /// Of the four double-error states, how many have the expert's greedy action.
+    pub double_error_like_expert: usize,
+    /// States with two or more actions tied at the highest value.
+    pub tied_states: usize,
+    /// Follow-state changes per stop (in the second after each stop command).
+    pub flips_per_stop: f64,
+    /// Punishments of the expert action, per minute of following.
+    pub false_punishments_per_min: f64,
+    /// Follow-state changes per minute of following.
+    #[serde(default)]
+    pub state_flips_per_min: f64,
+    /// The learned follow table.
+    pub table: Vec<[u8; 4]>,
+    /// Learning curve: (s, states like the expert).
+    pub curve: Vec<(f64, usize)>,
+    /// The 2-minute test (E3 only).
+    pub test: Option<FollowTest>,
+}
+
+/// The follow test: the taught chaser follows a wandering target.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FollowTest {
+    /// Test time, s.
+    pub seconds: f64,
+    /// Share of the time the chaser was in the goal state, %.
+    pub goal_pct: f64,
+    /// Share of the time the target was in view, %.
+    pub in_view_pct: f64,
+    /// Mean distance from each chaser trail point to the nearest target trail point, cm.
+    pub mean_gap_cm: f64,
+}
+
+/// A teaching arm: scenario (with any brain change), teacher, time.
+pub struct Arm<'a> {
+    /// The scenario (follow-training, or a variant).
+    pub scenario: &'a Scenario,
+    /// Teacher.
+    pub teacher: TeacherKind,
+    /// Teaching time, s.
+    pub teach_s: f64,
+    /// Stop when the criterion is met.
+    pub stop_at_criterion: bool,
+    /// Move the target as this training target (None: it wanders by its own avoidance).
+    pub training: Option<TrainingTarget>,
+    /// Run the brains with this configuration instead of the scenario's (an E5 switch); the
+    /// world and the training target stay the scenario's, so every arm meets the same ones.
+    pub config: Option<teachbots_brain::Config>,
+}
+
+/// Teach one chaser (and test it for `test_s` if given).
+pub fn teach(
+    arm: &Arm<'_>,
+    human: HumanParams,
+    seed: u32,
+    test_s: Option<f64>,
+) -> Result<(TeachResult, Option<World>), SimError> {
+    let s = with_seed(arm.scenario, seed);
+    let mut w = World::new(&s)?;
+    if let Some(cfg) = arm.config {
+        w.set_config(cfg);
+    }
+    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+    let target = first_of(&w, Kind::Target);
+    let mut teacher = arm.teacher.make(human, seed);
+    let trainer = match (arm.training, target) {
+        (Some(d), Some(t)) => Some((t, Trainer::new(d, seed))),
+        _ => None,
+    };
+    let run = teach_follow(
+        &mut w,
+        chaser,
+        initial_follow(seed),
+        teacher.as_mut(),
+        arm.teach_s,
+        arm.stop_at_criterion,
+        trainer,
+    )?;
+    let t = run.table;
+    let follow_min = run.follow_steps as f64 * f64::from(w.step_ms()) / 60_000.0;
+    let mut result = TeachResult {
+        teacher: arm.teacher,
+        teach_s: arm.teach_s,
+        criterion_s: run.criterion_s,
+        states_met: run.met.iter().filter(|&&m| m).count(),
+        met: (0..9).filter(|&i| run.met[i as usize]).collect(),
+        all_met_s: run.all_met_s,
+        like_expert: states_like_expert(&t),
+        double_error_like_expert: [0, 2, 6, 8]
+            .iter()
+            .filter(|&&s| {
+                t.greedy(s)
+                    == teachbots_brain::FollowState::from_index(s)
+                        .expert_action()
+                        .index()
+            })
+            .count(),
+        tied_states: (0..9).filter(|&s| t.ties_at_max(s) >= 2).count(),
+        flips_per_stop: if run.stops == 0 {
+            0.0
+        } else {
+            run.flips_after_stop as f64 / run.stops as f64
+        },
+        false_punishments_per_min: if follow_min > 0.0 {
+            run.false_punishments as f64 / follow_min
+        } else {
+            0.0
+        },
+        state_flips_per_min: if follow_min > 0.0 {
+            run.state_flips as f64 / follow_min
+        } else {
+            0.0
+        },
+        table: t.rows().to_vec(),
+        curve: run.curve,
+        test: None,
+    };
+    let track = match test_s {
+        Some(secs) => {
+            let mut tested = s.clone();
+            if let Some(cfg) = arm.config {
+                tested.brain = cfg;
+            }
+            let (test, world) = follow_test(&tested, chaser, &t, secs)?;
+            result.test = Some(test);
+            Some(world)
+        }
+        None => None,
+    };
+    Ok((result, track))
+}
+
+/// Test a follow table: the chaser follows the scenario's target for `secs` (the target on its
+/// own avoidance), from the scenario's start.
+pub fn follow_test(
+    s: &Scenario,
+    chaser: usize,
+    table: &FollowTable,
+    secs: f64,
+) -> Result<(FollowTest, World), SimError> {
+    let mut w = World::new(s)?;
+    let avoid = *w.robots()[chaser].avoid_table();
+    w.set_tables(chaser, avoid, Some(*table))?;
+    let steps = (secs * 1000.0 / f64::from(w.step_ms())).round() as u64;
+    let (mut goal, mut view) = (0_u64, 0_u64);
+    for _ in 0..steps {
+        w.step();
+        if let Some(o) = w.robots()[chaser].output() {
+            if o.report.behaviour == Behaviour::Follow {
+                view += 1;
+                if o.report.state == 4 {
+                    goal += 1;
+                }
+            }
+        }
+    }
+    let target = first_of(&w, Kind::Target);
+    let gap = target.map(|t| mean_gap(&w, chaser, t)).unwrap_or(f64::NAN);
+    let n = steps.max(1) as f64;
+    Ok((
+        FollowTest {
+            seconds: secs,
+            goal_pct: 100.0 * goal as f64 / n,
+            in_view_pct: 100.0 * view as f64 / n,
+            mean_gap_cm: gap,
+        },
+        w,
+    ))
+}
+
+/// Mean distance from each point of robot `a`'s trail to the nearest point of robot `b`'s.
+fn mean_gap(w: &World, a: usize, b: usize) -> f64 {
+    let pa = w.robots()[a].trail().points();
+    let pb = w.robots()[b].trail().points();
+    if pa.is_empty() || pb.is_empty() {
+        return f64::NAN;
+    }
+    let sum: f64 = pa
+        .iter()
+        .map(|p| {
+            pb.iter()
+                .map(|q| (p.p - q.p).len())
+                .fold(f64::MAX, f64::min)
+        })
+        .sum();
+    sum / pa.len() as f64
+}

@@ -1,0 +1,128 @@
+//! The knobs of a run ([`Settings`]), the tone-detector variant of `follow-training`, and the
+//! seeds of the pieces of a run.
+
+use serde::{Deserialize, Serialize};
+use teachbots_sim::Scenario;
+
+use crate::sections::LabSections;
+use crate::teacher::HumanParams;
+use crate::trainer::TrainingTarget;
+
+/// The knobs of a run. `quick` shortens every phase (for CI and a first look).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Settings {
+    /// The run's seed.
+    pub seed: u64,
+    /// E4 trials.
+    pub trials: u32,
+    /// E4 time limit per trial, s.
+    pub limit_s: f64,
+    /// E1 learning time, s.
+    pub e1_learn_s: f64,
+    /// E2 learning time, s.
+    pub e2_learn_s: f64,
+    /// E3 teaching time, s.
+    pub e3_teach_s: f64,
+    /// E3b (the real robot's tone-detector locator, paper Fig. 15) teaching time, s.
+    #[serde(default = "default_e3_tones_teach_s")]
+    pub e3_tones_teach_s: f64,
+    /// E5 seeds per arm.
+    pub e5_seeds: u32,
+    /// E5 long-teaching time (excess rule vs plain cap, teacher vs none), s.
+    pub e5_long_s: f64,
+    /// The simulated human (`reproduce` takes it from follow-training's `[teacher]`).
+    pub human: HumanParams,
+    /// How the training target moves in follow-training (`reproduce` takes it from
+    /// follow-training's `[training]`).
+    #[serde(rename = "drive")]
+    pub training: TrainingTarget,
+}
+
+impl Settings {
+    /// The full run: the paper's durations.
+    pub fn full(seed: u64) -> Self {
+        Self {
+            seed,
+            trials: 1000,
+            limit_s: 300.0,
+            e1_learn_s: 600.0,
+            e2_learn_s: 960.0,
+            e3_teach_s: 600.0,
+            e3_tones_teach_s: 900.0,
+            e5_seeds: 10,
+            e5_long_s: 3600.0,
+            human: HumanParams::default(),
+            training: TrainingTarget::default(),
+        }
+    }
+
+    /// These settings with the simulated person and the training target of a scenario's
+    /// `[teacher]` and `[training]` (follow-training's, for `reproduce`).
+    pub fn taught_in(self, s: &Scenario) -> Result<Self, teachbots_sim::ScenarioError> {
+        let lab = LabSections::of(s)?;
+        Ok(Self {
+            human: lab.teacher,
+            training: lab.training,
+            ..self
+        })
+    }
+
+    /// A quick run: shorter phases, 100 trials, 4 seeds per E5 arm.
+    pub fn quick(seed: u64) -> Self {
+        Self {
+            trials: 100,
+            e1_learn_s: 300.0,
+            e2_learn_s: 300.0,
+            e3_teach_s: 300.0,
+            e3_tones_teach_s: 300.0,
+            e5_seeds: 4,
+            e5_long_s: 900.0,
+            ..Self::full(seed)
+        }
+    }
+}
+
+fn default_e3_tones_teach_s() -> f64 {
+    900.0
+}
+
+/// `follow-training` with the real robot's locator: three tone detectors and an averaged
+/// magnitude (`model = "tones"`, the calibration in the file's `[brain.sense.tones]`).
+pub fn follow_training_tones() -> Result<Scenario, teachbots_sim::ScenarioError> {
+    let file = "follow-training-tones.toml";
+    let s = Scenario::from_toml(&follow_training_tones_text(), file, None)?;
+    match s.brain.sense.model {
+        teachbots_brain::SensorModel::Tones(_) => Ok(s),
+        teachbots_brain::SensorModel::Pair(_) => Err(teachbots_sim::ScenarioError::Invalid {
+            file: file.into(),
+            line: 0,
+            field: "brain.sense.model".into(),
+            message: "the built-in follow-training no longer has the line `model = \"pair\" ` to switch to the tone model".into(),
+        }),
+    }
+}
+
+/// The text of [`follow_training_tones`]: the built-in with the sensor model switched.
+pub fn follow_training_tones_text() -> String {
+    let base = Scenario::builtin_text("follow-training").unwrap_or_default();
+    base.replacen("model = \"pair\" ", "model = \"tones\"", 1)
+        .replacen(
+            "name = \"follow-training\"",
+            "name = \"follow-training-tones\"",
+            1,
+        )
+}
+
+pub(crate) fn sub_seed(seed: u64, a: u32, b: u32) -> u32 {
+    let mut x = seed ^ (u64::from(a) << 32) ^ u64::from(b).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    (x as u32) | 1
+}
+
+pub(crate) fn with_seed(s: &Scenario, seed: u32) -> Scenario {
+    let mut s = s.clone();
+    s.seed = u64::from(seed);
+    s
+}
