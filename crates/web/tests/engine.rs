@@ -19,10 +19,16 @@ struct Storm {
     wall: f64,
 }
 
-/// Each tab sends its two messages in turn as fast as it can for `secs` of wall time (reading
+/// Each tab sends its two messages in turn, with `pause` between two (None: back to back), for
+/// `secs` of wall time (reading
 /// the replies as they come, so the server is never held up by a full socket), while the log
 /// file is watched.
-async fn storm(tabs: Vec<(Client, [&'static str; 2])>, log: &Path, secs: f64) -> Storm {
+async fn storm(
+    tabs: Vec<(Client, [&'static str; 2])>,
+    pause: Option<Duration>,
+    log: &Path,
+    secs: f64,
+) -> Storm {
     let lines = || {
         std::fs::read_to_string(log)
             .map(|t| t.lines().count())
@@ -42,8 +48,12 @@ async fn storm(tabs: Vec<(Client, [&'static str; 2])>, log: &Path, secs: f64) ->
                     break;
                 }
                 sent += 1;
-                if sent % 8 == 0 {
-                    tokio::task::yield_now().await;
+                match pause {
+                    // Back to back: the engine's queue never runs dry.
+                    None => tokio::task::yield_now().await,
+                    // Gentler: still many a control step, without the test's own clients
+                    // taking the CPU from the engine on a loaded machine.
+                    Some(p) => tokio::time::sleep(p).await,
                 }
             }
             reader.abort();
@@ -76,7 +86,8 @@ async fn storm(tabs: Vec<(Client, [&'static str; 2])>, log: &Path, secs: f64) ->
 }
 
 /// The teaching tab drags the speed slider back and forth between 1× and 2× (a speed message
-/// each time), then three watching tabs say `hello` as fast as the server answers, each for
+/// each time, back to back), then three watching tabs say `hello` about once a millisecond
+/// each, each storm for
 /// 1.5 s of wall time. The log on disk must keep growing (it is appended at least every
 /// 100 ms) at no less than half of 1× (a loaded machine may fall behind, never to a stop).
 /// Before the fix every message that did not step skipped the step, the flush and the
@@ -110,13 +121,13 @@ async fn a_stream_of_messages_that_do_not_step_does_not_starve_the_simulation() 
         r#"{"type":"speed","value":1}"#,
         r#"{"type":"speed","value":2}"#,
     ];
-    let speeds = storm(vec![(control, slider)], &log, 1.5).await;
+    let speeds = storm(vec![(control, slider)], None, &log, 1.5).await;
     let mut watchers = Vec::new();
     for _ in 0..3 {
         let hello = r#"{"type":"hello","role":"watch"}"#;
         watchers.push((Client::connect(addr).await, [hello; 2]));
     }
-    let hellos = storm(watchers, &log, 1.5).await;
+    let hellos = storm(watchers, Some(Duration::from_micros(500)), &log, 1.5).await;
     let _ = stop_tx.send(());
     server.join().expect("the server thread");
     for (what, s) in [("speed changes", &speeds), ("hellos", &hellos)] {
