@@ -241,27 +241,30 @@ pub struct Output {
     pub report: Report,
 }
 
-/// The segment in progress: `(behaviour, state, action, advised)` and how long it has lasted.
+/// The segment in progress: one action held in one state, from the decision that chose it to
+/// the next decision point (a new state, or `hold_steps` steps): `(behaviour, state, action,
+/// advised)` and how long the action has been held.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Prev {
+struct Segment {
     behaviour: Behaviour,
     state: u8,
     action: u8,
     advised: bool,
-    dwell: u8,
+    /// Control steps the action has been held after the step that chose it.
+    held_for: u8,
     /// Whether the action is an answer to this segment's state: false while a teacher's
     /// button carried over from the previous state is still held unchanged within the grace.
     fresh: bool,
 }
 
-impl Prev {
+impl Segment {
     /// Whether the segment goes on in this step (no decision point): the same behaviour and
     /// state, and held for fewer than `hold_steps` steps so far (so an action is held for at
     /// most `hold_steps` control steps).
     fn continues(&self, behaviour: Behaviour, state: u8, hold_steps: u8) -> bool {
         self.behaviour == behaviour
             && self.state == state
-            && self.dwell.saturating_add(1) < hold_steps
+            && self.held_for.saturating_add(1) < hold_steps
     }
 }
 
@@ -274,22 +277,22 @@ struct Avoider {
 impl Avoider {
     /// At a decision point, learn from the segment that ended (if it was an avoidance one) and
     /// choose the next action; otherwise hold the action. Returns the action, the reward
-    /// given, and the new segment's dwell.
+    /// given, and how long the new segment's action has been held.
     fn step(
         &mut self,
-        prev: Option<Prev>,
+        segment: Option<Segment>,
         s: AvoidState,
         learn: bool,
         cfg: &Config,
         rng: &mut XorShift32,
     ) -> (AvoidAction, Option<i8>, u8) {
         let state = s.index() as u8;
-        if let Some(p) = prev.filter(|p| p.continues(Behaviour::Avoid, state, cfg.hold_steps)) {
+        if let Some(p) = segment.filter(|p| p.continues(Behaviour::Avoid, state, cfg.hold_steps)) {
             let a = AvoidAction::from_index(usize::from(p.action)).unwrap_or(AvoidAction::Forward);
-            return (a, None, p.dwell.saturating_add(1));
+            return (a, None, p.held_for.saturating_add(1));
         }
         let mut reward = None;
-        if let Some(p) = prev.filter(|p| learn && p.behaviour == Behaviour::Avoid) {
+        if let Some(p) = segment.filter(|p| learn && p.behaviour == Behaviour::Avoid) {
             let from = AvoidState::from_index(p.state);
             if let Some(a) = AvoidAction::from_index(usize::from(p.action)) {
                 let r = avoid_reward(from, a, s);
@@ -322,7 +325,7 @@ pub struct ChaserBrain {
     triggers: TriggerBank,
     captured: u16,
     hold_since: u32,
-    prev: Option<Prev>,
+    segment: Option<Segment>,
     id: u8,
     lock: u8,
     captive: u8,
@@ -340,7 +343,7 @@ impl ChaserBrain {
             triggers: TriggerBank::new(),
             captured: 0,
             hold_since: 0,
-            prev: None,
+            segment: None,
             id,
             lock: NO_ID,
             captive: NO_ID,
@@ -368,7 +371,7 @@ impl ChaserBrain {
     pub fn load_tables(&mut self, avoid: AvoidTable, follow: FollowTable) {
         self.avoider.table = avoid;
         self.follow = follow;
-        self.prev = None;
+        self.segment = None;
     }
 
     /// The targets this chaser knows to be captured (bit i = ID i).
@@ -390,9 +393,9 @@ impl ChaserBrain {
     /// progress made no transition of its own, so it ends unrewarded, and the button held now
     /// counts as carried over (not yet the teacher's answer to what the chaser sees next).
     pub fn interrupt(&mut self) {
-        if let Some(p) = self.prev.as_mut() {
+        if let Some(p) = self.segment.as_mut() {
             p.fresh = false;
-            p.dwell = 0;
+            p.held_for = 0;
         }
     }
 
@@ -402,7 +405,7 @@ impl ChaserBrain {
         self.captive = NO_ID;
         self.lock = NO_ID;
         self.holding = false;
-        self.prev = None;
+        self.segment = None;
         self.triggers = TriggerBank::new();
     }
 
@@ -467,14 +470,15 @@ impl ChaserBrain {
         rng: &mut XorShift32,
     ) -> Output {
         let mut captured_now = None;
-        let (behaviour, state, action, advised, reward, dwell, fresh, motor) = match percept.target
+        let (behaviour, state, action, advised, reward, held_for, fresh, motor) = match percept
+            .target
         {
             Some(view) => {
                 let s = view.state;
                 let state = s.index() as u8;
                 let advice = if self.mode.learn_follow { advice } else { None };
                 let same = self
-                    .prev
+                    .segment
                     .filter(|p| p.continues(Behaviour::Follow, state, cfg.hold_steps));
                 let held = same.filter(|p| match advice {
                     Some(a) => p.advised && p.action == a.index() as u8,
@@ -485,20 +489,20 @@ impl ChaserBrain {
                 // answer: the segment is re-labelled with it and nothing is learned from the
                 // stale part.
                 let relabel = match (same, advice) {
-                    (Some(p), Some(a)) if held.is_none() && p.dwell < cfg.advice_grace_steps => {
-                        Some((a, p.dwell.saturating_add(1)))
+                    (Some(p), Some(a)) if held.is_none() && p.held_for < cfg.advice_grace_steps => {
+                        Some((a, p.held_for.saturating_add(1)))
                     }
                     _ => None,
                 };
-                let (a, advised, reward, dwell) = match (held, relabel) {
+                let (a, advised, reward, held_for) = match (held, relabel) {
                     (Some(p), _) => (
                         FollowAction::from_index(usize::from(p.action))
                             .unwrap_or(FollowAction::Stop),
                         p.advised,
                         None,
-                        p.dwell.saturating_add(1),
+                        p.held_for.saturating_add(1),
                     ),
-                    (None, Some((a, dwell))) => (a, true, None, dwell),
+                    (None, Some((a, held_for))) => (a, true, None, held_for),
                     (None, None) => {
                         // The teacher changed the button while the state stayed: the action
                         // was cut short before it made a transition, so it teaches nothing
@@ -520,12 +524,14 @@ impl ChaserBrain {
                 // A button carried over unchanged from the previous segment is not yet the
                 // teacher's answer to this state.
                 let fresh = match (held, relabel) {
-                    (Some(p), _) => p.fresh || p.dwell.saturating_add(1) >= cfg.advice_grace_steps,
+                    (Some(p), _) => {
+                        p.fresh || p.held_for.saturating_add(1) >= cfg.advice_grace_steps
+                    }
                     (None, Some(_)) => true,
                     (None, None) => {
                         !(advised
                             && self
-                                .prev
+                                .segment
                                 .is_some_and(|p| p.advised && p.action == a.index() as u8))
                     }
                 };
@@ -537,16 +543,16 @@ impl ChaserBrain {
                     a.index() as u8,
                     advised,
                     reward,
-                    dwell,
+                    held_for,
                     fresh,
                     motor,
                 )
             }
             None => {
                 self.holding = false;
-                let (a, reward, dwell) =
+                let (a, reward, held_for) =
                     self.avoider
-                        .step(self.prev, percept.avoid, self.mode.learn_avoid, cfg, rng);
+                        .step(self.segment, percept.avoid, self.mode.learn_avoid, cfg, rng);
                 let motor = cfg.drive.avoid(a);
                 let state = percept.avoid.index() as u8;
                 (
@@ -555,18 +561,18 @@ impl ChaserBrain {
                     a.index() as u8,
                     false,
                     reward,
-                    dwell,
+                    held_for,
                     true,
                     motor,
                 )
             }
         };
-        self.prev = Some(Prev {
+        self.segment = Some(Segment {
             behaviour,
             state,
             action,
             advised,
-            dwell,
+            held_for,
             fresh,
         });
         Output {
@@ -597,7 +603,7 @@ impl ChaserBrain {
 
     /// Reward the previous follow transition with the state reached and update the table.
     fn learn_follow(&mut self, s: FollowState, cfg: &Config) -> Option<i8> {
-        let p = self.prev.filter(|p| p.behaviour == Behaviour::Follow)?;
+        let p = self.segment.filter(|p| p.behaviour == Behaviour::Follow)?;
         if !self.mode.learn_follow || !p.fresh {
             // A segment that ended before the teacher answered its state teaches nothing.
             return None;
@@ -640,7 +646,7 @@ impl ChaserBrain {
 pub struct TargetBrain {
     avoider: Avoider,
     triggers: TriggerBank,
-    prev: Option<Prev>,
+    segment: Option<Segment>,
     id: u8,
     captured_by: u8,
     /// Which tables learn (`learn_follow` is ignored).
@@ -653,7 +659,7 @@ impl TargetBrain {
         Self {
             avoider: Avoider { table: avoid },
             triggers: TriggerBank::new(),
-            prev: None,
+            segment: None,
             id,
             captured_by: NO_ID,
             mode: Mode::TEST,
@@ -673,7 +679,7 @@ impl TargetBrain {
     /// Replace the avoidance table.
     pub fn load_table(&mut self, avoid: AvoidTable) {
         self.avoider.table = avoid;
-        self.prev = None;
+        self.segment = None;
     }
 
     /// The chaser that captured this target, or [`NO_ID`].
@@ -684,7 +690,7 @@ impl TargetBrain {
     /// Free the target again (a new trial).
     pub fn reset_episode(&mut self) {
         self.captured_by = NO_ID;
-        self.prev = None;
+        self.segment = None;
         self.triggers = TriggerBank::new();
     }
 
@@ -703,7 +709,7 @@ impl TargetBrain {
         }
         let s = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.sense.proximity);
         let captured = self.captured_by != NO_ID;
-        let (behaviour, action, reward, dwell, motor) = if captured {
+        let (behaviour, action, reward, held_for, motor) = if captured {
             (
                 Behaviour::Captured,
                 AvoidAction::Forward,
@@ -712,17 +718,17 @@ impl TargetBrain {
                 MotorCommand::default(),
             )
         } else {
-            let (a, r, dwell) = self
-                .avoider
-                .step(self.prev, s, self.mode.learn_avoid, cfg, rng);
-            (Behaviour::Avoid, a, r, dwell, cfg.drive.avoid(a))
+            let (a, r, held_for) =
+                self.avoider
+                    .step(self.segment, s, self.mode.learn_avoid, cfg, rng);
+            (Behaviour::Avoid, a, r, held_for, cfg.drive.avoid(a))
         };
-        self.prev = Some(Prev {
+        self.segment = Some(Segment {
             behaviour,
             state: s.index() as u8,
             action: action.index() as u8,
             advised: false,
-            dwell,
+            held_for,
             fresh: true,
         });
         Output {

@@ -219,6 +219,29 @@ impl FollowState {
         distance: Level::Ok,
     };
 
+    /// The four states with both errors (weight 2): right/close, right/far, left/close,
+    /// left/far (rows 0, 2, 6, 8). Only the state-weight reward tells them from the others
+    /// (the plain reward punishes halving a double error as much as making it).
+    pub const DOUBLE_ERRORS: [FollowState; 4] = [
+        Self::new(Level::Low, Level::Low),
+        Self::new(Level::Low, Level::High),
+        Self::new(Level::High, Level::Low),
+        Self::new(Level::High, Level::High),
+    ];
+
+    /// All nine states in row order.
+    pub const ALL: [FollowState; 9] = [
+        Self::from_index(0),
+        Self::from_index(1),
+        Self::from_index(2),
+        Self::from_index(3),
+        Self::from_index(4),
+        Self::from_index(5),
+        Self::from_index(6),
+        Self::from_index(7),
+        Self::from_index(8),
+    ];
+
     /// From the two levels.
     pub const fn new(angle: Level, distance: Level) -> Self {
         Self { angle, distance }
@@ -248,6 +271,11 @@ impl FollowState {
     /// Whether this is the goal state.
     pub const fn is_goal(self) -> bool {
         self.weight() == 0
+    }
+
+    /// Whether the target is too close (whatever the angle): the "too close" light.
+    pub const fn is_too_close(self) -> bool {
+        matches!(self.distance, Level::Low)
     }
 
     /// A short label such as `left/far` or `centre/ok`.
@@ -316,6 +344,14 @@ mod tests {
             assert_eq!(FollowState::from_index(i).index(), i);
         }
         assert_eq!(FollowState::GOAL.index(), 4);
+        let rows = FollowState::DOUBLE_ERRORS.map(FollowState::index);
+        assert_eq!(rows, [0, 2, 6, 8]);
+        assert!(FollowState::DOUBLE_ERRORS.iter().all(|s| s.weight() == 2));
+        let close: Vec<usize> = (0..9)
+            .filter(|&i| FollowState::from_index(i).is_too_close())
+            .collect();
+        assert_eq!(close, [0, 3, 6]);
+        assert!((0..9).all(|i| FollowState::ALL[i].index() == i));
         assert_eq!(
             FollowState::new(Level::High, Level::High).label(),
             "left/far"

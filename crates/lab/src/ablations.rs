@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{Behaviour, FollowReward, FollowRule, MotorCommand};
+use teachbots_brain::{Behaviour, FollowReward, FollowRule, FollowState, MotorCommand};
 use teachbots_sim::{Kind, Scenario, SimError, World};
 
 use crate::follow::{Arm, TeachResult, TeacherKind, teach};
@@ -63,9 +63,11 @@ pub fn stop_test(base: &Scenario, seed: u32, stops: u32) -> Result<(f64, f64), S
         loop {
             w.step();
             let o = w.robots()[chaser].output().copied();
-            if o.is_some_and(|o| o.report.behaviour == Behaviour::Follow && o.report.state % 3 == 0)
-                || guard > 2000
-            {
+            let too_close = o.is_some_and(|o| {
+                o.report.behaviour == Behaviour::Follow
+                    && FollowState::from_index(o.report.state.into()).is_too_close()
+            });
+            if too_close || guard > 2000 {
                 break;
             }
             guard += 1;

@@ -2,7 +2,7 @@
 //! then a 2-minute test with the taught table.
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{Behaviour, FollowTable};
+use teachbots_brain::{Behaviour, FollowState, FollowTable};
 use teachbots_sim::{Kind, Scenario, SimError, World};
 
 use crate::lesson::{first_of, initial_follow, states_like_expert, teach_follow};
@@ -148,14 +148,9 @@ pub fn teach(
         met: (0..9).filter(|&i| run.met[i as usize]).collect(),
         all_met_s: run.all_met_s,
         like_expert: states_like_expert(&t),
-        double_error_like_expert: [0, 2, 6, 8]
+        double_error_like_expert: FollowState::DOUBLE_ERRORS
             .iter()
-            .filter(|&&s| {
-                t.greedy(s)
-                    == teachbots_brain::FollowState::from_index(s)
-                        .expert_action()
-                        .index()
-            })
+            .filter(|s| t.greedy(s.index()) == s.expert_action().index())
             .count(),
         tied_states: (0..9).filter(|&s| t.ties_at_max(s) >= 2).count(),
         flips_per_stop: if run.stops == 0 {
@@ -210,7 +205,7 @@ pub fn follow_test(
         if let Some(o) = w.robots()[chaser].output() {
             if o.report.behaviour == Behaviour::Follow {
                 view += 1;
-                if o.report.state == 4 {
+                if FollowState::from_index(o.report.state.into()).is_goal() {
                     goal += 1;
                 }
             }

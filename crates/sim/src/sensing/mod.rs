@@ -25,6 +25,15 @@ pub mod ir;
 use distance::RayShape;
 use ir::{Heard, IrAcc};
 
+/// What the sense phase does once a robot's IR frame is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum AfterSensing {
+    /// Nothing more (readings only).
+    Nothing,
+    /// Step the robot's controller on its readings (the control phase).
+    Control,
+}
+
 impl World {
     // ---- sense ------------------------------------------------------------------------
 
@@ -35,13 +44,20 @@ impl World {
             && rayon::current_num_threads() > 1
     }
 
+    /// The sense phase alone: every robot's readings (after a placement or a jump).
     pub(crate) fn sense(&mut self) {
-        self.sense_then(false);
+        self.sense_phase(AfterSensing::Nothing);
     }
 
-    /// Sense; with `control`, also step each robot's brain right after its IR frame is built
-    /// (it reads only its own readings; the transmitted payloads were copied to `tx` first).
-    pub(crate) fn sense_then(&mut self, control: bool) {
+    /// The sense and control phases of a step: every robot's readings, and each robot's
+    /// controller stepped right after its own IR frame is built (it reads only its own
+    /// readings; the payloads transmitted in this step were copied to `tx` first).
+    pub(crate) fn sense_and_control(&mut self) {
+        self.sense_phase(AfterSensing::Control);
+    }
+
+    fn sense_phase(&mut self, after: AfterSensing) {
+        let control = after == AfterSensing::Control;
         let now = self.time_ms() as u32;
         let cfg = self.cfg;
         // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a

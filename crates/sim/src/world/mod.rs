@@ -253,7 +253,9 @@ impl World {
     /// happened in it (read them with [`captures`](Self::captures)).
     pub fn step(&mut self) -> usize {
         self.act();
-        self.prepare_collisions();
+        // The collision candidates of this step (robot pairs, robot–shape pairs) were listed
+        // by the last sense phase at these very positions, while it gathered the neighbours
+        // of the distance rays (whose reach is far larger than a step's motion).
         for _ in 0..self.p.substeps {
             self.physics_substep();
         }
@@ -270,8 +272,8 @@ impl World {
             }
             r.trail.push(t, r.pos);
         }
-        // The brains step in the same pass as their robot's IR frame (phase 2 of `sense`).
-        self.sense_then(true);
+        // The controllers step in the same pass as their robot's IR frame.
+        self.sense_and_control();
         self.control()
     }
 
@@ -287,7 +289,8 @@ impl World {
 impl World {
     // ---- control ----------------------------------------------------------------------
 
-    /// The control phase's captures (the brains stepped in `sense_then`), in robot index order.
+    /// The control phase's captures (the controllers stepped in `sense_and_control`), in robot
+    /// index order.
     fn control(&mut self) -> usize {
         let now = self.time_ms() as u32;
         // Captures in robot index order.

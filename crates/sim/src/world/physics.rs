@@ -51,14 +51,6 @@ impl World {
 
     // ---- physics ----------------------------------------------------------------------
 
-    /// Cull collision candidates for the whole control step: robot pairs and robot–shape pairs
-    /// that could touch within it (a robot moves well under 1 cm per step).
-    pub(super) fn prepare_collisions(&mut self) {
-        // Nothing to do: the last sense phase listed the candidate pairs and shapes
-        // (`near_pairs`, `near_static`) at these very positions, while gathering the
-        // neighbours of its distance rays (whose reach is far larger).
-    }
-
     pub(super) fn physics_substep(&mut self) {
         let p = &self.p;
         let dt = p.dt;
