@@ -72,7 +72,7 @@ impl Body for SimBody {
     }
     fn act(&mut self, motor: MotorCommand) {
         // The index was checked when the body was made.
-        let _ = self.world.set_manual(self.index, Some(motor));
+        let _ = self.world.override_wheels(self.index, Some(motor));
     }
     fn advance(&mut self) {
         self.world.step();

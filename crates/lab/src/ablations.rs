@@ -42,7 +42,7 @@ pub fn stop_test(base: &Scenario, seed: u32, stops: u32) -> Result<(f64, f64), S
     let (mut flips, mut punished) = (0_u32, 0_u32);
     for k in 0..stops {
         w.reset_trial(k)?;
-        w.set_manual(target, Some(MotorCommand::default()))?;
+        w.override_wheels(target, Some(MotorCommand::default()))?;
         w.place(
             chaser,
             teachbots_sim::Pose {

@@ -13,7 +13,7 @@
 
 pub use crate::ablations::{Ablation, CARELESS_ERROR_RATE, ablations, stop_test};
 pub use crate::avoidance::{AvoidResult, avoidance};
-pub use crate::expert::expert_command;
+pub use crate::expert::{ExpertChaser, expert_command};
 pub use crate::follow::{Arm, FollowTest, TeachResult, TeacherKind, follow_test, teach};
 pub use crate::multi_target::{Chasers, E4Summary, Trial, capture_run, multi_target, summarize_e4};
 pub use crate::settings::{Settings, follow_training_tones, follow_training_tones_text};

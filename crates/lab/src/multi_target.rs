@@ -4,9 +4,9 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidTable, FollowTable};
-use teachbots_sim::{Kind, Scenario, SimError, World};
+use teachbots_sim::{Kind, Scenario, SimError, StepHooks, World};
 
-use crate::expert::expert_command;
+use crate::expert::ExpertChaser;
 use crate::stats::{Summary, summarize};
 
 /// Who chases in E4.
@@ -81,24 +81,24 @@ pub fn capture_run(
     limit_s: f64,
     who: Chasers,
 ) -> Result<(Option<f64>, usize), SimError> {
+    if who == Chasers::Expert {
+        ExpertChaser::install(w)?;
+    }
     w.reset_trial(trial)?;
     let limit_ms = (limit_s * 1000.0) as u64;
-    let chasers: Vec<usize> = (0..w.robots().len())
-        .filter(|&i| w.robots()[i].kind() == Kind::Chaser)
-        .collect();
-    while w.time_ms() < limit_ms {
-        if who == Chasers::Expert {
-            for &c in &chasers {
-                let cmd = expert_command(w, c);
-                w.set_manual(c, cmd)?;
-            }
-        }
-        w.step();
-        if w.all_captured() {
-            return Ok((Some(w.time_ms() as f64 / 1000.0), w.captures().len()));
-        }
+    let max_steps = limit_ms.div_ceil(u64::from(w.step_ms()));
+    w.run_with(&mut AllCaptured, max_steps)?;
+    let done = w.all_captured().then(|| w.time_ms() as f64 / 1000.0);
+    Ok((done, w.captures().len()))
+}
+
+/// A trial ends when every target is captured.
+struct AllCaptured;
+
+impl StepHooks for AllCaptured {
+    fn finished(&self, w: &World) -> bool {
+        w.all_captured()
     }
-    Ok((None, w.captures().len()))
 }
 
 /// E4 headline numbers.

@@ -276,6 +276,6 @@ impl Trainer {
             .distance
             .iter()
             .any(|&d| d > 100);
-        world.set_manual(target, (!blocked).then_some(self.cmd))
+        world.override_wheels(target, (!blocked).then_some(self.cmd))
     }
 }

@@ -40,4 +40,7 @@ pub mod world;
 pub use geom::{Shape, Vec2};
 pub use pace::Pacer;
 pub use scenario::{Kind, RobotSpec, Scenario, ScenarioError};
-pub use world::{Brain, Capture, Pose, Robot, SimError, World};
+pub use world::{
+    Brain, Capture, ControlInput, Controller, ExternalController, Pose, Robot, SimError, StepHooks,
+    World,
+};

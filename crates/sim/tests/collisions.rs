@@ -9,7 +9,7 @@ fn no_tunnelling_into_walls_at_full_speed() {
     let s = scenario_with(&[(Kind::Target, 4, [100.0, 100.0, 0.0])], false);
     let r = s.body.radius;
     let mut w = world(&s);
-    w.set_manual(0, Some(FULL)).unwrap();
+    w.override_wheels(0, Some(FULL)).unwrap();
     let mut worst = f64::MAX;
     for k in 0..36 {
         let heading = (f64::from(k) * 10.0 + 3.0).to_radians();
@@ -53,7 +53,7 @@ fn no_tunnelling_into_obstacles_or_robots() {
     let r = s.body.radius;
     let mut w = world(&s);
     for i in 0..3 {
-        w.set_manual(i, Some(FULL)).unwrap();
+        w.override_wheels(i, Some(FULL)).unwrap();
     }
     let (mut min_rr, mut min_rc) = (f64::MAX, f64::MAX);
     for _ in 0..600 {
@@ -76,7 +76,7 @@ fn no_tunnelling_into_obstacles_or_robots() {
 fn contact_counting() {
     let s = scenario_with(&[(Kind::Target, 4, [180.0, 100.0, 0.0])], true);
     let mut w = world(&s);
-    w.set_manual(0, Some(FULL)).unwrap();
+    w.override_wheels(0, Some(FULL)).unwrap();
     for _ in 0..200 {
         w.step(); // drives into the wall at x = 200 and stays pressed against it
     }
@@ -85,7 +85,7 @@ fn contact_counting() {
     assert!(r.contact_steps() > 100, "{}", r.contact_steps());
     assert!(r.touching());
     // Back off, then hit it again.
-    w.set_manual(
+    w.override_wheels(
         0,
         Some(teachbots_brain::MotorCommand {
             left: -100,
@@ -97,11 +97,11 @@ fn contact_counting() {
         w.step();
     }
     assert!(!w.robots()[0].touching());
-    w.set_manual(0, Some(FULL)).unwrap();
+    w.override_wheels(0, Some(FULL)).unwrap();
     for _ in 0..100 {
         w.step();
     }
-    w.set_manual(0, Some(STOP)).unwrap();
+    w.override_wheels(0, Some(STOP)).unwrap();
     w.step();
     assert_eq!(w.robots()[0].contacts(), 2);
 }

@@ -221,8 +221,8 @@ fn payload_delivery_stops_a_captured_target() {
     s.brain.capture_hold_ms = 500;
     let mut w = world(&s);
     // Keep the target still so the chaser holds the goal state.
-    w.set_manual(1, Some(crate::common::STOP)).unwrap();
-    w.set_manual(0, Some(crate::common::STOP)).unwrap();
+    w.override_wheels(1, Some(crate::common::STOP)).unwrap();
+    w.override_wheels(0, Some(crate::common::STOP)).unwrap();
     for _ in 0..40 {
         w.step();
     }
@@ -272,8 +272,8 @@ fn tone_model_has_three_receivers_and_the_brain_reads_them() {
     let ch = w.robots()[0].raw().ir.channels()[0];
     let [l, m, r] = ch.strength;
     assert!(l > m && m > 0 && r == 0, "left {l}, middle {m}, right {r}");
-    w.set_manual(0, Some(crate::common::STOP)).unwrap();
-    w.set_manual(1, Some(crate::common::STOP)).unwrap();
+    w.override_wheels(0, Some(crate::common::STOP)).unwrap();
+    w.override_wheels(1, Some(crate::common::STOP)).unwrap();
     w.step();
     let lights = w.robots()[0].output().unwrap().lights;
     assert!(lights.is_on(teachbots_brain::Lights::LEFT), "{lights:?}");

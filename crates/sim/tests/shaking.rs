@@ -11,14 +11,14 @@ use crate::common::{FULL, STOP, scenario_with, world};
 fn sudden_stop_overshoots_and_rocks() {
     let s = scenario_with(&[(Kind::Target, 4, [20.0, 100.0, 0.0])], true);
     let mut w = world(&s);
-    w.set_manual(0, Some(FULL)).unwrap();
+    w.override_wheels(0, Some(FULL)).unwrap();
     let mut pts = Vec::new();
     for _ in 0..40 {
         w.step();
     }
     let t0 = w.time_ms();
     let before = w.robots()[0].speed();
-    w.set_manual(0, Some(STOP)).unwrap();
+    w.override_wheels(0, Some(STOP)).unwrap();
     for _ in 0..60 {
         w.step();
         pts.push(((w.time_ms() - t0) as f64 / 1000.0, w.robots()[0].speed()));
@@ -82,7 +82,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
     );
     let mut w = world(&s);
     w.set_config(cfg);
-    w.set_manual(1, Some(STOP)).unwrap();
+    w.override_wheels(1, Some(STOP)).unwrap();
     let mut total = 0;
     for trial in 0..trials {
         w.reset_trial(trial).unwrap();
@@ -95,7 +95,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
             },
         )
         .unwrap();
-        w.set_manual(0, Some(FULL)).unwrap();
+        w.override_wheels(0, Some(FULL)).unwrap();
         // Drive at the target until the brain reports "too close", then stop at once:
         // the paper's case, where stop is the right action.
         let mut guard = 0;
@@ -108,7 +108,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
             guard += 1;
             assert!(guard < 400, "never came too close");
         }
-        w.set_manual(0, Some(STOP)).unwrap();
+        w.override_wheels(0, Some(STOP)).unwrap();
         let mut last = w.robots()[0].output().unwrap().report.state;
         for _ in 0..63 {
             w.step();

@@ -17,7 +17,7 @@ use crate::grid::Grid;
 use crate::rng::Noise;
 use crate::world::params::Params;
 use crate::world::statics::Obstacle;
-use crate::world::{PARALLEL_MIN_ROBOTS, Robot, World, brain_step};
+use crate::world::{PARALLEL_MIN_ROBOTS, Robot, World, control_step};
 
 pub mod distance;
 pub mod ir;
@@ -154,7 +154,7 @@ impl World {
             for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
                 ctx.ir_frame(c * cs + k, r, nz, sc);
                 if control {
-                    brain_step(r, now, &cfg);
+                    control_step(r, now, &cfg);
                 }
             }
         };

@@ -29,15 +29,19 @@ use crate::rng::{Noise, derive};
 use crate::scenario::{Kind, Scenario};
 use crate::sensing::{Found, Scratch};
 
+pub mod controller;
+pub mod hooks;
 pub mod params;
 pub mod physics;
 pub mod placement;
 pub mod robot;
 pub mod statics;
 
+pub use controller::{Brain, ControlInput, Controller, ExternalController};
+pub use hooks::StepHooks;
 use params::{Params, params};
 use robot::Wheel;
-pub use robot::{Brain, Capture, Pose, Robot};
+pub use robot::{Capture, Pose, Robot};
 use statics::{Obstacle, obstacle_groups};
 pub use statics::{box_corners, static_shapes};
 
@@ -194,7 +198,7 @@ impl World {
                     slip: [1.0; 2],
                     target: [0.0; 2],
                     max_speed: r.max_speed.unwrap_or(s.dynamics.max_speed),
-                    brain,
+                    controller: Controller::Onboard(brain),
                     rng: XorShift32::new(1),
                     advice: None,
                     manual: None,
@@ -240,10 +244,7 @@ impl World {
             r.touched = false;
             r.trail.clear();
             r.trail.push(0, r.pos);
-            match &mut r.brain {
-                Brain::Chaser(b) => b.reset_episode(),
-                Brain::Target(b) => b.reset_episode(),
-            }
+            r.controller.reset_episode();
         }
         self.sense();
         Ok(())
@@ -362,18 +363,16 @@ impl World {
         r.advice = advice;
         Ok(())
     }
-    /// Drive a robot by hand (its brain still runs, but its wheels take this command), or
-    /// give the wheels back to the brain with None.
-    pub fn set_manual(&mut self, i: usize, cmd: Option<MotorCommand>) -> Result<(), SimError> {
+    /// Hold a robot's wheels at this command (the lab's hand on a training target), or give
+    /// them back to its controller with None. The controller still steps: its lights, its IR
+    /// payload and its captures go on, and it takes the wheels back whenever they are given.
+    pub fn override_wheels(&mut self, i: usize, cmd: Option<MotorCommand>) -> Result<(), SimError> {
         self.robot_mut(i)?.manual = cmd;
         Ok(())
     }
     /// Set which tables learn.
     pub fn set_mode(&mut self, i: usize, mode: Mode) -> Result<(), SimError> {
-        match &mut self.robot_mut(i)?.brain {
-            Brain::Chaser(b) => b.mode = mode,
-            Brain::Target(b) => b.mode = mode,
-        }
+        self.robot_mut(i)?.controller.set_mode(mode);
         Ok(())
     }
     /// Replace a robot's tables (a target ignores `follow`).
@@ -383,14 +382,37 @@ impl World {
         avoid: AvoidTable,
         follow: Option<FollowTable>,
     ) -> Result<(), SimError> {
-        match &mut self.robot_mut(i)?.brain {
-            Brain::Chaser(b) => {
-                let f = follow.unwrap_or(*b.follow_table());
-                b.load_tables(avoid, f);
-            }
-            Brain::Target(b) => b.load_table(avoid),
-        }
+        self.robot_mut(i)?.controller.load_tables(avoid, follow);
         Ok(())
+    }
+    /// Put a controller in robot `i`'s slot and hand back the one it replaces (the robot's
+    /// own brain, the first time). From the next control step on, the new controller decides
+    /// what the robot does; nothing else of the robot changes.
+    pub fn set_controller(
+        &mut self,
+        i: usize,
+        controller: Controller,
+    ) -> Result<Controller, SimError> {
+        Ok(std::mem::replace(
+            &mut self.robot_mut(i)?.controller,
+            controller,
+        ))
+    }
+    /// Robot `i`'s external controller as its own type (None: another type, or its own
+    /// brain).
+    pub fn external<T: 'static>(&self, i: usize) -> Option<&T> {
+        match &self.robots.get(i)?.controller {
+            Controller::External(x) => x.as_ref().as_any().downcast_ref(),
+            Controller::Onboard(_) => None,
+        }
+    }
+    /// Robot `i`'s external controller as its own type, mutably (the owner of a controller
+    /// reaches it between steps this way: the emulator answers its serial line).
+    pub fn external_mut<T: 'static>(&mut self, i: usize) -> Option<&mut T> {
+        match &mut self.robots.get_mut(i)?.controller {
+            Controller::External(x) => x.as_mut().as_any_mut().downcast_mut(),
+            Controller::Onboard(_) => None,
+        }
     }
     /// Simulated time, ms.
     pub fn time_ms(&self) -> u64 {
@@ -448,13 +470,10 @@ impl World {
     }
 }
 
-/// The control phase for one robot: its brain steps on its readings, unchanged; the command
-/// acts at the next step.
-pub(crate) fn brain_step(r: &mut Robot, now: u32, cfg: &Config) {
-    let out = match &mut r.brain {
-        Brain::Chaser(b) => b.step(now, &r.raw, r.advice, cfg, &mut r.rng),
-        Brain::Target(b) => b.step(now, &r.raw, cfg, &mut r.rng),
-    };
+/// The control phase for one robot: its controller steps on its readings (the onboard brain
+/// unchanged); the command acts at the next step.
+pub(crate) fn control_step(r: &mut Robot, now: u32, cfg: &Config) {
+    let out = r.controller.step(now, &r.raw, r.advice, cfg, &mut r.rng);
     r.command = out.motor;
     r.payload = out.payload;
     r.output = Some(out);

@@ -4,7 +4,7 @@
 use crate::geom::{self, Vec2};
 use crate::rng::{Noise, derive};
 
-use super::robot::{Brain, Pose, Wheel};
+use super::robot::{Pose, Wheel};
 use super::statics::inside;
 use super::{PURPOSE_PLACE, SimError, World};
 
@@ -67,7 +67,8 @@ impl World {
 
     /// Put a robot at a pose (tests, the teaching UI's drag and drop, the lab's training
     /// target); its wheels stop. The jump is no transition that any action caused, so every
-    /// chaser's segment in progress ends unrewarded ([`ChaserBrain::interrupt`]).
+    /// chaser's segment in progress ends unrewarded (`ChaserBrain::interrupt`, and
+    /// [`super::ExternalController::interrupt`]).
     pub fn place(&mut self, i: usize, pose: Pose) -> Result<(), SimError> {
         let r = self.robot_mut(i)?;
         r.pos = Vec2::new(pose.x, pose.y);
@@ -75,9 +76,7 @@ impl World {
         r.wheels = [Wheel::default(); 2];
         r.trail.push(0, r.pos);
         for r in &mut self.robots {
-            if let Brain::Chaser(c) = &mut r.brain {
-                c.interrupt();
-            }
+            r.controller.interrupt();
         }
         self.sense();
         Ok(())

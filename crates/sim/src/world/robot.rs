@@ -1,10 +1,12 @@
-//! One robot of the world: its body state (pose, wheels), its brain, its readings and what
+//! One robot of the world: its body state (pose, wheels), its controller, its readings and what
 //! it did, its contacts and its pen's trail.
 
 use teachbots_brain::{
-    AvoidTable, ChaserBrain, FollowAction, Mode, MotorCommand, Output, Payload, Raw, TargetBrain,
-    XorShift32,
+    AvoidTable, ChaserBrain, FollowAction, FollowTable, Mode, MotorCommand, Output, Payload, Raw,
+    TargetBrain, XorShift32,
 };
+
+use super::controller::{Brain, Controller};
 
 use crate::geom::Vec2;
 use crate::pen::Trail;
@@ -36,15 +38,6 @@ pub struct Capture {
     pub at: Vec2,
 }
 
-/// A robot's brain.
-#[derive(Clone, Debug)]
-pub enum Brain {
-    /// A chaser's.
-    Chaser(ChaserBrain),
-    /// A target's.
-    Target(TargetBrain),
-}
-
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Wheel {
     pub(crate) v: f64,
@@ -63,7 +56,7 @@ pub struct Robot {
     /// Wheel targets of this control step, cm/s (from `command`, set in the act phase).
     pub(crate) target: [f64; 2],
     pub(crate) max_speed: f64,
-    pub(crate) brain: Brain,
+    pub(crate) controller: Controller,
     pub(crate) rng: XorShift32,
     pub(crate) advice: Option<FollowAction>,
     pub(crate) manual: Option<MotorCommand>,
@@ -111,39 +104,44 @@ impl Robot {
     pub fn speed(&self) -> f64 {
         (self.wheels[0].v + self.wheels[1].v) * 0.5
     }
-    /// The brain.
-    pub fn brain(&self) -> &Brain {
-        &self.brain
+    /// Its controller: its own brain, or an external one.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
     }
-    /// The chaser brain, if a chaser.
-    pub fn chaser(&self) -> Option<&ChaserBrain> {
-        match &self.brain {
-            Brain::Chaser(b) => Some(b),
-            Brain::Target(_) => None,
+    /// Its own brain (None when an external controller has the robot).
+    pub fn brain(&self) -> Option<&Brain> {
+        match &self.controller {
+            Controller::Onboard(b) => Some(b),
+            Controller::External(_) => None,
         }
     }
-    /// The target brain, if a target.
+    /// The chaser brain, if its own brain is a chaser's.
+    pub fn chaser(&self) -> Option<&ChaserBrain> {
+        match self.brain() {
+            Some(Brain::Chaser(b)) => Some(b),
+            _ => None,
+        }
+    }
+    /// The target brain, if its own brain is a target's.
     pub fn target(&self) -> Option<&TargetBrain> {
-        match &self.brain {
-            Brain::Target(b) => Some(b),
-            Brain::Chaser(_) => None,
+        match self.brain() {
+            Some(Brain::Target(b)) => Some(b),
+            _ => None,
         }
     }
     /// Learning mode.
     pub fn mode(&self) -> Mode {
-        match &self.brain {
-            Brain::Chaser(b) => b.mode,
-            Brain::Target(b) => b.mode,
-        }
+        self.controller.mode()
     }
     /// The avoidance table.
     pub fn avoid_table(&self) -> &AvoidTable {
-        match &self.brain {
-            Brain::Chaser(b) => b.avoid_table(),
-            Brain::Target(b) => b.avoid_table(),
-        }
+        self.controller.avoid_table()
     }
-    /// The brain's output of the last control step (None before the first).
+    /// The follow table (None for a target).
+    pub fn follow_table(&self) -> Option<&FollowTable> {
+        self.controller.follow_table()
+    }
+    /// Its controller's output of the last control step (None before the first).
     pub fn output(&self) -> Option<&Output> {
         self.output.as_ref()
     }
