@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use teachbots_brain::{Behaviour, FollowState, FollowTable};
 use teachbots_sim::{Kind, Scenario, SimError, World};
 
-use crate::lesson::{first_of, initial_follow, states_like_expert, teach_follow};
+use crate::lesson::{Lesson, Pupil, SimPupil, Tally, first_of, initial_follow, states_like_expert};
 use crate::settings::with_seed;
 use crate::teacher::{HumanParams, Nobody, Scripted, SimulatedHuman, Teacher};
 use crate::trainer::{Trainer, TrainingTarget};
@@ -20,6 +20,8 @@ pub enum TeacherKind {
     SimulatedHuman,
     /// Nobody (self-learning).
     None,
+    /// A person (the teaching page, a terminal remote).
+    Person,
 }
 
 impl TeacherKind {
@@ -32,14 +34,18 @@ impl TeacherKind {
             Self::Scripted => "scripted",
             Self::SimulatedHuman => "simulated_human",
             Self::None => "none",
+            Self::Person => "person",
         }
     }
 
-    fn make(self, human: HumanParams, seed: u32) -> Box<dyn Teacher> {
+    /// The lab's teacher of this kind (a person is the page's or the terminal's: in the lab
+    /// it is a remote that nobody presses).
+    pub fn make(self, human: HumanParams, seed: u32) -> Box<dyn Teacher> {
         match self {
             Self::Scripted => Box::new(Scripted),
             Self::SimulatedHuman => Box::new(SimulatedHuman::new(human, seed)),
             Self::None => Box::new(Nobody),
+            Self::Person => Box::new(crate::teacher::Remote::new()),
         }
     }
 }
@@ -78,6 +84,56 @@ pub struct TeachResult {
     pub curve: Vec<(f64, usize)>,
     /// The 2-minute test (E3 only).
     pub test: Option<FollowTest>,
+}
+
+impl TeachResult {
+    /// The result of a teaching by `teacher` for `teach_s` as its tally saw it, with the
+    /// table it ended with (no test yet).
+    pub fn of(
+        teacher: TeacherKind,
+        teach_s: f64,
+        tally: &Tally,
+        t: &FollowTable,
+        step_ms: u32,
+    ) -> Self {
+        let follow_min = tally.follow_steps as f64 * f64::from(step_ms) / 60_000.0;
+        let per_min = |n: u64| {
+            if follow_min > 0.0 {
+                n as f64 / follow_min
+            } else {
+                0.0
+            }
+        };
+        let secs = |ms: Option<u64>| ms.map(|ms| ms as f64 / 1000.0);
+        TeachResult {
+            teacher,
+            teach_s,
+            criterion_s: secs(tally.criterion_ms),
+            states_met: tally.met_count(),
+            met: (0..9).filter(|&i| tally.met[i as usize]).collect(),
+            all_met_s: secs(tally.all_met_ms),
+            like_expert: states_like_expert(t),
+            double_error_like_expert: FollowState::DOUBLE_ERRORS
+                .iter()
+                .filter(|s| t.greedy(s.index()) == s.expert_action().index())
+                .count(),
+            tied_states: (0..9).filter(|&s| t.ties_at_max(s) >= 2).count(),
+            flips_per_stop: if tally.stops == 0 {
+                0.0
+            } else {
+                tally.flips_after_stop as f64 / tally.stops as f64
+            },
+            false_punishments_per_min: per_min(tally.false_punishments),
+            state_flips_per_min: per_min(tally.state_flips),
+            table: t.rows().to_vec(),
+            curve: tally
+                .curve
+                .iter()
+                .map(|&(ms, k)| (ms as f64 / 1000.0, k))
+                .collect(),
+            test: None,
+        }
+    }
 }
 
 /// The follow test: the taught chaser follows a wandering target.
@@ -122,56 +178,14 @@ pub fn teach(
     if let Some(cfg) = arm.config {
         w.set_config(cfg);
     }
-    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
-    let target = first_of(&w, Kind::Target);
     let mut teacher = arm.teacher.make(human, seed);
-    let trainer = match (arm.training, target) {
-        (Some(d), Some(t)) => Some((t, Trainer::new(d, seed))),
-        _ => None,
-    };
-    let run = teach_follow(
-        &mut w,
-        chaser,
-        initial_follow(seed),
-        teacher.as_mut(),
-        arm.teach_s,
-        arm.stop_at_criterion,
-        trainer,
-    )?;
-    let t = run.table;
-    let follow_min = run.follow_steps as f64 * f64::from(w.step_ms()) / 60_000.0;
-    let mut result = TeachResult {
-        teacher: arm.teacher,
-        teach_s: arm.teach_s,
-        criterion_s: run.criterion_s,
-        states_met: run.met.iter().filter(|&&m| m).count(),
-        met: (0..9).filter(|&i| run.met[i as usize]).collect(),
-        all_met_s: run.all_met_s,
-        like_expert: states_like_expert(&t),
-        double_error_like_expert: FollowState::DOUBLE_ERRORS
-            .iter()
-            .filter(|s| t.greedy(s.index()) == s.expert_action().index())
-            .count(),
-        tied_states: (0..9).filter(|&s| t.ties_at_max(s) >= 2).count(),
-        flips_per_stop: if run.stops == 0 {
-            0.0
-        } else {
-            run.flips_after_stop as f64 / run.stops as f64
-        },
-        false_punishments_per_min: if follow_min > 0.0 {
-            run.false_punishments as f64 / follow_min
-        } else {
-            0.0
-        },
-        state_flips_per_min: if follow_min > 0.0 {
-            run.state_flips as f64 / follow_min
-        } else {
-            0.0
-        },
-        table: t.rows().to_vec(),
-        curve: run.curve,
-        test: None,
-    };
+    let trainer = arm.training.map(|d| Trainer::new(d, seed));
+    let mut lesson = Lesson::new(SimPupil::new(w, Some(initial_follow(seed)), trainer)?);
+    lesson.run(teacher.as_mut(), arm.teach_s, arm.stop_at_criterion)?;
+    let chaser = lesson.pupil().chaser();
+    let step_ms = lesson.pupil().world().step_ms();
+    let t = lesson.pupil().table().unwrap_or_else(FollowTable::zeroed);
+    let mut result = TeachResult::of(arm.teacher, arm.teach_s, lesson.tally(), &t, step_ms);
     let track = match test_s {
         Some(secs) => {
             let mut tested = s.clone();

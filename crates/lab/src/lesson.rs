@@ -1,22 +1,45 @@
-//! Teaching a chaser to follow: a [`Teacher`] holds the remote while the chaser learns
-//! (Algorithm 2), in `follow-training` or any scenario with a chaser and a target, and the
-//! follow criterion (the greedy policy is the expert's in all 9 states).
+//! One teaching session for everyone: the lab's E3 and E5, the teaching page, `teachbots
+//! emulate` and `teachbots robot teach` all drive a [`Lesson`], so the same rule gives the
+//! same number everywhere.
+//!
+//! * A [`Lesson`] is a [`Pupil`] (the chaser being taught) and a [`Tally`] (what the teaching
+//!   did). Each control step the teacher sees the pupil's lights and holds a button (only
+//!   while the pupil learns: in test mode no button is held), the pupil steps, and the tally
+//!   reads what happened.
+//! * The pupil is a simulated chaser ([`SimPupil`]: a world, with the lab's hand on the
+//!   training target, whatever controls the chaser — its own brain, the emulator's firmware,
+//!   a simulated chip), or a robot at the other end of a serial line (the CLI's).
+//! * The teacher is anything that implements [`Teacher`]: the script, the simulated person,
+//!   nobody, the person at the page or the terminal.
+//!
+//! The rules, once, in [`Tally::observe`]:
+//! * **the follow criterion** — the greedy policy is the expert's in all 9 states — is
+//!   checked after every control step; the criterion time is the simulated time of the first
+//!   step after which it held (as the page shows it);
+//! * **states met** are the follow states the chaser was in while learning;
+//! * **the reward tally** counts every reward the brain reports (how many, their sum, and the
+//!   punishments of the expert's action);
+//! * curves (states like the expert, cumulative reward) get a point at the first step at or
+//!   after each whole simulated second.
 
-use teachbots_brain::{FollowAction, FollowState, FollowTable, Lights, Mode, QTable, XorShift32};
-use teachbots_sim::{Kind, SimError, World};
+use teachbots_brain::{
+    Behaviour, FollowAction, FollowState, FollowTable, Lights, Mode, Output, QTable, XorShift32,
+};
+use teachbots_sim::{Kind, SimError, StepHooks, World};
 
 use crate::teacher::Teacher;
 use crate::trainer::Trainer;
 
 /// Whether the greedy follow policy is the expert's in all 9 states (the follow criterion).
 pub fn meets_criterion(t: &FollowTable) -> bool {
-    (0..9).all(|s| t.greedy(s) == FollowState::from_index(s).expert_action().index())
+    states_like_expert(t) == FollowState::COUNT
 }
 
 /// In how many of the 9 states the greedy follow policy is the expert's.
 pub fn states_like_expert(t: &FollowTable) -> usize {
-    (0..9)
-        .filter(|&s| t.greedy(s) == FollowState::from_index(s).expert_action().index())
+    FollowState::ALL
+        .iter()
+        .filter(|s| t.greedy(s.index()) == s.expert_action().index())
         .count()
 }
 
@@ -25,23 +48,57 @@ pub fn initial_follow(seed: u32) -> FollowTable {
     QTable::randomized(&mut XorShift32::new(seed ^ 0xF011_0000), 9)
 }
 
-/// The outcome of a teaching session.
-#[derive(Clone, Debug)]
-pub struct TeachRun {
-    /// The follow table at the end.
-    pub table: FollowTable,
-    /// Simulated seconds until the greedy policy first equalled the expert's in all 9 states.
-    pub criterion_s: Option<f64>,
-    /// Which follow states the chaser met.
+/// The index of the first robot of `kind`.
+pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
+    world.robots().iter().position(|r| r.kind() == kind)
+}
+
+/// Whether a step at simulated time `t_ms` (after the step) is the first at or after a whole
+/// simulated second: the one cadence of every once-a-second record.
+pub fn once_a_second(t_ms: u64, step_ms: u32) -> bool {
+    t_ms % 1000 < u64::from(step_ms)
+}
+
+/// Learning mode for following (avoidance does not learn while taught).
+pub const LEARN_FOLLOW: Mode = Mode {
+    learn_avoid: false,
+    learn_follow: true,
+};
+
+/// What a pupil did in one control step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    /// Simulated time after the step, ms.
+    pub t_ms: u64,
+    /// The control step, ms.
+    pub step_ms: u32,
+    /// The button held during the step.
+    pub button: Option<FollowAction>,
+    /// Whether it was learning.
+    pub learning: bool,
+    /// What the chaser did (None: nothing known of this step).
+    pub output: Option<Output>,
+    /// Its follow table after the step (None: not known).
+    pub table: Option<FollowTable>,
+}
+
+/// What a teaching did, by the one set of rules (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tally {
+    /// Simulated time spent learning, ms.
+    pub taught_ms: u64,
+    /// Which follow states the chaser met while learning.
     pub met: [bool; 9],
-    /// Simulated seconds until all 9 states had been met.
-    pub all_met_s: Option<f64>,
-    /// (seconds, states whose greedy action is the expert's), once a second.
-    pub curve: Vec<(f64, usize)>,
-    /// Rewards given, and how many of them were punishments of the expert action (false
-    /// punishments: the right action blamed, e.g. for the rocking after a stop).
+    /// When all 9 had been met, ms.
+    pub all_met_ms: Option<u64>,
+    /// When the follow criterion first held, ms.
+    pub criterion_ms: Option<u64>,
+    /// Rewards the brain reported.
     pub rewards: u64,
-    /// Punishments (reward < 0) of the expert action.
+    /// Their sum.
+    pub reward_sum: i64,
+    /// Punishments (reward < 0) of the expert's action (false punishments: the right action
+    /// blamed, e.g. for the rocking after a stop).
     pub false_punishments: u64,
     /// Steps with the target in view.
     pub follow_steps: u64,
@@ -51,124 +108,304 @@ pub struct TeachRun {
     pub stops: u64,
     /// Follow-state changes in the second after each stop command.
     pub flips_after_stop: u64,
+    /// (ms, states whose greedy action is the expert's), once a second and at the start.
+    pub curve: Vec<(u64, usize)>,
+    /// (ms, cumulative reward), once a second and at the start.
+    pub reward_curve: Vec<(u64, i64)>,
+    /// The last step seen, ms.
+    pub last_ms: u64,
+    since_stop: Option<u64>,
+    last_state: Option<u8>,
+    last_followed: Option<(u8, u8)>,
 }
 
-/// Teach the chaser at index `chaser` to follow for `seconds`, starting from `table`, with
-/// `teacher` holding the remote. Stops early once the criterion is met if `stop_at_criterion`.
-pub fn teach_follow(
-    world: &mut World,
-    chaser: usize,
-    table: FollowTable,
-    teacher: &mut dyn Teacher,
-    seconds: f64,
-    stop_at_criterion: bool,
-    mut trainer: Option<(usize, Trainer)>,
-) -> Result<TeachRun, SimError> {
-    let avoid = *world.robots()[chaser].avoid_table();
-    world.set_tables(chaser, avoid, Some(table))?;
-    world.set_mode(
-        chaser,
-        Mode {
-            learn_avoid: false,
-            learn_follow: true,
-        },
-    )?;
-    let step_ms = u64::from(world.step_ms());
-    let steps = (seconds * 1000.0 / step_ms as f64).round() as u64;
-    let per_second = (1000 / step_ms).max(1);
-    let mut run = TeachRun {
-        table,
-        criterion_s: None,
-        met: [false; 9],
-        all_met_s: None,
-        curve: vec![(0.0, states_like_expert(&table))],
-        rewards: 0,
-        false_punishments: 0,
-        follow_steps: 0,
-        state_flips: 0,
-        stops: 0,
-        flips_after_stop: 0,
-    };
-    let stop = FollowAction::Stop.index() as u8;
-    let window = (1000 / step_ms).max(1);
-    let mut since_stop: Option<u64> = None;
-    let mut last_state: Option<u8> = None;
-    let mut prev_followed: Option<(u8, u8)> = None;
-    for n in 1..=steps {
-        let lights = world.robots()[chaser]
-            .output()
-            .map(|o| o.lights)
-            .unwrap_or(Lights(0));
-        let advice = teacher.advise(world.time_ms() as u32, lights);
-        world.set_advice(chaser, advice)?;
-        if let Some((i, d)) = trainer.as_mut() {
-            d.before_step(world, *i, chaser)?;
-        }
-        world.step();
-        let r = &world.robots()[chaser];
-        if let Some(o) = r.output() {
-            if let Some(rw) = o.report.reward {
-                run.rewards += 1;
-                if let Some((s, a)) = prev_followed {
-                    let expert = FollowState::from_index(s.into()).expert_action().index() as u8;
-                    if rw < 0 && a == expert {
-                        run.false_punishments += 1;
-                    }
-                }
-            }
-            if o.report.behaviour == teachbots_brain::Behaviour::Follow {
-                run.follow_steps += 1;
-                run.met[usize::from(o.report.state).min(8)] = true;
-                let flipped = last_state.is_some_and(|s| s != o.report.state);
-                if flipped {
-                    run.state_flips += 1;
-                }
-                if o.report.action == stop && prev_followed.is_some_and(|(_, a)| a != stop) {
-                    run.stops += 1;
-                    since_stop = Some(0);
-                } else if let Some(k) = since_stop {
-                    if flipped {
-                        run.flips_after_stop += 1;
-                    }
-                    since_stop = (k + 1 < window).then_some(k + 1);
-                }
-                last_state = Some(o.report.state);
-                prev_followed = Some((o.report.state, o.report.action));
-            } else {
-                last_state = None;
-                prev_followed = None;
-            }
-        }
-        let t = world.time_ms() as f64 / 1000.0;
-        if run.all_met_s.is_none() && run.met.iter().all(|&m| m) {
-            run.all_met_s = Some(t);
-        }
-        if n % per_second == 0 {
-            let table = *chaser_table(world, chaser);
-            let k = states_like_expert(&table);
-            run.curve.push((t, k));
-            if k == 9 && run.criterion_s.is_none() {
-                run.criterion_s = Some(t);
-                if stop_at_criterion {
-                    break;
-                }
-            }
+impl Tally {
+    /// A tally starting at `t_ms` with the chaser's table `table`.
+    pub fn new(t_ms: u64, table: Option<&FollowTable>) -> Self {
+        Self {
+            taught_ms: 0,
+            met: [false; 9],
+            all_met_ms: None,
+            criterion_ms: None,
+            rewards: 0,
+            reward_sum: 0,
+            false_punishments: 0,
+            follow_steps: 0,
+            state_flips: 0,
+            stops: 0,
+            flips_after_stop: 0,
+            curve: table
+                .map(|t| vec![(t_ms, states_like_expert(t))])
+                .unwrap_or_default(),
+            reward_curve: vec![(t_ms, 0)],
+            last_ms: t_ms,
+            since_stop: None,
+            last_state: None,
+            last_followed: None,
         }
     }
-    world.set_advice(chaser, None)?;
-    world.set_mode(chaser, Mode::TEST)?;
-    run.table = *chaser_table(world, chaser);
-    Ok(run)
+
+    /// Follow states met.
+    pub fn met_count(&self) -> usize {
+        self.met.iter().filter(|&&m| m).count()
+    }
+
+    /// Read one step.
+    pub fn observe(&mut self, s: &Seen) {
+        let t = s.t_ms;
+        self.last_ms = t;
+        if s.learning {
+            self.taught_ms += u64::from(s.step_ms);
+        }
+        if let Some(o) = s.output {
+            let stop = FollowAction::Stop.index() as u8;
+            let window = u64::from((1000 / s.step_ms.max(1)).max(1));
+            if let Some(rw) = o.report.reward {
+                self.rewards += 1;
+                self.reward_sum += i64::from(rw);
+                if let Some((st, a)) = self.last_followed {
+                    let expert = FollowState::from_index(st.into()).expert_action().index() as u8;
+                    if rw < 0 && a == expert {
+                        self.false_punishments += 1;
+                    }
+                }
+            }
+            if o.report.behaviour == Behaviour::Follow {
+                self.follow_steps += 1;
+                if s.learning {
+                    self.met[usize::from(o.report.state).min(8)] = true;
+                }
+                let flipped = self.last_state.is_some_and(|st| st != o.report.state);
+                if flipped {
+                    self.state_flips += 1;
+                }
+                if o.report.action == stop && self.last_followed.is_some_and(|(_, a)| a != stop) {
+                    self.stops += 1;
+                    self.since_stop = Some(0);
+                } else if let Some(k) = self.since_stop {
+                    if flipped {
+                        self.flips_after_stop += 1;
+                    }
+                    self.since_stop = (k + 1 < window).then_some(k + 1);
+                }
+                self.last_state = Some(o.report.state);
+                self.last_followed = Some((o.report.state, o.report.action));
+            } else {
+                self.last_state = None;
+                self.last_followed = None;
+            }
+        }
+        if self.all_met_ms.is_none() && self.met.iter().all(|&m| m) {
+            self.all_met_ms = Some(t);
+        }
+        if let Some(table) = &s.table {
+            if self.criterion_ms.is_none() && meets_criterion(table) {
+                self.criterion_ms = Some(t);
+            }
+        }
+        if once_a_second(t, s.step_ms) {
+            if let Some(table) = &s.table {
+                self.curve.push((t, states_like_expert(table)));
+            }
+            self.reward_curve.push((t, self.reward_sum));
+        }
+    }
 }
 
-fn chaser_table(world: &World, i: usize) -> &FollowTable {
-    world.robots()[i]
-        .chaser()
-        .map(|c| c.follow_table())
-        .expect("index is a chaser")
+/// The robot being taught.
+pub trait Pupil {
+    /// What can go wrong with it.
+    type Error;
+    /// Simulated (or the robot's) time now, ms.
+    fn now_ms(&self) -> u64;
+    /// The lights the teacher sees now (those of the last step).
+    fn lights(&self) -> Lights;
+    /// Whether its follow table learns.
+    fn learning(&self) -> bool;
+    /// Learning (true) or test mode.
+    fn set_learning(&mut self, learning: bool) -> Result<(), Self::Error>;
+    /// Its follow table now (None: not known).
+    fn table(&self) -> Option<FollowTable>;
+    /// One control step with the remote's button `button` held; what happened.
+    fn step(&mut self, button: Option<FollowAction>) -> Result<Seen, Self::Error>;
 }
 
-/// The index of the first robot of `kind`.
-pub fn first_of(world: &World, kind: Kind) -> Option<usize> {
-    world.robots().iter().position(|r| r.kind() == kind)
+/// A teaching session: a pupil and the tally of its teaching.
+#[derive(Clone, Debug)]
+pub struct Lesson<P> {
+    pupil: P,
+    tally: Tally,
+}
+
+impl<P: Pupil> Lesson<P> {
+    /// A lesson from the pupil as it is now.
+    pub fn new(pupil: P) -> Self {
+        let tally = Tally::new(pupil.now_ms(), pupil.table().as_ref());
+        Self { pupil, tally }
+    }
+
+    /// The pupil.
+    pub fn pupil(&self) -> &P {
+        &self.pupil
+    }
+
+    /// The pupil, mutably (between steps).
+    pub fn pupil_mut(&mut self) -> &mut P {
+        &mut self.pupil
+    }
+
+    /// The tally so far.
+    pub fn tally(&self) -> &Tally {
+        &self.tally
+    }
+
+    /// One control step: the teacher sees the lights and holds a button (while learning),
+    /// the pupil steps, the tally reads it.
+    pub fn step(&mut self, teacher: &mut dyn Teacher) -> Result<Seen, P::Error> {
+        let button = if self.pupil.learning() {
+            teacher.advise(self.pupil.now_ms() as u32, self.pupil.lights())
+        } else {
+            None
+        };
+        let seen = self.pupil.step(button)?;
+        self.tally.observe(&seen);
+        Ok(seen)
+    }
+
+    /// Teach for `seconds` of simulated time (stopping at the criterion if asked).
+    pub fn run(
+        &mut self,
+        teacher: &mut dyn Teacher,
+        seconds: f64,
+        stop_at_criterion: bool,
+    ) -> Result<(), P::Error> {
+        let end = self.pupil.now_ms() + (seconds * 1000.0).round().max(0.0) as u64;
+        while self.pupil.now_ms() < end {
+            self.step(teacher)?;
+            if stop_at_criterion && self.tally.criterion_ms.is_some() {
+                break;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A simulated chaser as the pupil: its world, and the lab's hand on the training target.
+#[derive(Clone, Debug)]
+pub struct SimPupil {
+    world: World,
+    chaser: usize,
+    target: Option<usize>,
+    trainer: Option<Trainer>,
+}
+
+/// The hooks of one step of a [`SimPupil`]: the button, then the training target.
+struct Hands<'a> {
+    chaser: usize,
+    target: Option<usize>,
+    trainer: &'a mut Option<Trainer>,
+    button: Option<FollowAction>,
+}
+
+impl StepHooks for Hands<'_> {
+    fn pre_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        world.set_advice(self.chaser, self.button)?;
+        if let (Some(t), Some(d)) = (self.target, self.trainer.as_mut()) {
+            d.before_step(world, t, self.chaser)?;
+        }
+        Ok(())
+    }
+}
+
+impl SimPupil {
+    /// The first chaser of `world` as the pupil, learning to follow from `table` (None: the
+    /// table it has); the first target moved by `trainer` if given.
+    pub fn new(
+        mut world: World,
+        table: Option<FollowTable>,
+        trainer: Option<Trainer>,
+    ) -> Result<Self, SimError> {
+        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        let target = first_of(&world, Kind::Target);
+        if let Some(t) = table {
+            let avoid = *world.robots()[chaser].avoid_table();
+            world.set_tables(chaser, avoid, Some(t))?;
+        }
+        world.set_mode(chaser, LEARN_FOLLOW)?;
+        Ok(Self {
+            world,
+            chaser,
+            target,
+            trainer: target.and(trainer),
+        })
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The world, mutably (between steps).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// The chaser's index.
+    pub fn chaser(&self) -> usize {
+        self.chaser
+    }
+
+    /// The target's index.
+    pub fn target(&self) -> Option<usize> {
+        self.target
+    }
+
+    /// The world back, the chaser's button released and its table in test mode.
+    pub fn finish(mut self) -> Result<World, SimError> {
+        self.world.set_advice(self.chaser, None)?;
+        self.world.set_mode(self.chaser, Mode::TEST)?;
+        Ok(self.world)
+    }
+}
+
+impl Pupil for SimPupil {
+    type Error = SimError;
+    fn now_ms(&self) -> u64 {
+        self.world.time_ms()
+    }
+    fn lights(&self) -> Lights {
+        self.world.robots()[self.chaser]
+            .output()
+            .map(|o| o.lights)
+            .unwrap_or(Lights(0))
+    }
+    fn learning(&self) -> bool {
+        self.world.robots()[self.chaser].mode().learn_follow
+    }
+    fn set_learning(&mut self, learning: bool) -> Result<(), SimError> {
+        let mode = if learning { LEARN_FOLLOW } else { Mode::TEST };
+        self.world.set_mode(self.chaser, mode)
+    }
+    fn table(&self) -> Option<FollowTable> {
+        self.world.robots()[self.chaser].follow_table().copied()
+    }
+    fn step(&mut self, button: Option<FollowAction>) -> Result<Seen, SimError> {
+        let learning = self.learning();
+        let mut hands = Hands {
+            chaser: self.chaser,
+            target: self.target,
+            trainer: &mut self.trainer,
+            button,
+        };
+        self.world.step_with(&mut hands)?;
+        let r = &self.world.robots()[self.chaser];
+        Ok(Seen {
+            t_ms: self.world.time_ms(),
+            step_ms: self.world.step_ms(),
+            button,
+            learning,
+            output: r.output().copied(),
+            table: r.follow_table().copied(),
+        })
+    }
 }

@@ -14,6 +14,7 @@ pub mod plot;
 pub mod progress;
 pub mod reproduce;
 pub mod sections;
+pub mod session_report;
 pub mod settings;
 pub mod stats;
 pub mod teacher;

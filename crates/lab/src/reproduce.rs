@@ -92,28 +92,28 @@ pub struct Shard {
     pub e5: Vec<Ablation>,
 }
 
-fn file_err(path: &Path, e: impl std::fmt::Display) -> LabError {
+pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> LabError {
     LabError::File {
         path: path.to_owned(),
         message: e.to_string(),
     }
 }
 
-fn write(path: &Path, text: &str) -> Result<(), LabError> {
+pub(crate) fn write(path: &Path, text: &str) -> Result<(), LabError> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
     }
     write_atomic(path, text.as_bytes()).map_err(LabError::from)
 }
 
-fn write_png_bytes(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
+pub(crate) fn write_png_bytes(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
     }
     write_atomic(path, bytes).map_err(LabError::from)
 }
 
-fn follow_labels() -> Vec<String> {
+pub(crate) fn follow_labels() -> Vec<String> {
     (0..9)
         .map(|i| FollowState::from_index(i).label().to_string())
         .collect()
@@ -544,7 +544,7 @@ fn html(md: &str) -> String {
 }
 
 /// A teaching run's test figures as report cells: goal state, target in view, mean gap.
-fn test_cells(r: &TeachResult) -> [String; 3] {
+pub(crate) fn test_cells(r: &TeachResult) -> [String; 3] {
     let t = r.test.as_ref();
     [
         t.map(|t| format!("{:.0} %", t.goal_pct))
@@ -556,7 +556,7 @@ fn test_cells(r: &TeachResult) -> [String; 3] {
     ]
 }
 
-fn opt_s(v: Option<f64>) -> String {
+pub(crate) fn opt_s(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.1} s"))
         .unwrap_or_else(|| "not reached".into())
 }

@@ -5,314 +5,24 @@
 //! Why a plain thread and not a tokio task: a control step is CPU work with a deadline; on a
 //! thread of its own it never waits behind a socket, and it sleeps exactly until the next
 //! step is due or a command arrives (`recv_timeout`), so a key press is in the brain's hands
-//! at the very next control step. [`Core`] is the deterministic part (world, target drive,
-//! table, statistics) without clocks or threads: the live loop and the `--resume` replay both
-//! go through [`Core::step`], which is what makes a resume exact.
+//! at the very next control step. [`PageLesson`] is the deterministic part (the lab's lesson:
+//! world, training target, table, tally) without clocks or threads: the live loop and the
+//! `--resume` replay both go through [`PageLesson::step`], which is what makes a resume exact.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use serde_json::{Value, json};
-use teachbots_brain::{Behaviour, FollowAction, FollowState, Mode};
-use teachbots_lab::lesson::{first_of, initial_follow, meets_criterion, states_like_expert};
-use teachbots_lab::sections::LabSections;
+use teachbots_brain::FollowAction;
 use teachbots_lab::teacher::{Remote, Teacher};
-use teachbots_lab::trainer::{Trainer, TrainingTarget};
-use teachbots_sim::{Kind, Pacer, Scenario, Shape, World};
-use teachbots_tables::Tables;
+use teachbots_sim::Pacer;
 use tokio::sync::{broadcast, oneshot};
 
-use crate::session::{self, Job, Line, StepLine};
-
-/// The deterministic teaching state: world, target drive, statistics.
-pub struct Core {
-    scenario: Scenario,
-    seed: u32,
-    world: World,
-    chaser: usize,
-    target: Option<usize>,
-    /// The training target, as a person teaching gets it (set down every 5 to 10 s).
-    training: TrainingTarget,
-    trainer: Option<Trainer>,
-    learn: bool,
-    /// Simulated time spent in learning mode, ms.
-    pub taught_ms: u64,
-    /// Follow states met while learning.
-    pub met: [bool; 9],
-    /// Sum of the rewards given.
-    pub cum_reward: i64,
-    /// (simulated s, cumulative reward), once a simulated second.
-    pub reward_curve: Vec<(f64, i64)>,
-    /// Simulated time when the follow criterion was first met, ms.
-    pub criterion_ms: Option<u64>,
-    /// Log lines since the start of the session (including events).
-    pub lines: usize,
-}
-
-impl Core {
-    /// A fresh teaching in `scenario`: the chaser's follow table starts small and random, as
-    /// the compact method does, and the target drives the lab's stop-and-go training pattern.
-    pub fn new(scenario: Scenario) -> Result<Self> {
-        let seed = scenario.seed as u32;
-        let training = LabSections::of(&scenario)?.training.for_a_person();
-        let world = World::new(&scenario)?;
-        let chaser = first_of(&world, Kind::Chaser).context("the scenario has no chaser")?;
-        let target = first_of(&world, Kind::Target);
-        let mut c = Self {
-            scenario,
-            seed,
-            world,
-            chaser,
-            target,
-            training,
-            trainer: None,
-            learn: true,
-            taught_ms: 0,
-            met: [false; 9],
-            cum_reward: 0,
-            reward_curve: vec![(0.0, 0)],
-            criterion_ms: None,
-            lines: 0,
-        };
-        c.start()?;
-        Ok(c)
-    }
-
-    fn start(&mut self) -> Result<()> {
-        self.world = World::new(&self.scenario)?;
-        let avoid = *self.world.robots()[self.chaser].avoid_table();
-        self.world
-            .set_tables(self.chaser, avoid, Some(initial_follow(self.seed)))?;
-        self.trainer = self.target.map(|_| Trainer::new(self.training, self.seed));
-        self.learn = true;
-        self.apply_mode()?;
-        self.taught_ms = 0;
-        self.met = [false; 9];
-        self.cum_reward = 0;
-        self.reward_curve = vec![(0.0, 0)];
-        self.criterion_ms = None;
-        Ok(())
-    }
-
-    fn apply_mode(&mut self) -> Result<()> {
-        self.world.set_mode(
-            self.chaser,
-            Mode {
-                learn_avoid: false,
-                learn_follow: self.learn,
-            },
-        )?;
-        Ok(())
-    }
-
-    /// Start over: fresh world and table (one log line).
-    pub fn reset(&mut self) -> Result<Line> {
-        self.start()?;
-        self.lines += 1;
-        Ok(Line::Event(session::EventLine {
-            ev: session::Event::Reset,
-        }))
-    }
-
-    /// Switch learning (true) or test mode.
-    pub fn set_learn(&mut self, learn: bool) -> Result<()> {
-        self.learn = learn;
-        self.apply_mode()
-    }
-
-    /// Learning mode?
-    pub fn learning(&self) -> bool {
-        self.learn
-    }
-
-    /// One control step with the teacher's button `advice` (ignored in test mode).
-    pub fn step(&mut self, advice: Option<FollowAction>) -> Result<StepLine> {
-        let advice = if self.learn { advice } else { None };
-        self.world.set_advice(self.chaser, advice)?;
-        if let (Some(t), Some(d)) = (self.target, self.trainer.as_mut()) {
-            d.before_step(&mut self.world, t, self.chaser)?;
-        }
-        self.world.step();
-        let step_ms = u64::from(self.world.step_ms());
-        let t = self.world.time_ms();
-        if self.learn {
-            self.taught_ms += step_ms;
-        }
-        let out = self.world.robots()[self.chaser].output().copied();
-        let (mut s, mut a, mut r) = (None, None, None);
-        if let Some(o) = out {
-            r = o.report.reward;
-            if o.report.behaviour == Behaviour::Follow {
-                s = Some(o.report.state);
-                a = Some(o.report.action);
-                if self.learn {
-                    self.met[usize::from(o.report.state).min(8)] = true;
-                }
-            }
-        }
-        self.cum_reward += i64::from(r.unwrap_or(0));
-        if t % 1000 < step_ms {
-            self.reward_curve.push((t as f64 / 1000.0, self.cum_reward));
-        }
-        if self.criterion_ms.is_none() && meets_criterion(self.follow_table()) {
-            self.criterion_ms = Some(t);
-        }
-        self.lines += 1;
-        Ok(StepLine {
-            t,
-            adv: advice.map(|a| a.index() as u8),
-            learn: self.learn,
-            s,
-            a,
-            r,
-        })
-    }
-
-    /// Replay one logged line (resume): checks that the step lands where the log says.
-    pub fn replay(&mut self, line: &Line) -> Result<()> {
-        match line {
-            Line::Event(_) => {
-                self.reset()?;
-            }
-            Line::Step(l) => {
-                if l.learn != self.learn {
-                    self.set_learn(l.learn)?;
-                }
-                let adv = l.adv.and_then(|a| FollowAction::from_index(a.into()));
-                let got = self.step(adv)?;
-                if got != *l {
-                    bail!(
-                        "log line {}: the replay gives {got:?}, the log says {l:?} (a different scenario or program version?)",
-                        self.lines
-                    );
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The world.
-    pub fn world(&self) -> &World {
-        &self.world
-    }
-
-    /// The chaser's index.
-    pub fn chaser(&self) -> usize {
-        self.chaser
-    }
-
-    /// The chaser's follow table.
-    pub fn follow_table(&self) -> &teachbots_brain::FollowTable {
-        self.world.robots()[self.chaser]
-            .chaser()
-            .map(|c| c.follow_table())
-            .expect("the chaser index is a chaser")
-    }
-
-    /// Both tables of the chaser, as a teachbots-tables file would hold them.
-    pub fn tables(&self, note: impl Into<String>) -> Tables {
-        let r = &self.world.robots()[self.chaser];
-        Tables::both(*r.avoid_table(), *self.follow_table(), note)
-    }
-
-    /// Follow states met.
-    pub fn met_count(&self) -> usize {
-        self.met.iter().filter(|&&m| m).count()
-    }
-
-    /// The per-step frame (without the engine's own fields).
-    pub fn frame(&self) -> Value {
-        let robots: Vec<Value> = self
-            .world
-            .robots()
-            .iter()
-            .map(|r| {
-                let p = r.pose();
-                json!([
-                    round2(p.x),
-                    round2(p.y),
-                    (p.heading * 1000.0).round() / 1000.0
-                ])
-            })
-            .collect();
-        let r = &self.world.robots()[self.chaser];
-        let out = r.output();
-        let following = out.is_some_and(|o| o.report.behaviour == Behaviour::Follow);
-        let table: Vec<&[u8; 4]> = self.follow_table().rows().iter().collect();
-        json!({
-            "type": "frame",
-            "t": self.world.time_ms(),
-            "robots": robots,
-            "lights": out.map(|o| o.lights.0).unwrap_or(0),
-            "state": if following { out.map(|o| o.report.state) } else { None },
-            "action": if following { out.map(|o| o.report.action) } else { None },
-            "advised": out.is_some_and(|o| o.report.advised),
-            "reward": out.and_then(|o| o.report.reward),
-            "learn": self.learn,
-            "table": table,
-            "met": self.met,
-            "taught_ms": self.taught_ms,
-            "like_expert": states_like_expert(self.follow_table()),
-            "criterion": meets_criterion(self.follow_table()),
-            "criterion_ms": self.criterion_ms,
-            "cum_reward": self.cum_reward,
-            "hash": format!("{:016x}", self.world.pose_hash()),
-        })
-    }
-
-    /// What a new tab needs once: the arena, the robots, the trails, the reward history.
-    pub fn welcome(&self) -> Value {
-        let statics: Vec<Value> = self
-            .world
-            .statics()
-            .iter()
-            .map(|s| match s {
-                Shape::Segment { a, b } => json!({"seg": [a.x, a.y, b.x, b.y]}),
-                Shape::Circle { c, r } => json!({"circle": [c.x, c.y, *r]}),
-            })
-            .collect();
-        let (lo, hi) = self.world.bounds();
-        let robots: Vec<Value> = self
-            .world
-            .robots()
-            .iter()
-            .map(|r| {
-                json!({
-                    "id": r.id(),
-                    "kind": match r.kind() { Kind::Chaser => "chaser", Kind::Target => "target" },
-                    "trail": r.trail().points().iter().map(|p| [round2(p.p.x), round2(p.p.y)]).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        let states: Vec<Value> = (0..9)
-            .map(|i| {
-                let s = FollowState::from_index(i);
-                json!({"label": s.label(), "expert": s.expert_action().index()})
-            })
-            .collect();
-        json!({
-            "type": "welcome",
-            "scenario": self.scenario.name,
-            "world": {"width": self.scenario.world.width, "height": self.scenario.world.height,
-                      "bounds": [lo.x, lo.y, hi.x, hi.y]},
-            "radius": self.scenario.body.radius,
-            "statics": statics,
-            "robots": robots,
-            "chaser": self.chaser,
-            "actions": FollowAction::ALL.iter().map(|a| a.name()).collect::<Vec<_>>(),
-            "states": states,
-            "step_ms": self.world.step_ms(),
-            "rewards": self.reward_curve,
-        })
-    }
-}
-
-fn round2(v: f64) -> f64 {
-    (v * 100.0).round() / 100.0
-}
+use crate::lesson::PageLesson;
+use crate::session::{self, Job};
 
 /// The shortest wall time between two frames sent to the tabs (about 60 per second).
 pub const FRAME_EVERY: Duration = Duration::from_millis(15);
@@ -363,7 +73,7 @@ pub struct EngineOpts {
 /// Run the engine thread on `core` (fresh or replayed), writing the session through `writer`;
 /// frames go to `frames`.
 pub fn spawn(
-    core: Core,
+    core: PageLesson,
     writer: mpsc::Sender<Job>,
     frames: broadcast::Sender<Arc<str>>,
     opts: EngineOpts,
@@ -376,7 +86,7 @@ pub fn spawn(
 }
 
 fn run(
-    mut core: Core,
+    mut core: PageLesson,
     writer: mpsc::Sender<Job>,
     frames: broadcast::Sender<Arc<str>>,
     opts: EngineOpts,
@@ -398,11 +108,11 @@ fn run(
     // At 4× a step comes every 8 ms: the tabs get at most one frame per FRAME_EVERY, except
     // the frame right after a press, which is always sent (it shows the press acted on).
     let mut last_frame = Instant::now();
-    let checkpoint = |core: &Core| {
+    let checkpoint = |core: &PageLesson| {
         let t = core.tables(session::checkpoint_note(core.lines, core.world().time_ms()));
         let _ = writer.send(Job::Checkpoint(Box::new(t)));
     };
-    let send_frame = |core: &Core,
+    let send_frame = |core: &PageLesson,
                       remote: &Remote,
                       latency: &Latency,
                       speed: f64,
@@ -579,12 +289,12 @@ fn run(
 }
 
 /// Write `learned.json` through the session writer and wait for it (the path, or why not).
-fn save_learned(writer: &mpsc::Sender<Job>, core: &Core) -> Result<PathBuf, String> {
+fn save_learned(writer: &mpsc::Sender<Job>, core: &PageLesson) -> Result<PathBuf, String> {
     let (tx, rx) = mpsc::channel();
     let t = core.tables(format!(
         "taught in the browser (teachbots teach), {} s of teaching, scenario {}",
-        core.taught_ms / 1000,
-        core.scenario.name
+        core.tally().taught_ms / 1000,
+        core.scenario().name
     ));
     let _ = writer.send(Job::Learned(Box::new(t), tx));
     rx.recv()

@@ -18,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod engine;
+pub mod lesson;
 pub mod protocol;
 pub mod server;
 pub mod session;
@@ -32,7 +33,8 @@ use anyhow::{Context, Result, bail};
 use teachbots_sim::Scenario;
 use tokio::sync::{broadcast, oneshot};
 
-use engine::{Cmd, Core, EngineOpts};
+use engine::{Cmd, EngineOpts};
+use lesson::PageLesson;
 use session::Paths;
 
 /// What `teachbots teach` was asked for.
@@ -79,7 +81,7 @@ pub struct Resumed {
 }
 
 /// Open (or create) the session: the core at the state the log reaches.
-pub fn open_session(opts: &Options) -> Result<(Core, Paths, u64, Option<Resumed>)> {
+pub fn open_session(opts: &Options) -> Result<(PageLesson, Paths, u64, Option<Resumed>)> {
     let paths = Paths::new(&opts.session);
     if opts.resume {
         if paths.dir.join("lock").exists() {
@@ -92,7 +94,7 @@ pub fn open_session(opts: &Options) -> Result<(Core, Paths, u64, Option<Resumed>
         let label = paths.scenario().display().to_string();
         let dir = h.scenario_dir.as_deref().map(Path::new);
         let scenario = Scenario::from_toml(&text, &label, dir)?;
-        let mut core = Core::new(scenario)?;
+        let mut core = PageLesson::new(scenario)?;
         let (lines, good) = session::read_log(&paths.log())?;
         let size = std::fs::metadata(paths.log())?.len();
         let cp = match teachbots_tables::load(&paths.checkpoint()) {
@@ -143,7 +145,7 @@ pub fn open_session(opts: &Options) -> Result<(Core, Paths, u64, Option<Resumed>
         };
         // Parse before creating anything, so a bad scenario leaves no folder behind.
         let scenario = Scenario::resolve(&opts.scenario)?;
-        let core = Core::new(scenario.clone())?;
+        let core = PageLesson::new(scenario.clone())?;
         session::create(&paths, &scenario.name, dir.as_deref(), &text)?;
         Ok((core, paths, 0, None))
     }

@@ -1,0 +1,270 @@
+//! The page's lesson: the lab's [`Lesson`] (one teaching session, the same rules as E3) on a
+//! simulated chaser, with the training target as a person gets it, and every step a line of
+//! the session log. It has no clock and no thread: the live engine and the `--resume` replay
+//! both go through [`PageLesson::step`], which is what makes a resume exact.
+
+use anyhow::{Result, bail};
+use serde_json::{Value, json};
+use teachbots_brain::{Behaviour, FollowAction, FollowState, FollowTable, Lights};
+use teachbots_lab::lesson::{
+    Lesson, Pupil, SimPupil, Tally, initial_follow, meets_criterion, states_like_expert,
+};
+use teachbots_lab::sections::LabSections;
+use teachbots_lab::teacher::Teacher;
+use teachbots_lab::trainer::{Trainer, TrainingTarget};
+use teachbots_sim::{Kind, Scenario, Shape, World};
+use teachbots_tables::Tables;
+
+use crate::session::{self, Line, StepLine};
+
+/// The button the page holds in one step: the person's, as the engine (or the log) says.
+struct Held(Option<FollowAction>);
+
+impl Teacher for Held {
+    fn advise(&mut self, _now_ms: u32, _lights: Lights) -> Option<FollowAction> {
+        self.0
+    }
+    fn name(&self) -> &'static str {
+        "person"
+    }
+}
+
+/// The deterministic teaching state behind the page.
+pub struct PageLesson {
+    scenario: Scenario,
+    seed: u32,
+    /// The training target, as a person teaching gets it (set down every 5 to 10 s).
+    training: TrainingTarget,
+    lesson: Lesson<SimPupil>,
+    /// Log lines since the start of the session (including events).
+    pub lines: usize,
+}
+
+impl PageLesson {
+    /// A fresh teaching in `scenario`: the chaser's follow table starts small and random, as
+    /// the compact method does, and the target moves as the lab's training target (set down
+    /// only every 5 to 10 s, for a person).
+    pub fn new(scenario: Scenario) -> Result<Self> {
+        let seed = scenario.seed as u32;
+        let training = LabSections::of(&scenario)?.training.for_a_person();
+        let lesson = Self::lesson(&scenario, seed, training)?;
+        Ok(Self {
+            scenario,
+            seed,
+            training,
+            lesson,
+            lines: 0,
+        })
+    }
+
+    fn lesson(
+        scenario: &Scenario,
+        seed: u32,
+        training: TrainingTarget,
+    ) -> Result<Lesson<SimPupil>> {
+        let world = World::new(scenario)?;
+        if !world.robots().iter().any(|r| r.kind() == Kind::Chaser) {
+            bail!("the scenario has no chaser");
+        }
+        let pupil = SimPupil::new(
+            world,
+            Some(initial_follow(seed)),
+            Some(Trainer::new(training, seed)),
+        )?;
+        Ok(Lesson::new(pupil))
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Start over: fresh world and table (one log line).
+    pub fn reset(&mut self) -> Result<Line> {
+        self.lesson = Self::lesson(&self.scenario, self.seed, self.training)?;
+        self.lines += 1;
+        Ok(Line::Event(session::EventLine {
+            ev: session::Event::Reset,
+        }))
+    }
+
+    /// Switch learning (true) or test mode.
+    pub fn set_learn(&mut self, learn: bool) -> Result<()> {
+        Ok(self.lesson.pupil_mut().set_learning(learn)?)
+    }
+
+    /// Learning mode?
+    pub fn learning(&self) -> bool {
+        self.lesson.pupil().learning()
+    }
+
+    /// The tally of the teaching so far (the lab's rules).
+    pub fn tally(&self) -> &Tally {
+        self.lesson.tally()
+    }
+
+    /// One control step with the teacher's button `advice` (ignored in test mode).
+    pub fn step(&mut self, advice: Option<FollowAction>) -> Result<StepLine> {
+        let seen = self.lesson.step(&mut Held(advice))?;
+        let (mut s, mut a, mut r) = (None, None, None);
+        if let Some(o) = seen.output {
+            r = o.report.reward;
+            if o.report.behaviour == Behaviour::Follow {
+                s = Some(o.report.state);
+                a = Some(o.report.action);
+            }
+        }
+        self.lines += 1;
+        Ok(StepLine {
+            t: seen.t_ms,
+            adv: seen.button.map(|a| a.index() as u8),
+            learn: seen.learning,
+            s,
+            a,
+            r,
+        })
+    }
+
+    /// Replay one logged line (resume): checks that the step lands where the log says.
+    pub fn replay(&mut self, line: &Line) -> Result<()> {
+        match line {
+            Line::Event(_) => {
+                self.reset()?;
+            }
+            Line::Step(l) => {
+                if l.learn != self.learning() {
+                    self.set_learn(l.learn)?;
+                }
+                let adv = l.adv.and_then(|a| FollowAction::from_index(a.into()));
+                let got = self.step(adv)?;
+                if got != *l {
+                    bail!(
+                        "log line {}: the replay gives {got:?}, the log says {l:?} (a different scenario or program version?)",
+                        self.lines
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        self.lesson.pupil().world()
+    }
+
+    /// The chaser's index.
+    pub fn chaser(&self) -> usize {
+        self.lesson.pupil().chaser()
+    }
+
+    /// The chaser's follow table.
+    pub fn follow_table(&self) -> &FollowTable {
+        static NONE: FollowTable = FollowTable::zeroed();
+        self.world().robots()[self.chaser()]
+            .follow_table()
+            .unwrap_or(&NONE)
+    }
+
+    /// Both tables of the chaser, as a teachbots-tables file would hold them.
+    pub fn tables(&self, note: impl Into<String>) -> Tables {
+        let r = &self.world().robots()[self.chaser()];
+        Tables::both(*r.avoid_table(), *self.follow_table(), note)
+    }
+
+    /// Follow states met.
+    pub fn met_count(&self) -> usize {
+        self.tally().met_count()
+    }
+
+    /// The per-step frame (without the engine's own fields).
+    pub fn frame(&self) -> Value {
+        let robots: Vec<Value> = self
+            .world()
+            .robots()
+            .iter()
+            .map(|r| {
+                let p = r.pose();
+                json!([
+                    round2(p.x),
+                    round2(p.y),
+                    (p.heading * 1000.0).round() / 1000.0
+                ])
+            })
+            .collect();
+        let r = &self.world().robots()[self.chaser()];
+        let out = r.output();
+        let following = out.is_some_and(|o| o.report.behaviour == Behaviour::Follow);
+        let table: Vec<&[u8; 4]> = self.follow_table().rows().iter().collect();
+        let tally = self.lesson.tally();
+        json!({
+            "type": "frame",
+            "t": self.world().time_ms(),
+            "robots": robots,
+            "lights": out.map(|o| o.lights.0).unwrap_or(0),
+            "state": if following { out.map(|o| o.report.state) } else { None },
+            "action": if following { out.map(|o| o.report.action) } else { None },
+            "advised": out.is_some_and(|o| o.report.advised),
+            "reward": out.and_then(|o| o.report.reward),
+            "learn": self.learning(),
+            "table": table,
+            "met": tally.met,
+            "taught_ms": tally.taught_ms,
+            "like_expert": states_like_expert(self.follow_table()),
+            "criterion": meets_criterion(self.follow_table()),
+            "criterion_ms": tally.criterion_ms,
+            "cum_reward": tally.reward_sum,
+            "hash": format!("{:016x}", self.world().pose_hash()),
+        })
+    }
+
+    /// What a new tab needs once: the arena, the robots, the trails, the reward history.
+    pub fn welcome(&self) -> Value {
+        let statics: Vec<Value> = self
+            .world()
+            .statics()
+            .iter()
+            .map(|s| match s {
+                Shape::Segment { a, b } => json!({"seg": [a.x, a.y, b.x, b.y]}),
+                Shape::Circle { c, r } => json!({"circle": [c.x, c.y, *r]}),
+            })
+            .collect();
+        let (lo, hi) = self.world().bounds();
+        let robots: Vec<Value> = self
+            .world()
+            .robots()
+            .iter()
+            .map(|r| {
+                json!({
+                    "id": r.id(),
+                    "kind": match r.kind() { Kind::Chaser => "chaser", Kind::Target => "target" },
+                    "trail": r.trail().points().iter().map(|p| [round2(p.p.x), round2(p.p.y)]).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        let states: Vec<Value> = (0..9)
+            .map(|i| {
+                let s = FollowState::from_index(i);
+                json!({"label": s.label(), "expert": s.expert_action().index()})
+            })
+            .collect();
+        json!({
+            "type": "welcome",
+            "scenario": self.scenario.name,
+            "world": {"width": self.scenario.world.width, "height": self.scenario.world.height,
+                      "bounds": [lo.x, lo.y, hi.x, hi.y]},
+            "radius": self.scenario.body.radius,
+            "statics": statics,
+            "robots": robots,
+            "chaser": self.chaser(),
+            "actions": FollowAction::ALL.iter().map(|a| a.name()).collect::<Vec<_>>(),
+            "states": states,
+            "step_ms": self.world().step_ms(),
+            "rewards": self.lesson.tally().reward_curve.iter().map(|&(ms, r)| (ms as f64 / 1000.0, r)).collect::<Vec<_>>(),
+        })
+    }
+}
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
