@@ -7,6 +7,7 @@ mod bench_brain;
 mod bench_lab;
 mod emulate;
 mod export;
+mod report;
 mod reproduce;
 mod robot;
 mod run;
@@ -62,6 +63,9 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Combine the folders of a sharded `reproduce --shard K/N` into one report.
     Merge(reproduce::MergeArgs),
+    /// Turn a recorded teaching session (a `teach --session` folder) into the lab's E3 table
+    /// and figures for it: criterion time, states met, like expert, a 2-minute test, the track.
+    Report(report::Args),
     /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
@@ -107,6 +111,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Merge(a) => reproduce::merge(a),
+        Command::Report(a) => report::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),

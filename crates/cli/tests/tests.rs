@@ -2,6 +2,8 @@
 
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
+// `teachbots report`: a recorded session replayed to the page's criterion time.
+mod report;
 // `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.

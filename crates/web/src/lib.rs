@@ -289,3 +289,20 @@ pub fn run(opts: Options, ready: impl FnOnce(&Running)) -> Result<()> {
         Ok(())
     })
 }
+
+/// Replay a session folder (read only: no lock, nothing written) to the state its log reaches:
+/// what `teachbots report` reads. A torn last line is left out, as on resume.
+pub fn replay_session(dir: &Path) -> Result<PageLesson> {
+    let paths = Paths::new(dir);
+    let h = session::read_header(&paths)?;
+    let text = std::fs::read_to_string(paths.scenario())
+        .with_context(|| format!("reading {}", paths.scenario().display()))?;
+    let label = paths.scenario().display().to_string();
+    let scenario = Scenario::from_toml(&text, &label, h.scenario_dir.as_deref().map(Path::new))?;
+    let mut lesson = PageLesson::new(scenario)?;
+    let (lines, _) = session::read_log(&paths.log())?;
+    for l in &lines {
+        lesson.replay(l)?;
+    }
+    Ok(lesson)
+}
