@@ -2,24 +2,31 @@
 //! answering the serial protocol on a pseudo-terminal whose path it prints.
 //!
 //! The body is the first chaser of a simulated world (`teachbots-sim`, a built-in scenario or
-//! a scenario file): each control step the emulated brain reads that robot's sensors and its
-//! command drives that robot's wheels (the world's `set_manual`). `--stand-in` swaps in the
-//! link crate's stand-in body instead (a kinematic chaser and one circling target, no
-//! simulator). The first lines printed say which body runs.
-//!
-//! Caveat of the simulated body: the world keeps its own copy of the chaser's brain running
-//! (the simulator has no hook to take a brain out); its wheels are overridden, but the IR
-//! payload the others hear (the capture announcement) is that copy's.
+//! a scenario file): the emulated firmware sits in that robot's controller slot (an external
+//! controller), so each control step it gets that robot's readings and what it returns —
+//! wheels, lights, IR payload — is what the robot does and what the others hear; the robot
+//! runs no brain of its own beside it. The world is stepped as a teaching session (the lab's
+//! `Lesson`): the target moves as the training target does for a person teaching (set down in
+//! front of the chaser every 5 to 10 s), and the teacher is whoever sends advice over the
+//! serial line. `--stand-in` swaps in the link crate's stand-in body instead (a kinematic
+//! chaser and one circling target, no simulator). The first lines printed say which body runs.
 
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context as _, bail};
-use teachbots_brain::{ChaserBrain, DEFAULT_CONFIG, MotorCommand, QTable, Raw, XorShift32};
-use teachbots_link::emu::{Body, Emulator, STEP_MS, StandIn};
+use teachbots_brain::{
+    AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Mode, Output, QTable, XorShift32,
+};
+use teachbots_lab::lesson::{Lesson, Pupil, SimPupil};
+use teachbots_lab::sections::LabSections;
+use teachbots_lab::teacher::Nobody;
+use teachbots_lab::trainer::Trainer;
+use teachbots_link::emu::{Body, Emulator, InWorld, STEP_MS, Served, StandIn, serve as link_serve};
 use teachbots_link::serial::Pty;
-use teachbots_sim::{Kind, Scenario, World};
+use teachbots_link::wire::Receiver;
+use teachbots_sim::{ControlInput, Controller, ExternalController, Kind, Scenario, World};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -57,45 +64,94 @@ fn parse_speed(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The first chaser of a simulated world as the emulator's body.
-struct SimBody {
-    world: World,
+/// The emulated firmware in a world robot's controller slot.
+#[derive(Clone, Debug)]
+struct Firmware(Emulator<InWorld>);
+
+impl ExternalController for Firmware {
+    fn control_step(&mut self, input: ControlInput<'_>) -> Output {
+        self.0.firmware_step(input.now_ms, input.raw, input.advice)
+    }
+    fn reset_episode(&mut self) {
+        self.0.brain_mut().reset_episode();
+    }
+    fn interrupt(&mut self) {
+        self.0.brain_mut().interrupt();
+    }
+    fn mode(&self) -> Mode {
+        self.0.brain().mode
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        self.0.brain_mut().mode = mode;
+    }
+    fn avoid_table(&self) -> &AvoidTable {
+        self.0.brain().avoid_table()
+    }
+    fn follow_table(&self) -> Option<&FollowTable> {
+        Some(self.0.brain().follow_table())
+    }
+    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>) {
+        let b = self.0.brain_mut();
+        let f = follow.unwrap_or(*b.follow_table());
+        b.load_tables(avoid, f);
+    }
+    fn describe(&self) -> String {
+        "the emulated firmware (the brain behind the serial protocol)".into()
+    }
+}
+
+/// A simulated world stepped as a teaching session, the firmware in its chaser's slot.
+struct SimHost {
+    lesson: Lesson<SimPupil>,
     index: usize,
 }
 
-impl Body for SimBody {
-    fn sense(&mut self) -> Raw {
-        self.world
-            .robot(self.index)
-            .map(|r| *r.raw())
-            .unwrap_or_default()
+impl SimHost {
+    fn firmware(&mut self) -> Option<&mut Emulator<InWorld>> {
+        let i = self.index;
+        let w = self.lesson.pupil_mut().world_mut();
+        w.external_mut::<Firmware>(i).map(|f| &mut f.0)
     }
-    fn act(&mut self, motor: MotorCommand) {
-        // The index was checked when the body was made.
-        let _ = self.world.override_wheels(self.index, Some(motor));
-    }
-    fn advance(&mut self) {
-        self.world.step();
-    }
+
     fn describe(&self) -> String {
+        let w = self.lesson.pupil().world();
         format!(
-            "simulated world `{}` (teachbots-sim), robot #{} of {}",
-            self.world.scenario().name,
+            "simulated world `{}` (teachbots-sim), robot #{} of {}, the firmware in its controller slot",
+            w.scenario().name,
             self.index,
-            self.world.robots().len()
+            w.robots().len()
         )
     }
 }
 
-fn serve<B: Body>(mut emu: Emulator<B>, a: &Args, scenario: &str) -> anyhow::Result<()> {
+impl Served for SimHost {
+    fn control_step(&mut self) {
+        // The teacher is at the other end of the serial line: its advice reaches the firmware
+        // directly, so the session holds no button of its own.
+        if let Err(e) = self.lesson.step(&mut Nobody) {
+            eprintln!("teachbots emulate: {e}");
+        }
+    }
+    fn receive(&mut self, rx: &mut Receiver, bytes: &[u8], out: &mut Vec<u8>) {
+        if let Some(f) = self.firmware() {
+            f.receive(rx, bytes, out);
+        }
+    }
+}
+
+fn serve(
+    robot: &mut dyn Served,
+    a: &Args,
+    id: u8,
+    scenario: &str,
+    body: &str,
+) -> anyhow::Result<()> {
     let mut pty = Pty::open().context("cannot open a pseudo-terminal")?;
     let mut out = std::io::stdout().lock();
     writeln!(out, "teachbots emulate: robot on {}", pty.path)?;
     writeln!(
         out,
-        "  chaser {} in `{scenario}`: {}; control step {STEP_MS} ms, speed x{}",
-        emu.brain().id(),
-        emu.body().describe(),
+        "  chaser {id} in `{scenario}`: {body}; control step {STEP_MS} ms, speed x{}",
         a.speed
     )?;
     writeln!(
@@ -106,7 +162,7 @@ fn serve<B: Body>(mut emu: Emulator<B>, a: &Args, scenario: &str) -> anyhow::Res
     out.flush()?;
     drop(out);
     let stop = AtomicBool::new(false);
-    emu.serve(&mut pty.master, a.speed, &stop, a.steps)
+    link_serve(robot, &mut pty.master, a.speed, &stop, a.steps)
         .with_context(|| format!("emulated robot on {}", pty.path))
 }
 
@@ -124,8 +180,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             follow = t.follow.unwrap_or(follow);
         }
         let brain = ChaserBrain::new(a.id, avoid, follow);
-        let emu = Emulator::new(brain, DEFAULT_CONFIG, a.seed, StandIn::new());
-        return serve(emu, &a, "stand-in");
+        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, a.seed, StandIn::new());
+        let body = emu.body().describe();
+        return serve(&mut emu, &a, a.id, "stand-in", &body);
     }
     let scenario = Scenario::resolve(&a.scenario)?;
     let world = World::new(&scenario)?;
@@ -151,8 +208,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         avoid = t.avoid.unwrap_or(avoid);
         follow = t.follow.unwrap_or(follow);
     }
-    let brain = ChaserBrain::new(robot.id(), avoid, follow);
+    let id = robot.id();
+    let brain = ChaserBrain::new(id, avoid, follow);
     let cfg = *world.config();
-    let emu = Emulator::new(brain, cfg, a.seed, SimBody { world, index });
-    serve(emu, &a, &a.scenario)
+    let mut world = world;
+    let fw = Firmware(Emulator::in_world(brain, cfg, a.seed));
+    world.set_controller(index, Controller::External(Box::new(fw)))?;
+    let training = LabSections::of(&scenario)?.training.for_a_person();
+    let trainer = Trainer::new(training, scenario.seed as u32);
+    let pupil = SimPupil::new(world, None, Some(trainer))?;
+    // The firmware starts in test mode, as a robot switched on does: `robot mode learn`.
+    let mut pupil = pupil;
+    pupil.set_learning(false)?;
+    let mut host = SimHost {
+        lesson: Lesson::new(pupil),
+        index,
+    };
+    // One step at once, so that there is always a report (as on the stand-in body).
+    Served::control_step(&mut host);
+    let body = host.describe();
+    serve(&mut host, &a, id, &a.scenario, &body)
 }

@@ -39,6 +39,7 @@ pub trait Body {
 }
 
 /// The emulated robot: brain, random generator, configuration, body and the advice held.
+#[derive(Clone, Debug)]
 pub struct Emulator<B> {
     brain: ChaserBrain,
     rng: XorShift32,
@@ -54,10 +55,70 @@ pub struct Emulator<B> {
     trace: Option<Vec<StateReport>>,
 }
 
+/// The body of firmware that lives in a simulated world's robot (`teachbots emulate`): the
+/// world senses and acts, and steps the firmware in the robot's controller slot through
+/// [`Emulator::firmware_step`]; there is no second brain.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InWorld;
+
+impl Emulator<InWorld> {
+    /// Firmware for a world's robot: nothing runs until the world steps it.
+    pub fn in_world(brain: ChaserBrain, cfg: Config, seed: u32) -> Self {
+        Self::unstepped(brain, cfg, seed, InWorld)
+    }
+}
+
 impl<B: Body> Emulator<B> {
     /// An emulator; it runs its first control step at once, so there is always a report.
     pub fn new(brain: ChaserBrain, cfg: Config, seed: u32, body: B) -> Self {
-        let mut e = Self {
+        let mut e = Self::unstepped(brain, cfg, seed, body);
+        e.control_step();
+        e
+    }
+
+    /// One control step: sense, decide (the brain), act, advance the world.
+    pub fn control_step(&mut self) {
+        let raw = self.body.sense();
+        let now_ms = self.steps.wrapping_mul(STEP_MS);
+        let out = self.firmware_step(now_ms, &raw, None);
+        self.body.act(out.motor);
+        self.body.advance();
+    }
+
+    /// Run in real time × `speed` on a serial port (the robot's end of a pty), answering
+    /// requests, until `stop` is set or `max_steps` steps have run.
+    pub fn serve(
+        &mut self,
+        port: &mut dyn SerialPort,
+        speed: f64,
+        stop: &AtomicBool,
+        max_steps: Option<u32>,
+    ) -> io::Result<()> {
+        serve(self, port, speed, stop, max_steps)
+    }
+}
+
+impl<B: Body> Served for Emulator<B> {
+    fn control_step(&mut self) {
+        Emulator::control_step(self);
+    }
+    fn receive(&mut self, rx: &mut Receiver, bytes: &[u8], out: &mut Vec<u8>) {
+        Emulator::receive(self, rx, bytes, out);
+    }
+}
+
+/// What [`serve`] runs: something that takes a 32 ms control step (the firmware and the body
+/// it lives in) and answers the bytes of the serial line.
+pub trait Served {
+    /// One control step of the robot and its world.
+    fn control_step(&mut self);
+    /// Feed received bytes; the replies to send, encoded, are appended to `out`.
+    fn receive(&mut self, rx: &mut Receiver, bytes: &[u8], out: &mut Vec<u8>);
+}
+
+impl<B> Emulator<B> {
+    fn unstepped(brain: ChaserBrain, cfg: Config, seed: u32, body: B) -> Self {
+        Self {
             brain,
             rng: XorShift32::new(seed),
             cfg,
@@ -80,9 +141,7 @@ impl<B: Body> Emulator<B> {
             },
             last_step: 0,
             trace: None,
-        };
-        e.control_step();
-        e
+        }
     }
 
     /// Record the report of every step, the latest one and all from now on (for tests and
@@ -123,16 +182,19 @@ impl<B: Body> Emulator<B> {
         self.advice
     }
 
-    /// One control step: sense, decide (the brain), act, advance the world.
-    pub fn control_step(&mut self) {
-        let raw = self.body.sense();
-        let now_ms = self.steps.wrapping_mul(STEP_MS);
-        let advice = self.current_advice();
+    /// The firmware's half of a control step: the brain decides on `raw` at `now_ms` with
+    /// the advice received over the link (or, when none is in force, `world_advice`: a
+    /// teacher's button given to the world's robot). The body then acts on the output.
+    pub fn firmware_step(
+        &mut self,
+        now_ms: u32,
+        raw: &Raw,
+        world_advice: Option<FollowAction>,
+    ) -> Output {
+        let advice = self.current_advice().or(world_advice);
         let out = self
             .brain
-            .step(now_ms, &raw, advice, &self.cfg, &mut self.rng);
-        self.body.act(out.motor);
-        self.body.advance();
+            .step(now_ms, raw, advice, &self.cfg, &mut self.rng);
         self.last = out;
         self.last_step = self.steps;
         self.steps = self.steps.wrapping_add(1);
@@ -142,6 +204,12 @@ impl<B: Body> Emulator<B> {
                 t.push(r);
             }
         }
+        out
+    }
+
+    /// The brain, mutably (a world's slot resets its episode and sets its tables).
+    pub fn brain_mut(&mut self) -> &mut ChaserBrain {
+        &mut self.brain
     }
 
     /// The report of the latest step.
@@ -222,60 +290,60 @@ impl<B: Body> Emulator<B> {
             }
         }
     }
+}
 
-    /// Run in real time × `speed` on a serial port (the robot's end of a pty), answering
-    /// requests, until `stop` is set or `max_steps` steps have run.
-    pub fn serve(
-        &mut self,
-        port: &mut dyn SerialPort,
-        speed: f64,
-        stop: &AtomicBool,
-        max_steps: Option<u32>,
-    ) -> io::Result<()> {
-        if !(speed.is_finite() && (0.001..=1000.0).contains(&speed)) {
-            return Err(io::Error::new(
-                ErrorKind::InvalidInput,
-                format!("speed {speed} is outside 0.001..=1000"),
-            ));
-        }
-        let period = Duration::from_secs_f64(f64::from(STEP_MS) / 1000.0 / speed);
-        let mut next = Instant::now() + period;
-        let mut rx = Receiver::new();
-        let mut buf = [0_u8; 256];
-        let mut out = Vec::new();
-        let mut run = 0_u32;
-        while !stop.load(Ordering::Relaxed) && max_steps.is_none_or(|m| run < m) {
-            let now = Instant::now();
-            if now >= next {
-                self.control_step();
-                run = run.saturating_add(1);
-                next += period;
-                // Fell far behind (suspended, overloaded): skip, do not race to catch up.
-                if now > next + 4 * period {
-                    next = now + period;
-                }
-                continue;
-            }
-            let wait = (next - now).clamp(Duration::from_micros(200), Duration::from_millis(5));
-            port.set_timeout(wait)?;
-            match port.read(&mut buf) {
-                Ok(n) => {
-                    self.receive(&mut rx, buf.get(..n).unwrap_or(&[]), &mut out);
-                    if !out.is_empty() {
-                        port.write_all(&out)?;
-                        out.clear();
-                    }
-                }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
-                    ) => {}
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(())
+/// Run `robot` in real time × `speed` on a serial port (the robot's end of a pty), answering
+/// requests, until `stop` is set or `max_steps` steps have run.
+pub fn serve(
+    robot: &mut dyn Served,
+    port: &mut dyn SerialPort,
+    speed: f64,
+    stop: &AtomicBool,
+    max_steps: Option<u32>,
+) -> io::Result<()> {
+    if !(speed.is_finite() && (0.001..=1000.0).contains(&speed)) {
+        return Err(io::Error::new(
+            ErrorKind::InvalidInput,
+            format!("speed {speed} is outside 0.001..=1000"),
+        ));
     }
+    let period = Duration::from_secs_f64(f64::from(STEP_MS) / 1000.0 / speed);
+    let mut next = Instant::now() + period;
+    let mut rx = Receiver::new();
+    let mut buf = [0_u8; 256];
+    let mut out = Vec::new();
+    let mut run = 0_u32;
+    while !stop.load(Ordering::Relaxed) && max_steps.is_none_or(|m| run < m) {
+        let now = Instant::now();
+        if now >= next {
+            robot.control_step();
+            run = run.saturating_add(1);
+            next += period;
+            // Fell far behind (suspended, overloaded): skip, do not race to catch up.
+            if now > next + 4 * period {
+                next = now + period;
+            }
+            continue;
+        }
+        let wait = (next - now).clamp(Duration::from_micros(200), Duration::from_millis(5));
+        port.set_timeout(wait)?;
+        match port.read(&mut buf) {
+            Ok(n) => {
+                robot.receive(&mut rx, buf.get(..n).unwrap_or(&[]), &mut out);
+                if !out.is_empty() {
+                    port.write_all(&out)?;
+                    out.clear();
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
 }
 
 /// **Stand-in body** (not the simulator): a kinematic chaser in a walled square arena with one
