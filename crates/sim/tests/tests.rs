@@ -5,6 +5,8 @@ mod common;
 
 /// No tunnelling into walls, obstacles or robots at full speed; contact counting.
 mod collisions;
+/// Controller slots: an external controller drives a robot and is heard; step hooks.
+mod controller;
 /// Same scenario + seed → same trajectory bit for bit; golden pose hashes per built-in.
 mod determinism;
 /// Distance-sensor response curve and quantisation against a wall at a known distance.
