@@ -19,16 +19,16 @@ pub enum Command {
         #[arg(long)]
         json: bool,
         /// Repeats per row (the median is reported).
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = 5, value_parser = crate::num::int(1_u32, 1000))]
         repeats: u32,
-        /// Scale the steps per repeat (1.0 = about a quarter second per repeat).
-        #[arg(long, default_value_t = 1.0)]
+        /// Scale the steps per repeat (1.0 = about a quarter second per repeat; at most 1000).
+        #[arg(long, default_value_t = 1.0, value_parser = crate::num::float_above(0.0, 1000.0))]
         scale: f64,
         /// Run only the rows whose scenario name is one of these (e.g. `--only scaled-1024`).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// Threads for large worlds (0 = one per core; 1 = everything serial).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = crate::num::int(0_usize, 1024))]
         threads: usize,
     },
 }
@@ -80,9 +80,6 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
         only,
         threads,
     } = cmd;
-    if repeats == 0 || !(scale > 0.0 && scale <= 1000.0) {
-        anyhow::bail!("--repeats must be at least 1 and --scale in (0, 1000]");
-    }
     let steps = |base: f64| ((base * scale) as u64).max(10);
     let mut worlds = vec![(Scenario::builtin("multi-target")?, 40_000.0)];
     for (n, base) in [(8, 40_000.0), (64, 5_000.0), (512, 600.0), (1024, 300.0)] {

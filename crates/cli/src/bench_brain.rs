@@ -84,7 +84,7 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Internal: only run this many steps (what callgrind measures).
-    #[arg(long, hide = true)]
+    #[arg(long, hide = true, value_parser = crate::num::int(0, u64::MAX))]
     run_steps: Option<u64>,
 }
 
@@ -113,9 +113,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         instructions_per_step: callgrind_per_step().ok(),
     };
     let ram = teachbots_brain::CHASER_RAM_BYTES;
+    let (raw, raw_avr, step_avr) = (
+        teachbots_brain::RAW_BYTES,
+        teachbots_brain::RAW_BYTES_AVR,
+        teachbots_brain::CHASER_STEP_RAM_BYTES_AVR,
+    );
     if a.json {
         println!(
-            "[{{\"bench\":\"brain\",\"ns_per_step\":{:.2},\"instructions_per_step\":{},\"ram_bytes\":{ram}}}]",
+            "[{{\"bench\":\"brain\",\"ns_per_step\":{:.2},\"instructions_per_step\":{},\"ram_bytes\":{ram},\"raw_bytes\":{raw},\"raw_bytes_avr\":{raw_avr},\"step_ram_bytes_avr\":{step_avr}}}]",
             fig.ns_per_step,
             fig.instructions_per_step
                 .map(|v| format!("{v:.1}"))
@@ -136,6 +141,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ),
         }
         println!("{:<34} {:>12}", "RAM state, bytes (budget 128)", ram);
+        println!("{:<34} {:>12}", "RAM readings (Raw), bytes here", raw);
+        println!("{:<34} {:>12}", "RAM readings (Raw), bytes on AVR", raw_avr);
+        println!(
+            "{:<34} {:>12}",
+            "RAM per step on AVR (of 512), bytes", step_avr
+        );
     }
     Ok(())
 }

@@ -31,30 +31,21 @@ pub struct Args {
     #[arg(long, conflicts_with = "scenario")]
     stand_in: bool,
     /// Pace: real time × S (0.1..=100).
-    #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::num::float(0.1, 100.0))]
     speed: f64,
     /// Seed of the brain's random generator (and, with --stand-in, of its starting tables,
     /// values 0..9; a world's chaser starts with the world's tables).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = crate::num::int(0, u32::MAX))]
     seed: u32,
     /// Start from the tables of this Q-table file (a table it lacks stays as it was).
     #[arg(long)]
     tables: Option<PathBuf>,
     /// The robot's ID (= IR carrier), 0..=3 (stand-in body only: a world's chaser keeps its ID).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=3))]
+    #[arg(long, default_value_t = 0, value_parser = crate::num::int(0_u8, 3))]
     id: u8,
     /// Stop after this many control steps (default: run until interrupted).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
-}
-
-fn parse_speed(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    if (0.1..=100.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{v} is outside 0.1..=100"))
-    }
 }
 
 /// The first chaser of a simulated world as the emulator's body.

@@ -7,6 +7,7 @@ mod bench_brain;
 mod bench_lab;
 mod emulate;
 mod export;
+mod num;
 mod reproduce;
 mod robot;
 mod run;
@@ -58,7 +59,8 @@ enum Command {
     /// Re-run the paper's experiments E1–E5 and write a report with figures.
     ///
     /// Writes report.md, summary.json, figures/, data/, tables/ and the scenarios used to the
-    /// output folder. `--quick` takes about a minute; the full run a few minutes.
+    /// output folder. `--quick` takes a few seconds; the full run under a minute (release
+    /// build, 2 cores).
     Reproduce(reproduce::Args),
     /// Combine the folders of a sharded `reproduce --shard K/N` into one report.
     Merge(reproduce::MergeArgs),
@@ -113,5 +115,48 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),
         Command::Teach(a) => teach::run(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{CommandFactory, Parser};
+
+    use super::Cli;
+
+    /// Every command parses with its defaults: a value parser whose type differs from its
+    /// field's panics here, not in a user's hands.
+    #[test]
+    fn every_command_parses_its_defaults() {
+        Cli::command().debug_assert();
+        for args in [
+            &["run", "open", "--out", "x"][..],
+            &[
+                "run", "open", "--out", "x", "--pace", "2", "--seed", "3", "--trial", "1",
+            ],
+            &[
+                "reproduce",
+                "--trials",
+                "10",
+                "--jobs",
+                "2",
+                "--shard",
+                "1/4",
+            ],
+            &["merge", "--out", "x", "a", "b"],
+            &["emulate", "--steps", "5"],
+            &["robot", "--port", "p", "advise", "stop", "--hold-ms", "5"],
+            &["teach", "--speed", "2"],
+            &["bench", "sim", "--threads", "1"],
+            &["bench", "brain"],
+            &["bench", "lab"],
+            &["export", "builtin:expert"],
+            &["scenario", "list"],
+        ] {
+            let argv = std::iter::once("teachbots").chain(args.iter().copied());
+            if let Err(e) = Cli::try_parse_from(argv) {
+                panic!("{args:?}: {e}");
+            }
+        }
     }
 }

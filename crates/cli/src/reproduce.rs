@@ -3,29 +3,31 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context as _, bail};
-use teachbots_lab::experiments::Settings;
+use anyhow::Context as _;
+use teachbots_lab::experiments::{MAX_TRIALS, Settings};
 use teachbots_lab::reproduce::{self, Options};
+
+use crate::num;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Shorter phases, 100 E4 trials, 4 seeds per E5 arm (about a minute).
+    /// Shorter phases, 100 E4 trials, 4 seeds per E5 arm (a few seconds).
     #[arg(long)]
     quick: bool,
     /// Output folder (default: runs/<UTC time>/, e.g. runs/2026-12-12T22-55-01Z).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// E4 trials (default 1000; 100 with --quick).
-    #[arg(long)]
+    /// E4 trials (default 1000; 100 with --quick; at most 1,000,000).
+    #[arg(long, value_parser = num::int(0, MAX_TRIALS))]
     trials: Option<u32>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads (default: all cores; 1 to 1024).
+    #[arg(long, value_parser = num::int(1_usize, 1024))]
     jobs: Option<usize>,
     /// The run's seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = num::int(0, u64::MAX))]
     seed: u64,
     /// Run only every N-th E4 trial, starting at K: `K/N` (merge the folders afterwards).
-    #[arg(long, value_parser = parse_shard)]
+    #[arg(long, value_parser = num::with(parse_shard))]
     shard: Option<(u32, u32)>,
     /// No progress output.
     #[arg(long)]
@@ -33,17 +35,20 @@ pub struct Args {
 }
 
 fn parse_shard(s: &str) -> Result<(u32, u32), String> {
-    let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/4")?;
+    let shown = num::shown(s);
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("{shown}: expected K/N, e.g. 0/4"))?;
     let k: u32 = k
         .trim()
         .parse()
-        .map_err(|_| format!("K in {s:?} is not a number"))?;
+        .map_err(|_| format!("K in {shown} is not a whole number up to {MAX_TRIALS}"))?;
     let n: u32 = n
         .trim()
         .parse()
-        .map_err(|_| format!("N in {s:?} is not a number"))?;
-    if n == 0 || k >= n {
-        return Err(format!("{s:?}: need 0 <= K < N"));
+        .map_err(|_| format!("N in {shown} is not a whole number up to {MAX_TRIALS}"))?;
+    if n == 0 || k >= n || n > MAX_TRIALS {
+        return Err(format!("{shown}: need 0 <= K < N <= {MAX_TRIALS}"));
     }
     Ok((k, n))
 }
@@ -54,9 +59,6 @@ fn default_out() -> PathBuf {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(j) = a.jobs {
-        if j == 0 {
-            bail!("--jobs must be at least 1");
-        }
         rayon::ThreadPoolBuilder::new()
             .num_threads(j)
             .build_global()

@@ -18,10 +18,10 @@ pub struct Args {
     #[arg(long)]
     port: String,
     /// Baud rate.
-    #[arg(long, default_value_t = serial::DEFAULT_BAUD)]
+    #[arg(long, default_value_t = serial::DEFAULT_BAUD, value_parser = crate::num::int(1, u32::MAX))]
     baud: u32,
     /// How long to wait for each reply, in ms (a request is sent up to 4 times).
-    #[arg(long, default_value_t = 250, value_parser = clap::value_parser!(u64).range(10..=10_000))]
+    #[arg(long, default_value_t = 250, value_parser = crate::num::int(10_u64, 10_000))]
     timeout_ms: u64,
     #[command(subcommand)]
     command: Cmd,
@@ -41,7 +41,7 @@ enum Cmd {
         #[arg(value_enum)]
         action: ActionArg,
         /// How long the advice holds, in ms (0: until the next advice).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = crate::num::int(0, u16::MAX))]
         hold_ms: u16,
     },
     /// Print the robot's last control step: behaviour, state, action, lights, reward.

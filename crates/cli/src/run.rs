@@ -5,29 +5,36 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use serde_json::json;
+use teachbots_sim::pace::{MAX_SPEED, MIN_SPEED};
 use teachbots_sim::{Kind, Pacer, Scenario, World, render};
+
+use crate::num;
+
+/// The longest run, simulated seconds (about 116 days).
+const MAX_SECONDS: f64 = 1e7;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// A built-in scenario name (`teachbots scenario list`) or a scenario TOML file.
     scenario: String,
-    /// Simulated seconds to run.
-    #[arg(long, default_value_t = 60.0)]
+    /// Simulated seconds to run (more than 0, at most 10,000,000).
+    #[arg(long, default_value_t = 60.0, value_parser = num::float_above(0.0, MAX_SECONDS))]
     seconds: f64,
     /// Seed of every random stream (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = num::int(0, u64::MAX))]
     seed: Option<u64>,
     /// Trial number (random placement and noise streams derive from seed and trial).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = num::int(0, u32::MAX))]
     trial: u32,
     /// Folder for trails.csv, summary.json, arena.png and arena.svg.
     #[arg(long)]
     out: PathBuf,
-    /// Run paced at real time × SPEED (for watching) instead of as fast as possible.
-    #[arg(long)]
+    /// Run paced at real time × SPEED (0.01 to 10000, for watching) instead of as fast as
+    /// possible.
+    #[arg(long, value_parser = num::float(MIN_SPEED, MAX_SPEED))]
     pace: Option<f64>,
-    /// Longer side of the pictures, pixels.
-    #[arg(long, default_value_t = 900)]
+    /// Longer side of the pictures, pixels (64 to 8192).
+    #[arg(long, default_value_t = 900, value_parser = num::int(64_u32, 8192))]
     size: u32,
 }
 
@@ -41,17 +48,6 @@ fn validate(a: Args) -> anyhow::Result<Checked> {
     let mut scenario = Scenario::resolve(&a.scenario)?;
     if let Some(s) = a.seed {
         scenario.seed = s;
-    }
-    if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 1e7) {
-        anyhow::bail!("--seconds must be a positive number of seconds");
-    }
-    if let Some(p) = a.pace {
-        if !(p.is_finite() && p > 0.0) {
-            anyhow::bail!("--pace must be a positive speed factor");
-        }
-    }
-    if !(64..=8192).contains(&a.size) {
-        anyhow::bail!("--size must be in 64..=8192");
     }
     let step_ms = f64::from(scenario.physics.control_step_ms);
     let steps = (a.seconds * 1000.0 / step_ms).ceil() as u64;

@@ -3,18 +3,16 @@
 use std::net::IpAddr;
 use std::path::PathBuf;
 
-use anyhow::bail;
-
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// A built-in scenario or a scenario file.
     #[arg(long, default_value = "follow-training")]
     scenario: String,
     /// Port to listen on (0: any free port).
-    #[arg(long, default_value_t = 8765)]
+    #[arg(long, default_value_t = 8765, value_parser = crate::num::int(0, u16::MAX))]
     port: u16,
     /// Simulation speed × real time, 0.25 to 4 (the page changes it too).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::num::float(0.25, 4.0))]
     speed: f64,
     /// The session folder: log, Q-table checkpoint, learned table
     /// [default: teach-session-<unix time>].
@@ -33,9 +31,6 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    if !(0.25..=4.0).contains(&a.speed) {
-        bail!("--speed {} is outside 0.25..=4", a.speed);
-    }
     let session = a
         .session
         .unwrap_or_else(|| PathBuf::from(format!("teach-session-{}", crate::stamp())));

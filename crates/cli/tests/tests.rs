@@ -2,6 +2,8 @@
 
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
+// Numbers on the command line: limits said, no panics, long values not echoed.
+mod numbers;
 // `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.

@@ -6,6 +6,11 @@
 
 use std::time::{Duration, Instant};
 
+/// The slowest speed a pacer runs at (100 s of wall time per simulated second).
+pub const MIN_SPEED: f64 = 0.01;
+/// The fastest (beyond it pacing is pointless: a step takes longer than its wall share).
+pub const MAX_SPEED: f64 = 10_000.0;
+
 /// Keeps simulated time at `speed` × wall time.
 #[derive(Clone, Debug)]
 pub struct Pacer {
@@ -16,12 +21,17 @@ pub struct Pacer {
 
 impl Pacer {
     /// A pacer starting now at simulated time `sim_ms`, running `speed` times real time
-    /// (1.0 = real time; must be > 0).
+    /// (1.0 = real time). A speed outside [`MIN_SPEED`]`..=`[`MAX_SPEED`] is clamped into it
+    /// (NaN runs at real time): callers that take a speed from a person check it first.
     pub fn new(sim_ms: u64, speed: f64) -> Self {
         Self {
             start: Instant::now(),
             sim_start_ms: sim_ms,
-            speed: if speed > 0.0 { speed } else { 1.0 },
+            speed: if speed.is_nan() {
+                1.0
+            } else {
+                speed.clamp(MIN_SPEED, MAX_SPEED)
+            },
         }
     }
 
@@ -35,10 +45,13 @@ impl Pacer {
         *self = Self::new(sim_ms, speed);
     }
 
-    /// How long to wait before simulated time `sim_ms` is due (zero if late).
+    /// How long to wait before simulated time `sim_ms` is due (zero if late). The float
+    /// seconds are converted with a check: a wait too long for a `Duration` is `Duration::MAX`.
     pub fn due_in(&self, sim_ms: u64) -> Duration {
         let sim = sim_ms.saturating_sub(self.sim_start_ms) as f64 / 1000.0 / self.speed;
-        Duration::from_secs_f64(sim).saturating_sub(self.start.elapsed())
+        Duration::try_from_secs_f64(sim)
+            .unwrap_or(Duration::MAX)
+            .saturating_sub(self.start.elapsed())
     }
 
     /// Sleep until simulated time `sim_ms` is due.
@@ -47,5 +60,25 @@ impl Pacer {
         if !d.is_zero() {
             std::thread::sleep(d);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn any_speed_gives_a_duration_not_a_panic() {
+        for speed in [1e-300, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e300] {
+            let p = Pacer::new(0, speed);
+            assert!((MIN_SPEED..=MAX_SPEED).contains(&p.speed()), "{speed}");
+            let _due: Duration = p.due_in(u64::MAX);
+        }
+        // At the slowest speed a simulated second is 100 s of wall time.
+        let d = Pacer::new(0, MIN_SPEED).due_in(1000);
+        assert!(
+            d > Duration::from_secs(99) && d <= Duration::from_secs(100),
+            "{d:?}"
+        );
     }
 }
