@@ -18,6 +18,11 @@ use crate::loops::{
 use crate::stats::{Summary, summarize};
 use crate::teacher::{HumanParams, Nobody, Scripted, SimulatedHuman, Teacher};
 
+/// The most E4 trials a run takes (`--trials`, and `settings.trials` of a shard file): a
+/// million trials is hours of work on one machine, a larger count is a typing slip or an
+/// edited file.
+pub const MAX_TRIALS: u32 = 1_000_000;
+
 /// The knobs of a run. `quick` shortens every phase (for CI and a first look).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Settings {

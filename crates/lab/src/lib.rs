@@ -8,5 +8,7 @@ pub mod loops;
 pub mod plot;
 pub mod progress;
 pub mod reproduce;
+pub mod rerun;
+mod shard_check;
 pub mod stats;
 pub mod teacher;

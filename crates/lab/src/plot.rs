@@ -63,6 +63,9 @@ where
         path: path.to_owned(),
         message,
     };
+    if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).map_err(|e| err(e.to_string()))?;
+    }
     let tmp = tmp_path(path);
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();

@@ -48,6 +48,19 @@ pub enum LabError {
     /// Shards that do not belong together.
     #[error("merge: {0}")]
     Merge(String),
+    /// A shard file that cannot be right (edited, or from another version).
+    #[error("{path}: {field}: {message}")]
+    Shard {
+        /// The shard file.
+        path: PathBuf,
+        /// The field, e.g. `e4[3].index`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Settings a run cannot take.
+    #[error("settings: {0}")]
+    Settings(String),
 }
 
 /// The paper's Table I (seconds to capture all four targets, six iterations).
@@ -136,6 +149,13 @@ fn avoid_labels() -> Vec<String> {
 /// Run E1–E5 (or one shard of E4) and write the folder; returns the report path.
 pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let t0 = Instant::now();
+    if opts.settings.trials > experiments::MAX_TRIALS {
+        return Err(LabError::Settings(format!(
+            "{} E4 trials, at most {}",
+            opts.settings.trials,
+            experiments::MAX_TRIALS
+        )));
+    }
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
     let open = Scenario::builtin("open")?;
@@ -335,39 +355,15 @@ fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
 
 /// Combine shard folders into one report in `out`.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
-    let mut shards = Vec::new();
+    let mut files = Vec::new();
     for d in dirs {
         let p = d.join("shard.json");
         let text = std::fs::read_to_string(&p).map_err(|e| file_err(&p, e))?;
         let s: Shard = serde_json::from_str(&text).map_err(|e| file_err(&p, e))?;
-        shards.push(s);
+        files.push((p, s));
     }
-    let Some(first) = shards.first() else {
-        return Err(LabError::Merge("no shard folders given".into()));
-    };
-    let n = first.shard.1;
-    let mut seen = vec![false; n as usize];
-    for (s, d) in shards.iter().zip(dirs) {
-        if s.settings != first.settings || s.shard.1 != n {
-            return Err(LabError::Merge(format!(
-                "{} was run with other settings or shard count",
-                d.display()
-            )));
-        }
-        let k = s.shard.0 as usize;
-        if k >= seen.len() || seen[k] {
-            return Err(LabError::Merge(format!(
-                "{}: shard {}/{} twice or out of range",
-                d.display(),
-                s.shard.0,
-                n
-            )));
-        }
-        seen[k] = true;
-    }
-    if let Some(k) = seen.iter().position(|s| !s) {
-        return Err(LabError::Merge(format!("shard {k}/{n} is missing")));
-    }
+    crate::shard_check::check(&files)?;
+    let shards: Vec<Shard> = files.into_iter().map(|(_, s)| s).collect();
     std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
     report(&shards, dirs, out)
 }
@@ -563,16 +559,15 @@ fn opt_s(v: Option<f64>) -> String {
 
 fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
     let set = &first.settings;
-    let cmd = format!(
-        "teachbots reproduce{} --seed {}",
-        if first.quick { " --quick" } else { "" },
-        set.seed
-    );
+    let rerun = match crate::rerun::command(set, first.quick) {
+        Some(cmd) => format!("Rerun exactly: `{cmd}`."),
+        None => "These settings are not those of a `teachbots reproduce` command line; they are in `summary.json` (`settings`).".into(),
+    };
     let mut m = String::new();
     let _ = writeln!(m, "# teachbots: the paper's experiments, re-run\n");
     let _ = writeln!(
         m,
-        "Seed {}, {} run. Rerun exactly: `{cmd}`. Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
+        "Seed {}, {} run. {rerun} Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
         set.seed,
         if first.quick { "quick" } else { "full" }
     );
