@@ -1,13 +1,17 @@
 use teachbots_lab::experiments::Settings;
 use teachbots_lab::reproduce::{Options, merge, run};
 
+/// Short phases, but long enough that E4's trials finish: avoidance learns and the scripted
+/// teacher teaches for 120 s (about the median criterion time) and a trial has the full run's
+/// 300 s, so the merged report is compared on real capture times, not on a column of
+/// "unfinished" (with a 20 s limit 5 of the 6 were; the test checks that most finish).
 fn tiny(seed: u64) -> Settings {
     Settings {
         trials: 6,
-        limit_s: 20.0,
-        e1_learn_s: 20.0,
+        limit_s: 300.0,
+        e1_learn_s: 120.0,
         e2_learn_s: 10.0,
-        e3_teach_s: 20.0,
+        e3_teach_s: 120.0,
         e5_seeds: 2,
         e5_long_s: 20.0,
         ..Settings::quick(seed)
@@ -52,6 +56,17 @@ fn shards_merge_to_the_unsharded_report() {
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["e4"]["trials"], 6);
+    let unfinished = s["e4"]["unfinished"].as_u64().unwrap();
+    let expert_unfinished = s["e4"]["expert"]["unfinished"].as_u64().unwrap();
+    println!(
+        "E4 unfinished: learned {unfinished} of 6, expert {expert_unfinished} of 6; times {}",
+        s["e4"]["first_six_s"]
+    );
+    assert!(
+        unfinished <= 1 && expert_unfinished <= 1,
+        "most trials must finish for the comparison to mean something: {}",
+        s["e4"]
+    );
     let html = std::fs::read_to_string(whole.join("report.html")).unwrap();
     assert!(html.starts_with("<!doctype html>") && html.contains("<table>"));
     assert!(html.contains("<img src=\"figures/e4_capture_times.png\""));

@@ -167,6 +167,24 @@ fn teach_seeds(
     out
 }
 
+/// The median of sorted values (the mean of the two middle ones for an even count).
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    assert!(n > 0 && sorted.is_sorted_by(|a, b| a.total_cmp(b).is_le()));
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+    }
+}
+
+#[test]
+fn the_median_of_ten_is_the_mean_of_the_middle_two() {
+    let v: Vec<f64> = (1..=10).map(f64::from).collect();
+    assert_eq!(median(&v), 5.5);
+    assert_eq!(median(&v[..9]), 5.0);
+}
+
 /// follow-training with the lab's training target motion: the scripted teacher's chaser meets
 /// all nine follow states within two minutes in at least 9 seeds of 10, typically within a
 /// minute (measured: median 58 s, all 10 within 77 s).
@@ -179,7 +197,11 @@ fn follow_training_shows_every_state() {
         times[8].is_finite(),
         "fewer than 9 seeds met all states: {times:?}"
     );
-    assert!(times[5] < 90.0, "median {:?}", times[5]);
+    assert!(
+        median(&times) < 90.0,
+        "median {}: {times:?}",
+        median(&times)
+    );
 }
 
 /// The number: with the scripted teacher the follow criterion (greedy policy = the
@@ -190,7 +212,7 @@ fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
     use teachbots_lab::experiments::TeacherKind;
     let times = teach_seeds(TeacherKind::Scripted, 300.0, true, |r| r.criterion_s);
     println!("seconds to the criterion, 10 seeds: {times:?}");
-    assert!(times[4] <= 120.0, "median above 2 min: {times:?}");
+    assert!(median(&times) <= 120.0, "median above 2 min: {times:?}");
     assert!(times[9].is_finite(), "a seed missed 5 min: {times:?}");
 }
 
@@ -203,7 +225,7 @@ fn simulated_human_reaches_the_criterion_within_five_minutes() {
     use teachbots_lab::experiments::TeacherKind;
     let times = teach_seeds(TeacherKind::SimulatedHuman, 600.0, true, |r| r.criterion_s);
     println!("seconds to the criterion, simulated human, 10 seeds: {times:?}");
-    assert!(times[4] <= 300.0, "median above 5 min: {times:?}");
+    assert!(median(&times) <= 300.0, "median above 5 min: {times:?}");
     assert!(
         times[7].is_finite(),
         "fewer than 8 seeds within 10 min: {times:?}"

@@ -223,7 +223,11 @@ fn faults_are_reported_and_the_next_good_frame_decodes() {
     let errors_total = std::cell::Cell::new(0_u64);
     let started = std::time::Instant::now();
     let mut run = runner(FAULT_CASES);
+    // `PROPTEST_CASES` may have changed the count: report and check the cases really run.
+    let cases = run.config().cases;
+    let ran = std::cell::Cell::new(0_u32);
     run.run(&units, |units| {
+        ran.set(ran.get() + 1);
         let mut stream = Vec::new();
         // What must come out: for each unit, its clean copies and whether it was damaged.
         let mut expect = Vec::new();
@@ -280,14 +284,21 @@ fn faults_are_reported_and_the_next_good_frame_decodes() {
     })
     .unwrap();
     eprintln!(
-        "faults: {FAULT_CASES} cases, {} damaged frames, {} errors \
+        "faults: {} cases{}, {} damaged frames, {} errors \
          reported, in {:.2?}",
+        ran.get(),
+        if cases == FAULT_CASES {
+            String::new()
+        } else {
+            format!(" (PROPTEST_CASES; the default is {FAULT_CASES})")
+        },
         damaged_total.get(),
         errors_total.get(),
         started.elapsed()
     );
+    assert!(ran.get() >= cases, "{} of {cases} cases ran", ran.get());
     assert!(
-        damaged_total.get() > u64::from(FAULT_CASES) / 2,
+        damaged_total.get() > u64::from(cases) / 2,
         "faults were injected"
     );
 }

@@ -76,10 +76,12 @@ fn chasers_capture_targets_in_multi_target() {
                 c.target
             );
         }
-        // Each target is captured at most once.
+        // Each target is captured at most once (sorted first: `dedup` only drops neighbours,
+        // so captures of 5, 6, 5 would pass unsorted).
         let mut ids: Vec<u8> = caps.iter().map(|c| c.target).collect();
+        ids.sort_unstable();
         ids.dedup();
-        assert_eq!(ids.len(), caps.len());
+        assert_eq!(ids.len(), caps.len(), "a target captured twice: {caps:?}");
     }
     // Measured: 4 + 4 (all targets, both trials).
     assert!(total >= 6, "{total} captures in 2 trials of 4 minutes");
