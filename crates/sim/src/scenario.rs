@@ -700,7 +700,14 @@ impl Checker<'_> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(())
         } else {
-            Err(self.err(field, format!("{v} is outside {lo}..={hi}")))
+            // `{v:e}` for a value whose digits would fill a line (1e300 has 301).
+            let shown = format!("{v}");
+            let shown = if shown.len() > 24 {
+                format!("{v:e}")
+            } else {
+                shown
+            };
+            Err(self.err(field, format!("{shown} is outside {lo}..={hi}")))
         }
     }
 

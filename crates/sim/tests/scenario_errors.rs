@@ -76,6 +76,18 @@ fn out_of_range_value_names_line_and_field() {
     );
 }
 
+/// A huge value is shown short (`1e300`), not as its 301 digits.
+#[test]
+fn a_huge_value_is_not_echoed_digit_by_digit() {
+    let text = base().replace("damping = 0.15", "damping = 1e300");
+    let (_, msg) = refuse(&text);
+    assert!(
+        msg.contains("dynamics.damping") && msg.contains("1e300"),
+        "{msg}"
+    );
+    assert!(!msg.contains(&"0".repeat(40)), "{msg}");
+}
+
 #[test]
 fn robot_and_nested_fields_are_located() {
     // The fourth robot (index 3) reuses ID 2.

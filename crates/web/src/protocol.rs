@@ -178,10 +178,17 @@ pub fn parse(text: &str) -> Result<ClientMsg, ServerMsg> {
         serde_json::from_str(text).map_err(|e| ServerMsg::error(code::MALFORMED, e.to_string()))?;
     if let ClientMsg::Speed { value } = msg {
         if !(SPEED_RANGE.0..=SPEED_RANGE.1).contains(&value) {
+            // `{value:e}` for a value whose digits would fill a line (1e300 has 301).
+            let shown = format!("{value}");
+            let shown = if shown.len() > 24 {
+                format!("{value:e}")
+            } else {
+                shown
+            };
             return Err(ServerMsg::error(
                 code::RANGE,
                 format!(
-                    "speed {value} is outside {}..={}",
+                    "speed {shown} is outside {}..={}",
                     SPEED_RANGE.0, SPEED_RANGE.1
                 ),
             ));

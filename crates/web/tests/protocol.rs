@@ -88,11 +88,18 @@ fn malformed_messages_get_an_error_reply_with_a_code() {
         assert_eq!(err_code(bad), code::MALFORMED, "{bad:?}");
     }
     assert_eq!(err_code(&"x".repeat(5000)), code::MALFORMED);
-    for s in ["0.1", "4.5", "-1", "0"] {
+    for s in ["0.1", "4.5", "-1", "0", "1e300"] {
         assert_eq!(
             err_code(&format!(r#"{{"type":"speed","value":{s}}}"#)),
             code::RANGE
         );
+    }
+    // A huge speed is shown short in the reply, not as its 301 digits.
+    match parse(r#"{"type":"speed","value":1e300}"#) {
+        Err(ServerMsg::Error { message, .. }) => {
+            assert!(message.contains("1e300") && message.len() < 80, "{message}");
+        }
+        other => panic!("{other:?}"),
     }
 }
 
