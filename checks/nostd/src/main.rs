@@ -6,14 +6,18 @@
 //! * The panic handler calls a function that is declared but defined nowhere. In a release
 //!   build (LTO, opt-level 3) every panic path that survives optimisation references it, so the
 //!   link fails if the brain can panic on any input the compiler cannot rule out.
-//! * The inputs are read through volatile loads so that nothing is constant-folded away.
+//! * The inputs are read through volatile loads so that nothing is constant-folded away —
+//!   the configuration too: both sensor models (the receiver pair and the tone detectors),
+//!   both follow rules and rewards, both selections and every threshold come from the inputs,
+//!   so no branch of the brain is linked only for `DEFAULT_CONFIG`'s values.
 #![no_std]
 #![no_main]
 
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use teachbots_brain::{
-    ChaserBrain, DEFAULT_CONFIG, FollowAction, FollowTable, IrChannel, Mode, Payload, QTable, Raw,
-    TargetBrain, XorShift32,
+    ChaserBrain, Config, Drive, FollowAction, FollowReward, FollowRule,
+    FollowTable, IrChannel, Levels, LocatorCal, Mode, Payload, QTable, Raw, Selection,
+    SenseConfig, SensorModel, TargetBrain, ToneCal, XorShift32,
 };
 use teachbots_link::wire::{Frame, Message, Receiver, StateReport, TableImage};
 
@@ -34,11 +38,69 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     unsafe { teachbots_brain_has_a_panic_path() }
 }
 
-static mut INPUT: [u32; 16] = [0; 16];
+const INPUTS: usize = 48;
+static mut INPUT: [u32; INPUTS] = [0; INPUTS];
 static mut OUTPUT: [i32; 4] = [0; 4];
 
 fn input(i: usize) -> u32 {
-    unsafe { read_volatile(addr_of!(INPUT).cast::<u32>().add(i % 16)) }
+    unsafe { read_volatile(addr_of!(INPUT).cast::<u32>().add(i % INPUTS)) }
+}
+
+/// Two hysteresis levels from two inputs.
+fn levels(i: usize) -> Levels {
+    Levels::new(input(i) as i32, input(i + 1) as i32)
+}
+
+/// A whole configuration from the inputs (16 to 39).
+fn config() -> Config {
+    let flags = input(16);
+    let model = if flags & 1 != 0 {
+        SensorModel::Tones(ToneCal {
+            detect: levels(17),
+            close: levels(19),
+            far: levels(21),
+        })
+    } else {
+        SensorModel::Pair(LocatorCal {
+            k: input(17),
+            half_sep: input(18) as u8,
+        })
+    };
+    Config {
+        sense: SenseConfig {
+            proximity: levels(23),
+            model,
+            angle: levels(25),
+            too_close: levels(27),
+            too_far: levels(29),
+            targets: input(31) as u16,
+        },
+        test_selection: if flags & 2 != 0 {
+            Selection::Roulette
+        } else {
+            Selection::Greedy
+        },
+        follow_rule: if flags & 4 != 0 {
+            FollowRule::PlainCap
+        } else {
+            FollowRule::Excess
+        },
+        follow_reward: if flags & 8 != 0 {
+            FollowReward::Plain
+        } else {
+            FollowReward::StateWeight
+        },
+        avoid_gain: input(32) as u8,
+        follow_gain: input(33) as u8,
+        capture_hold_ms: input(34) as u16,
+        hold_steps: input(35) as u8,
+        advice_grace_steps: input(36) as u8,
+        drive: Drive {
+            forward: input(37) as i8,
+            turn: input(38) as i8,
+            follow_turn: input(39) as i8,
+        },
+    }
 }
 
 // The process entry: align the stack as the System V ABI expects at a call, then run.
@@ -60,6 +122,7 @@ pub extern "C" fn teachbots_check_main() -> ! {
         learn_follow: input(2) & 2 != 0,
     };
     let mut target = TargetBrain::new(input(3) as u8, QTable::zeroed());
+    let cfg = config();
     let mut raw = Raw::default();
     let mut sum = 0_i32;
     for t in 0..1000_u32 {
@@ -74,8 +137,8 @@ pub extern "C" fn teachbots_check_main() -> ! {
             }),
         });
         let advice = FollowAction::from_index(input(11) as usize);
-        let out = chaser.step(t.wrapping_mul(32), &raw, advice, &DEFAULT_CONFIG, &mut rng);
-        let out2 = target.step(t.wrapping_mul(32), &raw, &DEFAULT_CONFIG, &mut rng);
+        let out = chaser.step(t.wrapping_mul(32), &raw, advice, &cfg, &mut rng);
+        let out2 = target.step(t.wrapping_mul(32), &raw, &cfg, &mut rng);
         sum = sum
             .wrapping_add(i32::from(out.motor.left))
             .wrapping_add(i32::from(out2.motor.right))
@@ -102,7 +165,7 @@ pub extern "C" fn teachbots_check_main() -> ! {
                         Message::Ack { of: 2, step: t }
                     }
                     _ => {
-                        let out = chaser.step(t, &raw, None, &DEFAULT_CONFIG, &mut rng);
+                        let out = chaser.step(t, &raw, None, &cfg, &mut rng);
                         Message::State(StateReport {
                             step: t,
                             mode: chaser.mode,

@@ -86,9 +86,24 @@ pub const DEFAULT_CONFIG: Config = Config {
     },
 };
 
-/// The RAM a chaser's brain needs: its state plus its random generator.
+/// The RAM a chaser's brain needs: its state plus its random generator (SPEC §1's budget
+/// counts these: both tables, triggers, RNG, capture state).
 pub const CHASER_RAM_BYTES: usize =
     core::mem::size_of::<ChaserBrain>() + core::mem::size_of::<XorShift32>();
-/// The RAM budget of SPEC §1 (an ATmega8535 has 512 B of SRAM in all).
+/// The RAM budget of SPEC §1 for the brain's state (an ATmega8535 has 512 B of SRAM in all).
 pub const RAM_BUDGET_BYTES: usize = 128;
 const _: () = assert!(CHASER_RAM_BYTES <= RAM_BUDGET_BYTES);
+
+/// The readings a control step is handed ([`Raw`]: the distance ADC bytes and up to
+/// [`sense::MAX_CHANNELS`] IR channels) are in RAM too while it runs: this many bytes on the
+/// build target (136 on x86-64, where `u32`s are aligned to 4).
+pub const RAW_BYTES: usize = core::mem::size_of::<Raw>();
+/// [`Raw`] on the AVR, where everything is aligned to 1 byte: 4 distance bytes, then per
+/// channel a carrier byte, three `u32` strengths and an optional 2-byte payload (a tag byte
+/// and the payload), then the channel count. 133 bytes, as
+/// `cargo +nightly rustc -Z build-std=core --target avr-none -- -Z print-type-sizes` reports.
+pub const RAW_BYTES_AVR: usize = 4 + sense::MAX_CHANNELS * (1 + 3 * 4 + 1 + 2) + 1;
+/// All the RAM one chaser control step needs beside its stack, on the AVR: the brain's state,
+/// its RNG and the readings (`ChaserBrain` is 104 bytes there as here; 241 bytes of 512).
+pub const CHASER_STEP_RAM_BYTES_AVR: usize = CHASER_RAM_BYTES + RAW_BYTES_AVR;
+const _: () = assert!(CHASER_STEP_RAM_BYTES_AVR <= 512 / 2);

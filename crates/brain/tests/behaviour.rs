@@ -61,6 +61,27 @@ fn ram_budget() {
     assert_eq!(CHASER_RAM_BYTES, core::mem::size_of::<ChaserBrain>() + 4);
 }
 
+/// The RAM figure counts the readings a step is handed too (`Raw`, 133 B on the AVR), not
+/// only the brain's own state.
+#[test]
+fn the_ram_figure_counts_the_readings() {
+    use teachbots_brain::{CHASER_STEP_RAM_BYTES_AVR, RAW_BYTES, RAW_BYTES_AVR, Raw};
+    println!(
+        "Raw: {RAW_BYTES} B here, {RAW_BYTES_AVR} B on the AVR; a chaser step on the AVR: {CHASER_STEP_RAM_BYTES_AVR} B"
+    );
+    assert_eq!(RAW_BYTES, core::mem::size_of::<Raw>());
+    // On the AVR nothing is padded: the sum of the fields (see the constant's doc for the
+    // measurement with -Z print-type-sizes).
+    let channel =
+        1 + core::mem::size_of::<[u32; 3]>() + 1 + core::mem::size_of::<teachbots_brain::Payload>();
+    assert_eq!(
+        RAW_BYTES_AVR,
+        4 + teachbots_brain::sense::MAX_CHANNELS * channel + 1
+    );
+    assert_eq!(RAW_BYTES_AVR, 133);
+    assert_eq!(CHASER_STEP_RAM_BYTES_AVR, CHASER_RAM_BYTES + 133);
+}
+
 #[test]
 fn chaser_turns_towards_target_and_lights_show_it() {
     let mut c = expert_chaser(0);
