@@ -138,9 +138,9 @@ fn without_hysteresis(mut c: Config) -> Config {
 fn schmitt_triggers_flip_clearly_less_after_a_stop() {
     // A narrow centre band (left/right beyond ~11.5 deg, back inside ~7 deg) rather than the
     // scenarios' wide one: then the target sits close to the angle thresholds after the stop,
-    // the paper's case. With the wide default band (35/15) neither kind of trigger flips in
-    // this straight-ahead stop, and E5's stop test measures the default (0.01 vs 0.27 flips
-    // per stop).
+    // the paper's case. With the wide default band (45/25) neither kind of trigger flips in
+    // this straight-ahead stop, and E5's stop test measures the default (0.00 vs 0.00 flips
+    // per stop in `teachbots reproduce --seed 1`).
     let mut cfg = teachbots_sim::Scenario::builtin("multi-target")
         .unwrap()
         .brain;
