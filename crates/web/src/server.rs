@@ -3,14 +3,16 @@
 //! Safe by default: the server binds the loopback unless told otherwise. Every request's
 //! `Host` must name this server (a page on another site that resolves its own name to
 //! 127.0.0.1 — DNS rebinding — is refused), a WebSocket's `Origin`, when a browser sends one,
-//! must be this server's own, and when bound beyond the loopback every request must carry the
-//! token printed at start (`?token=`). Messages are limited to
+//! must be this server's own, and when bound beyond the loopback every request — the page, its
+//! script and style sheet, the table download, the socket — must carry the token printed at
+//! start (`?token=`; the page is served with the token in its own links). Messages are limited to
 //! [`crate::protocol::MAX_MESSAGE_BYTES`]; a malformed one gets an `error` reply.
 //!
 //! One tab controls, the others watch: the first tab to say `hello` with the control role
 //! gets it; a second is told `controller-busy` and watches. When the controlling tab goes,
 //! the button it held is released and the role is free again.
 
+use std::borrow::Cow;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
@@ -90,7 +92,7 @@ fn check(app: &App, headers: &HeaderMap, uri: &Uri) -> Result<(), Response> {
     Ok(())
 }
 
-fn asset(ct: &'static str, body: &'static str) -> Response {
+fn asset(ct: &'static str, body: Cow<'static, str>) -> Response {
     (
         [
             (header::CONTENT_TYPE, ct),
@@ -106,19 +108,42 @@ fn asset(ct: &'static str, body: &'static str) -> Response {
         .into_response()
 }
 
+/// The page; with a token, its links to the script and the style sheet carry it (the token is
+/// 32 hex digits, nothing to escape).
+fn page(token: Option<&str>) -> Cow<'static, str> {
+    match token {
+        None => Cow::Borrowed(INDEX),
+        Some(t) => Cow::Owned(
+            INDEX
+                .replacen(
+                    "href=\"style.css\"",
+                    &format!("href=\"style.css?token={t}\""),
+                    1,
+                )
+                .replacen("src=\"app.js\"", &format!("src=\"app.js?token={t}\""), 1),
+        ),
+    }
+}
+
 async fn index(State(app): State<Arc<App>>, headers: HeaderMap, uri: Uri) -> Response {
     match check(&app, &headers, &uri) {
-        Ok(()) => asset("text/html; charset=utf-8", INDEX),
+        Ok(()) => asset("text/html; charset=utf-8", page(app.token.as_deref())),
         Err(r) => r,
     }
 }
 
-async fn app_js() -> Response {
-    asset("text/javascript; charset=utf-8", APP_JS)
+async fn app_js(State(app): State<Arc<App>>, headers: HeaderMap, uri: Uri) -> Response {
+    match check(&app, &headers, &uri) {
+        Ok(()) => asset("text/javascript; charset=utf-8", Cow::Borrowed(APP_JS)),
+        Err(r) => r,
+    }
 }
 
-async fn style() -> Response {
-    asset("text/css; charset=utf-8", STYLE)
+async fn style(State(app): State<Arc<App>>, headers: HeaderMap, uri: Uri) -> Response {
+    match check(&app, &headers, &uri) {
+        Ok(()) => asset("text/css; charset=utf-8", Cow::Borrowed(STYLE)),
+        Err(r) => r,
+    }
 }
 
 async fn table(State(app): State<Arc<App>>, headers: HeaderMap, uri: Uri) -> Response {

@@ -7,14 +7,20 @@ use tokio_tungstenite::tungstenite::Message;
 use crate::common::{Client, opts, start};
 
 async fn http_status(addr: std::net::SocketAddr, path: &str, host: &str) -> u16 {
+    http_get(addr, path, host).await.0
+}
+
+/// Status and the whole response (headers and body).
+async fn http_get(addr: std::net::SocketAddr, path: &str, host: &str) -> (u16, String) {
     use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
     let req = format!("GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n");
     s.write_all(req.as_bytes()).await.unwrap();
     let mut buf = Vec::new();
     s.read_to_end(&mut buf).await.unwrap();
-    let text = String::from_utf8_lossy(&buf);
-    text.split_whitespace().nth(1).unwrap().parse().unwrap()
+    let text = String::from_utf8_lossy(&buf).into_owned();
+    let status = text.split_whitespace().nth(1).unwrap().parse().unwrap();
+    (status, text)
 }
 
 #[tokio::test]
@@ -28,8 +34,10 @@ async fn page_assets_are_served_and_a_foreign_host_is_refused() {
         http_status(r.addr, "/", &format!("localhost:{}", r.addr.port())).await,
         200
     );
-    // DNS rebinding: another name that resolves here is not this server.
-    assert_eq!(http_status(r.addr, "/", "evil.example:80").await, 403);
+    // DNS rebinding: another name that resolves here is not this server, for any file.
+    for p in ["/", "/app.js", "/style.css", "/table.json"] {
+        assert_eq!(http_status(r.addr, p, "evil.example:80").await, 403, "{p}");
+    }
     assert_eq!(http_status(r.addr, "/nope", &host).await, 404);
     r.shutdown().await;
 }
@@ -177,6 +185,30 @@ async fn beyond_the_loopback_every_request_needs_the_token() {
     assert_eq!(
         http_status(addr, &format!("/?token={token}"), &host).await,
         200
+    );
+    // Every file, not only the page: the script and the style sheet too.
+    for p in ["/app.js", "/style.css", "/table.json"] {
+        assert_eq!(http_status(addr, p, &host).await, 401, "{p}");
+        assert_eq!(
+            http_status(addr, &format!("{p}?token=wrong"), &host).await,
+            401,
+            "{p}"
+        );
+        assert_eq!(
+            http_status(addr, &format!("{p}?token={token}"), &host).await,
+            200,
+            "{p}"
+        );
+    }
+    // The page asks for them with the token, so a browser that opened the URL gets them.
+    let (_, page) = http_get(addr, &format!("/?token={token}"), &host).await;
+    assert!(
+        page.contains(&format!("src=\"app.js?token={token}\"")),
+        "{page}"
+    );
+    assert!(
+        page.contains(&format!("href=\"style.css?token={token}\"")),
+        "{page}"
     );
     assert!(Client::connect_with(addr, None, "").await.is_err());
     let mut c = Client::connect_with(addr, None, &format!("?token={token}"))
