@@ -1,10 +1,14 @@
 //! `teachbots bench sim`: simulator speed, as a table or JSON rows.
 //!
 //! Each row runs one world for a fixed number of control steps, several times; the median of
-//! the repeats is reported (the machine is shared, so medians, not means). Worlds with at
-//! least `teachbots_sim::world::PARALLEL_MIN_ROBOTS` robots run their per-robot sense and
-//! control work on a rayon pool (`--threads`, default: one thread per core); smaller worlds
-//! run on one core. The `threads` column says which.
+//! the repeats is reported (the machine is shared, so medians, not means). Every row has a
+//! **one-core** figure: the world stepped serially on the main thread, never inside a pool,
+//! so it is the same measurement whatever `--threads` says (it used to be the row run inside
+//! a pool of `--threads` threads, so the one-core figure of a small world came from a
+//! different set-up with `--threads 1` than without). Worlds with at least
+//! `teachbots_sim::world::PARALLEL_MIN_ROBOTS` robots also get a **pool** figure, on a rayon
+//! pool of `--threads` threads (default: one per core), its repeats alternating with the
+//! one-core ones so that both see the same machine.
 
 use std::time::Instant;
 
@@ -27,48 +31,85 @@ pub enum Command {
         /// Run only the rows whose scenario name is one of these (e.g. `--only scaled-1024`).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
-        /// Threads for large worlds (0 = one per core; 1 = everything serial).
+        /// Threads of the pool that large worlds also run on (0 = one per core; 1 = no pool:
+        /// only the one-core figure, which every row has whatever this says).
         #[arg(long, default_value_t = 0, value_parser = crate::num::int(0_usize, 1024))]
         threads: usize,
     },
 }
 
+/// One way of running a row: its thread count and its median seconds per repeat.
+struct Figure {
+    threads: usize,
+    secs: f64,
+}
+
 struct Row {
     scenario: String,
     robots: usize,
-    threads: usize,
     steps: u64,
     repeats: u32,
-    secs: f64,
     step_ms: u32,
+    /// Serial (`set_parallel(false)`) on the calling thread, never inside a pool, so this
+    /// figure is the same code on the same kind of thread whatever `--threads` says.
+    one_core: Figure,
+    /// On the pool, for worlds large enough to use it when the pool has 2+ threads.
+    pool: Option<Figure>,
 }
 
-fn measure(s: &Scenario, steps: u64, repeats: u32) -> anyhow::Result<Row> {
-    let mut times = Vec::new();
-    let mut threads = 1;
-    for rep in 0..repeats {
-        let mut w = World::new(s)?;
-        w.reset_trial(rep)?;
-        threads = w.threads();
-        for _ in 0..steps / 20 {
-            w.step(); // warm-up
-        }
-        let t = Instant::now();
-        for _ in 0..steps {
-            w.step();
-        }
-        times.push(t.elapsed().as_secs_f64());
-        std::hint::black_box(w.pose_hash());
+/// One repeat: a fresh world, a short warm-up, then `steps` timed steps.
+fn once(s: &Scenario, steps: u64, rep: u32, parallel: bool) -> anyhow::Result<Figure> {
+    let mut w = World::new(s)?;
+    w.set_parallel(parallel);
+    w.reset_trial(rep)?;
+    for _ in 0..steps / 20 {
+        w.step(); // warm-up
     }
-    times.sort_by(f64::total_cmp);
+    let t = Instant::now();
+    for _ in 0..steps {
+        w.step();
+    }
+    let secs = t.elapsed().as_secs_f64();
+    std::hint::black_box(w.pose_hash());
+    Ok(Figure {
+        threads: w.threads(),
+        secs,
+    })
+}
+
+/// The repeats of one row, the one-core and pool runs alternating so that a change in the
+/// machine's load falls on both alike.
+fn measure(
+    s: &Scenario,
+    steps: u64,
+    repeats: u32,
+    pool: &rayon::ThreadPool,
+) -> anyhow::Result<Row> {
+    let pooled = s.robots.len() >= teachbots_sim::world::PARALLEL_MIN_ROBOTS
+        && pool.current_num_threads() > 1;
+    let (mut one, mut par, mut threads) = (Vec::new(), Vec::new(), 1);
+    for rep in 0..repeats {
+        one.push(once(s, steps, rep, false)?.secs);
+        if pooled {
+            let f = pool.install(|| once(s, steps, rep, true))?;
+            threads = f.threads;
+            par.push(f.secs);
+        }
+    }
     Ok(Row {
         scenario: s.name.clone(),
         robots: s.robots.len(),
-        threads,
         steps,
         repeats,
-        secs: times[times.len() / 2],
         step_ms: s.physics.control_step_ms,
+        one_core: Figure {
+            threads: 1,
+            secs: teachbots_lab::stats::median(&one),
+        },
+        pool: pooled.then(|| Figure {
+            threads,
+            secs: teachbots_lab::stats::median(&par),
+        }),
     })
 }
 
@@ -95,22 +136,28 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for (s, base) in &worlds {
         if only.is_empty() || only.contains(&s.name) {
-            rows.push(pool.install(|| measure(s, steps(*base), repeats))?);
+            rows.push(measure(s, steps(*base), repeats, &pool)?);
         }
     }
+    let figure = |r: &Row, f: &Figure| {
+        let sps = r.steps as f64 / f.secs;
+        json!({
+            "threads": f.threads,
+            "steps_per_s": sps,
+            "realtime_factor": sps * f64::from(r.step_ms) / 1000.0,
+            "ns_per_robot_step": f.secs * 1e9 / (r.steps as f64 * r.robots as f64),
+        })
+    };
     let out: Vec<_> = rows
         .iter()
         .map(|r| {
-            let sps = r.steps as f64 / r.secs;
             json!({
                 "scenario": r.scenario,
                 "robots": r.robots,
-                "threads": r.threads,
                 "steps": r.steps,
                 "repeats": r.repeats,
-                "steps_per_s": sps,
-                "realtime_factor": sps * f64::from(r.step_ms) / 1000.0,
-                "ns_per_robot_step": r.secs * 1e9 / (r.steps as f64 * r.robots as f64),
+                "one_core": figure(r, &r.one_core),
+                "pool": r.pool.as_ref().map(|f| figure(r, f)),
             })
         })
         .collect();
@@ -119,24 +166,43 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "{:<14} {:>6} {:>7} {:>8} {:>12} {:>14} {:>18}",
-        "scenario", "robots", "threads", "steps", "steps/s", "× real time", "ns/robot-step"
+        "{:<14} {:>6} {:>8} {:>14} {:>14} {:>8} {:>14} {:>14}",
+        "", "", "", "one core", "", "pool", "", ""
     );
+    println!(
+        "{:<14} {:>6} {:>8} {:>14} {:>14} {:>8} {:>14} {:>14}",
+        "scenario",
+        "robots",
+        "steps",
+        "× real time",
+        "ns/robot-step",
+        "threads",
+        "× real time",
+        "ns/robot-step"
+    );
+    let num = |v: &serde_json::Value| v.as_f64().map_or("—".into(), |x| format!("{x:.0}"));
     for r in &out {
+        let (one, pool) = (&r["one_core"], &r["pool"]);
         println!(
-            "{:<14} {:>6} {:>7} {:>8} {:>12.0} {:>14.0} {:>18.0}",
+            "{:<14} {:>6} {:>8} {:>14} {:>14} {:>8} {:>14} {:>14}",
             r["scenario"].as_str().unwrap_or(""),
             r["robots"].as_u64().unwrap_or(0),
-            r["threads"].as_u64().unwrap_or(0),
             r["steps"].as_u64().unwrap_or(0),
-            r["steps_per_s"].as_f64().unwrap_or(0.0),
-            r["realtime_factor"].as_f64().unwrap_or(0.0),
-            r["ns_per_robot_step"].as_f64().unwrap_or(0.0),
+            num(&one["realtime_factor"]),
+            num(&one["ns_per_robot_step"]),
+            pool["threads"]
+                .as_u64()
+                .map_or("—".into(), |t| t.to_string()),
+            num(&pool["realtime_factor"]),
+            num(&pool["ns_per_robot_step"]),
         );
     }
     println!(
-        "(median of {repeats} repeats, 32 ms control steps; threads = 1: one core; worlds of {}+ robots use the pool)",
-        teachbots_sim::world::PARALLEL_MIN_ROBOTS
+        "(median of {repeats} repeats, 32 ms control steps; one core: serial on the main thread, \
+         the same whatever --threads says; pool: worlds of {}+ robots on a pool of {} threads, \
+         alternating with the one-core repeats)",
+        teachbots_sim::world::PARALLEL_MIN_ROBOTS,
+        pool.current_num_threads()
     );
     Ok(())
 }

@@ -23,9 +23,8 @@ pub struct Args {
 /// Teaching runs per teacher for the criterion figures (the seed-to-seed spread is wide).
 const SEEDS: u32 = 20;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+fn median(v: Vec<f64>) -> f64 {
+    teachbots_lab::stats::median(&v)
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {

@@ -1,5 +1,7 @@
 //! End-to-end tests of the `teachbots` binary (one binary, as ripgrep does).
 
+// `teachbots bench sim`: one-core and pool figures side by side, whatever --threads says.
+mod bench;
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
 // Numbers on the command line: limits said, no panics, long values not echoed.

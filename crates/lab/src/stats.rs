@@ -37,6 +37,14 @@ fn median_sorted(s: &[f64]) -> f64 {
     }
 }
 
+/// The median of `data` in any order (the mean of the two middle values for an even count;
+/// NaN for none).
+pub fn median(data: &[f64]) -> f64 {
+    let mut s = data.to_vec();
+    s.sort_by(f64::total_cmp);
+    median_sorted(&s)
+}
+
 /// Summarise `data`; None when it is empty.
 pub fn summarize(data: &[f64]) -> Option<Summary> {
     if data.is_empty() {

@@ -12,6 +12,14 @@ fn summary_fixture() {
     assert_eq!(summarize(&[5.0]).unwrap().ci95, [5.0, 5.0]);
 }
 
+/// The benchmarks' medians: of an even count, the mean of the middle two (not the upper one).
+#[test]
+fn median_of_an_even_count() {
+    assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+    assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+    assert!(median(&[]).is_nan());
+}
+
 #[test]
 fn bootstrap_is_deterministic_and_covers() {
     let data: Vec<f64> = (0..500).map(|i| f64::from(i % 37) * 1.5).collect();

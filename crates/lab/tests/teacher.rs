@@ -187,7 +187,7 @@ fn the_median_of_ten_is_the_mean_of_the_middle_two() {
 
 /// follow-training with the lab's training target motion: the scripted teacher's chaser meets
 /// all nine follow states within two minutes in at least 9 seeds of 10, typically within a
-/// minute (measured: median 58 s, all 10 within 77 s).
+/// minute (measured: median 52 s, all 10 within 77 s).
 #[test]
 fn follow_training_shows_every_state() {
     use teachbots_lab::experiments::TeacherKind;

@@ -265,7 +265,7 @@ async fn a_press_is_acted_on_within_one_control_step() {
         mean as f64 / 1000.0,
         max as f64 / 1000.0,
         l["n"],
-        rtt[rtt.len() / 2].as_secs_f64() * 1000.0,
+        (rtt[rtt.len() / 2 - 1] + rtt[rtt.len() / 2]).as_secs_f64() * 500.0,
         rtt[rtt.len() - 1].as_secs_f64() * 1000.0
     );
     // The figure itself (one control step) is reported above and in the README; the test only
