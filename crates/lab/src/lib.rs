@@ -12,3 +12,4 @@ pub mod rerun;
 mod shard_check;
 pub mod stats;
 pub mod teacher;
+pub mod yardstick;

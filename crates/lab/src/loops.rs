@@ -66,6 +66,19 @@ pub fn train_avoidance(
     seconds: f64,
     seed: u32,
 ) -> Result<AvoidanceRun, SimError> {
+    train_avoidance_observed(world, learners, seconds, seed, &mut |_| {})
+}
+
+/// [`train_avoidance`], calling `post_step` with the world after every step (as ARGoS's loop
+/// functions' PostStep): for measures of the learning the run does not keep itself (the
+/// yardstick's count of punishments by cause).
+pub fn train_avoidance_observed(
+    world: &mut World,
+    learners: &[usize],
+    seconds: f64,
+    seed: u32,
+    post_step: &mut dyn FnMut(&World),
+) -> Result<AvoidanceRun, SimError> {
     for (k, &i) in learners.iter().enumerate() {
         world.set_tables(i, initial_avoid(seed.wrapping_add(k as u32)), None)?;
         world.set_mode(
@@ -89,6 +102,7 @@ pub fn train_avoidance(
         .collect();
     for n in 1..=steps {
         world.step();
+        post_step(world);
         for (k, &i) in learners.iter().enumerate() {
             if let Some(r) = world.robots()[i].output().and_then(|o| o.report.reward) {
                 sums[k] += i64::from(r);

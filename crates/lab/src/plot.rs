@@ -149,6 +149,25 @@ pub fn line_chart(
     y_label: &str,
     series: &[Series],
 ) -> Result<(), PlotError> {
+    line_chart_legend(
+        path,
+        title,
+        x_label,
+        y_label,
+        series,
+        SeriesLabelPosition::LowerRight,
+    )
+}
+
+/// [`line_chart`] with the legend at `at` (where the lines leave room).
+pub fn line_chart_legend(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    at: SeriesLabelPosition,
+) -> Result<(), PlotError> {
     let ((x0, x1), (y0, y1)) = bounds(series);
     png(path, (960, 540), |root| {
         let s = |e: &dyn std::fmt::Display| e.to_string();
@@ -174,7 +193,7 @@ pub fn line_chart(
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], c.stroke_width(3)));
         }
         if series.len() > 1 || series.iter().any(|s| !s.label.is_empty()) {
-            legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+            legend(&mut chart, at)?;
         }
         Ok(())
     })

@@ -101,6 +101,9 @@ pub struct Shard {
     pub e3_tones: Option<TeachResult>,
     /// E4 trials of this shard.
     pub e4: Vec<Trial>,
+    /// E1's and E2's yardstick: the hand-written avoidance table beside the learned ones.
+    #[serde(default)]
+    pub yardstick: Option<crate::yardstick::Yardsticks>,
     /// E5.
     pub e5: Vec<Ablation>,
 }
@@ -223,6 +226,10 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         &series,
     )?;
 
+    say("E1, E2 yardstick: the hand-written avoidance table, same seeds and poses");
+    let yardstick = crate::yardstick::run(&open, &e1, &e2, (seed(1), seed(2)))?;
+    crate::yardstick::figures(&yardstick, &out.join("figures"))?;
+
     say("E3: follow, taught");
     let mut e3 = Vec::new();
     let mut curves = Vec::new();
@@ -315,6 +322,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         e3_tones: Some(e3_tones),
         e4,
         e5,
+        yardstick: Some(yardstick),
     };
     let text = serde_json::to_string_pretty(&shard).map_err(|e| file_err(out, e))?;
     write(&out.join("shard.json"), &text)?;
@@ -450,6 +458,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         ("e3", serde_json::to_value(&first.e3)),
         ("e3_tones", serde_json::to_value(&first.e3_tones)),
         ("e5", serde_json::to_value(&first.e5)),
+        ("yardstick", serde_json::to_value(&first.yardstick)),
     ] {
         let v = v.map_err(|e| file_err(out, e))?;
         write(
@@ -512,6 +521,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
             "first_six_s": trials.iter().take(6).map(|t| t.learned_s).collect::<Vec<_>>(),
             "paper_table_i_s": PAPER_TABLE_I,
         })),
+        "avoid_yardstick": first.yardstick.as_ref().map(crate::yardstick::summary),
         "e5": first.e5.iter().map(|a| json!({
             "fix": a.fix, "measure": a.measure,
             "with_fix": a.with_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
@@ -605,6 +615,9 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
         m,
         "![E2 rewards](figures/e2_rewards.png)\n\n![E2 tracks](figures/e2_tracks.png)\n"
     );
+    if let Some(y) = &first.yardstick {
+        m.push_str(&crate::yardstick::markdown(y));
+    }
 
     let _ = writeln!(m, "## E3 — following, taught (paper Fig. 13)\n");
     let _ = writeln!(

@@ -183,7 +183,8 @@ pub(crate) fn check(shards: &[(PathBuf, Shard)]) -> Result<(), LabError> {
     let n = first.shard.1;
     let same = |a: &Shard, b: &Shard| -> bool {
         let j = |s: &Shard| {
-            serde_json::to_string(&(&s.e1, &s.e2, &s.e3, &s.e3_tones, &s.e5)).unwrap_or_default()
+            serde_json::to_string(&(&s.e1, &s.e2, &s.e3, &s.e3_tones, &s.e5, &s.yardstick))
+                .unwrap_or_default()
         };
         a.quick == b.quick && j(a) == j(b)
     };

@@ -67,6 +67,13 @@ fn shards_merge_to_the_unsharded_report() {
         "most trials must finish for the comparison to mean something: {}",
         s["e4"]
     );
+    // E1's and E2's yardstick is in the report, the summary and the figures.
+    let md = std::fs::read_to_string(whole.join("report.md")).unwrap();
+    assert!(md.contains("yardstick of E1 and E2") && md.contains("Why E2's cumulative reward"));
+    assert!(s["avoid_yardstick"]["e2"]["hand_contacts_per_min"].is_array());
+    for f in ["e2_reward_per_min.png", "e2_punishments.png"] {
+        assert!(merged.join("figures").join(f).is_file(), "{f}");
+    }
     let html = std::fs::read_to_string(whole.join("report.html")).unwrap();
     assert!(html.starts_with("<!doctype html>") && html.contains("<table>"));
     assert!(html.contains("<img src=\"figures/e4_capture_times.png\""));

@@ -14,6 +14,8 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+// The yardstick of E1/E2: the hand-written avoidance table, punishments by cause.
+mod yardstick;
 // `merge` refuses edited or old shard files, naming the file and field.
 mod shards;
 // Training loops and E1–E5 on short settings; shard + merge equals the unsharded run.
