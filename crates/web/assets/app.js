@@ -177,11 +177,25 @@
 
   // ---- drawing ----------------------------------------------------------------------------
   const cv = $("arena"), g = cv.getContext("2d");
-  function fit() { // keep the canvas sharp and the arena's aspect ratio
+  // Keep the canvas sharp, the arena's aspect ratio, and the whole arena on the screen: as wide
+  // as its card, but no taller than the window leaves below the card's top (at the page's top),
+  // less what the card shows under it (the legend) and, when the lights and the remote are
+  // stacked under the arena (a narrow window, a phone), less them too.
+  const side = document.querySelector(".side"), remote = document.querySelector(".remote");
+  function fit() {
     if (!S.welcome) return;
     const b = S.welcome.world.bounds, ar = (b[2] - b[0]) / (b[3] - b[1]);
-    const wcss = cv.clientWidth || 900, dpr = devicePixelRatio || 1;
-    const W = Math.round(wcss * dpr), H = Math.round(wcss / ar * dpr);
+    const stage = cv.parentElement, card = stage.parentElement;
+    const sr = stage.getBoundingClientRect(), cr = card.getBoundingClientRect();
+    const under = cr.bottom - sr.bottom; // the legend and the card's padding
+    const stacked = side.getBoundingClientRect().top >= cr.bottom - 1;
+    const below = stacked ? remote.getBoundingClientRect().bottom - cr.bottom : 0;
+    const top = sr.top + scrollY;
+    const availH = Math.max(120, innerHeight - top - under - below - 8);
+    const wcss = Math.max(60, Math.floor(Math.min(stage.clientWidth || 900, availH * ar)));
+    const hcss = Math.floor(wcss / ar), dpr = devicePixelRatio || 1;
+    if (cv.style.width !== wcss + "px") { cv.style.width = wcss + "px"; cv.style.height = hcss + "px"; }
+    const W = Math.round(wcss * dpr), H = Math.round(hcss * dpr);
     if (cv.width !== W || cv.height !== H) { cv.width = W; cv.height = H; }
   }
 

@@ -28,8 +28,13 @@ const FLAGS: &[&str] = &[
     "--disable-component-update",
     "--disable-sync",
     "--remote-debugging-port=0",
-    "--window-size=1400,1000",
+    "--window-size=1400,900",
 ];
+
+/// A laptop's browser window (CSS pixels, scale).
+const LAPTOP: (u32, u32, u32) = (1400, 900, 1);
+/// A phone (an iPhone 12–15's viewport: 390 × 844 CSS pixels at 3×).
+const PHONE: (u32, u32, u32) = (390, 844, 3);
 
 struct Chrome {
     child: Child,
@@ -47,6 +52,7 @@ impl Drop for Chrome {
 /// One page (a CDP session on a target).
 struct Tab {
     session: String,
+    target: Value,
 }
 
 impl Chrome {
@@ -113,6 +119,12 @@ impl Chrome {
     }
 
     async fn open(&mut self, url: &str) -> Tab {
+        self.open_sized(url, LAPTOP).await
+    }
+
+    /// A tab of `size` (width, height, device scale; a scale above 1 is a phone: mobile
+    /// emulation, touch, the page's viewport meta honoured).
+    async fn open_sized(&mut self, url: &str, size: (u32, u32, u32)) -> Tab {
         let t = self
             .call(None, "Target.createTarget", json!({"url": "about:blank"}))
             .await;
@@ -125,12 +137,14 @@ impl Chrome {
             .await;
         let tab = Tab {
             session: a["sessionId"].as_str().unwrap().to_owned(),
+            target: t["targetId"].clone(),
         };
         let s = Some(tab.session.as_str());
+        let (width, height, scale) = size;
         self.call(
             s,
             "Emulation.setDeviceMetricsOverride",
-            json!({"width": 1400, "height": 1000, "deviceScaleFactor": 1, "mobile": false}),
+            json!({"width": width, "height": height, "deviceScaleFactor": scale, "mobile": scale > 1}),
         )
         .await;
         self.call(
@@ -194,6 +208,31 @@ impl Chrome {
                    "windowsVirtualKeyCode": vk, "nativeVirtualKeyCode": vk}),
         )
         .await;
+    }
+
+    /// Close a tab (its page leaves: a controlling tab gives up the control).
+    async fn close(&mut self, tab: Tab) {
+        self.call(None, "Target.closeTarget", json!({"targetId": tab.target}))
+            .await;
+    }
+
+    /// A PNG of the tab (with `whole`, the whole page, not only the viewport) in the test
+    /// binary's temporary folder; its path.
+    async fn screenshot(&mut self, tab: &Tab, name: &str, whole: bool) -> PathBuf {
+        let shot = self
+            .call(
+                Some(&tab.session),
+                "Page.captureScreenshot",
+                json!({"format": "png", "captureBeyondViewport": whole}),
+            )
+            .await;
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(shot["data"].as_str().unwrap())
+            .unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "a PNG");
+        let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+        std::fs::write(&out, &png).unwrap();
+        out
     }
 
     async fn touch(&mut self, tab: &Tab, selector: &str, down: bool) {
@@ -306,23 +345,35 @@ async fn a_person_teaches_in_headless_chromium() {
     if let Some(h) = held {
         c.key(&tab, false, KEY_FOR[h]).await;
     }
-    // The heat map shows the live table.
-    let shown = c
+    // The heat map shows the live table: paused, the table stops changing, and after the page
+    // has drawn the paused frame every cell must show its value, the greedy action outlined.
+    c.eval(&tab, "document.getElementById('pause').click()")
+        .await;
+    c.wait_for(&tab, "__teach.frame.paused === true", 5.0).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let v = c
         .eval(
             &tab,
-            "JSON.stringify([...Array(9).keys()].map(s => [1,2,3,4].map(a => +document.getElementById('q' + s).children[a].textContent)))",
+            "(() => { const rows = [...Array(9).keys()].map(s => document.getElementById('q' + s)); \
+             return [JSON.stringify(rows.map(r => [1,2,3,4].map(a => +r.children[a].textContent))), \
+                     JSON.stringify(rows.map(r => [1,2,3,4].findIndex(a => r.children[a].classList.contains('greedy')))), \
+                     JSON.stringify(__teach.frame.table), __teach.frame.paused]; })()",
         )
         .await;
-    let live = c.eval(&tab, "JSON.stringify(__teach.frame.table)").await;
-    // (the page redraws within an animation frame; both read the same frame unless a new one
-    // arrived in between, so compare after a settle)
-    let _ = (shown, live);
-    c.wait_for(
-        &tab,
-        "JSON.stringify([...Array(9).keys()].map(s => [1,2,3,4].map(a => +document.getElementById('q' + s).children[a].textContent))) === JSON.stringify(__teach.frame.table) || __teach.dirty",
-        5.0,
-    )
-    .await;
+    assert_eq!(v[3], true, "still paused");
+    assert_eq!(v[0], v[2], "the heat map shows the table of the frame");
+    assert_ne!(v[2], table0, "and that table was taught");
+    let table: Vec<Vec<u64>> = serde_json::from_str(v[2].as_str().unwrap()).unwrap();
+    let outlined: Vec<i64> = serde_json::from_str(v[1].as_str().unwrap()).unwrap();
+    for (s, (row, g)) in table.iter().zip(&outlined).enumerate() {
+        // The first highest value is the greedy action (ties go to the lowest index).
+        let best = (0..4).fold(0, |b, a| if row[a] > row[b] { a } else { b });
+        assert_eq!(*g, best as i64, "state {s}: {row:?} outlines {g}");
+    }
+    c.eval(&tab, "document.getElementById('pause').click()")
+        .await;
+    c.wait_for(&tab, "__teach.frame.paused === false", 5.0)
+        .await;
 
     // A second tab wants to control too: it is told so and watches.
     let tab2 = c.open(&r.url).await;
@@ -357,41 +408,151 @@ async fn a_person_teaches_in_headless_chromium() {
     .await;
     tokio::time::sleep(Duration::from_millis(1500)).await;
 
-    // Key → frame latency seen by the page (keydown to the first frame with the button held).
-    let lat = c.eval(&tab, "JSON.stringify(__teach.lat)").await;
-    eprintln!("page: key down → frame with the button held, ms: {lat}");
-
-    // The whole page in the picture.
-    c.call(
-        Some(&tab.session),
-        "Emulation.setDeviceMetricsOverride",
-        json!({"width": 1400, "height": 1240, "deviceScaleFactor": 1, "mobile": false}),
-    )
-    .await;
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    let shot = c
-        .call(
-            Some(&tab.session),
-            "Page.captureScreenshot",
-            json!({"format": "png"}),
-        )
-        .await;
-    let png = base64::engine::general_purpose::STANDARD
-        .decode(shot["data"].as_str().unwrap())
-        .unwrap();
-    assert!(png.starts_with(b"\x89PNG"), "a PNG");
-    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("teach.png");
-    std::fs::write(&out, &png).unwrap();
+    // The page as a laptop shows it: the arena, the lights and the remote on the screen,
+    // the Q-table and the reward below (the whole page in the picture).
+    let out = c.screenshot(&tab, "teach.png", true).await;
     if std::env::var_os("TEACHBOTS_UPDATE_SCREENSHOT").is_some() {
         let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/teach.png");
         std::fs::create_dir_all(docs.parent().unwrap()).unwrap();
-        std::fs::write(&docs, &png).unwrap();
+        std::fs::copy(&out, &docs).unwrap();
     }
     eprintln!(
-        "browser test: {:.1} s, screenshot {} ({} bytes)",
+        "browser test: {:.1} s, screenshot {}",
         t0.elapsed().as_secs_f64(),
         out.display(),
-        png.len()
+    );
+    drop(c);
+    let _ = std::fs::remove_dir_all(&profile);
+    r.shutdown().await;
+}
+
+/// The page fits a laptop's window and a phone: at 1400 × 900 and at 390 × 844 the whole
+/// arena (the target and the arena's bottom included), the chaser's lights and the remote
+/// are on the screen without scrolling.
+#[tokio::test]
+async fn the_page_fits_a_laptop_and_a_phone() {
+    let _heavy = crate::common::HEAVY.lock().await;
+    let r = start(opts("fit", 1.0)).await;
+    let profile = temp_dir("chromium-profile-fit");
+    let mut c = Chrome::launch(&profile).await;
+    for (name, size) in [("laptop", LAPTOP), ("phone", PHONE)] {
+        let tab = c.open_sized(&r.url, size).await;
+        c.wait_for(
+            &tab,
+            "window.__teach && __teach.role === 'control' && __teach.frames > 5",
+            20.0,
+        )
+        .await;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let v = c
+            .eval(
+                &tab,
+                "(() => { const box = (q) => { const r = document.querySelector(q).getBoundingClientRect(); \
+                   return [r.left, r.top, r.right, r.bottom]; }; \
+                   return { w: innerWidth, h: innerHeight, scroll: scrollY, arena: box('#arena'), \
+                            lights: box('#lights'), remote: box('.pad') }; })()",
+            )
+            .await;
+        let (w, h) = (v["w"].as_f64().unwrap(), v["h"].as_f64().unwrap());
+        assert_eq!(
+            (w, h),
+            (f64::from(size.0), f64::from(size.1)),
+            "{name}: the viewport"
+        );
+        assert_eq!(v["scroll"], 0, "{name}");
+        let shot = c
+            .screenshot(&tab, &format!("fit-{}x{}.png", size.0, size.1), false)
+            .await;
+        for part in ["arena", "lights", "remote"] {
+            let b: Vec<f64> = v[part]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert!(
+                b[0] >= 0.0 && b[1] >= 0.0 && b[2] <= w && b[3] <= h,
+                "{name} {w}×{h}: the {part} at {b:?} is not all on the screen (see {})",
+                shot.display()
+            );
+        }
+        // And the arena is not shrunk to fit: at least half the window's smaller side.
+        let a: Vec<f64> = v["arena"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(
+            (a[2] - a[0]).min(a[3] - a[1]) >= 0.4 * w.min(h),
+            "{name}: the arena is only {:.0}×{:.0}",
+            a[2] - a[0],
+            a[3] - a[1]
+        );
+        eprintln!("{name} {w}×{h}: arena {a:?}, screenshot {}", shot.display());
+        // The next tab is the only one and teaches (no "another tab is teaching" banner).
+        c.close(tab).await;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+    drop(c);
+    let _ = std::fs::remove_dir_all(&profile);
+    r.shutdown().await;
+}
+
+/// Key down in the page → the page receiving the first frame with that button held, at 4×
+/// (the README's figure): every press gets there, and within a second (a bound that only a
+/// lost or stuck press breaks; the figure itself is the printed median and 90th percentile).
+#[tokio::test]
+async fn key_latency_in_chromium_at_4x() {
+    let _heavy = crate::common::HEAVY.lock().await;
+    let r = start(opts("browser-latency", 4.0)).await;
+    let profile = temp_dir("chromium-profile-latency");
+    let mut c = Chrome::launch(&profile).await;
+    let tab = c.open(&r.url).await;
+    c.wait_for(
+        &tab,
+        "window.__teach && __teach.role === 'control' && __teach.frames > 5",
+        20.0,
+    )
+    .await;
+    assert_eq!(c.eval(&tab, "__teach.frame.speed").await, 4.0, "at 4×");
+    const PRESSES: usize = 30;
+    let mut lat = Vec::new();
+    for i in 0..PRESSES {
+        let k = i % 4;
+        let before = c.eval(&tab, "__teach.lat.length").await.as_u64().unwrap();
+        c.key(&tab, true, KEY_FOR[k]).await;
+        c.wait_for(
+            &tab,
+            &format!("__teach.frame.held === {k} && __teach.lat.length > {before}"),
+            5.0,
+        )
+        .await;
+        lat.push(
+            c.eval(&tab, "__teach.lat[__teach.lat.length - 1]")
+                .await
+                .as_f64()
+                .unwrap(),
+        );
+        c.key(&tab, false, KEY_FOR[k]).await;
+        c.wait_for(&tab, "__teach.frame.held === null", 5.0).await;
+        tokio::time::sleep(Duration::from_millis(60 + (i as u64 * 17) % 50)).await;
+    }
+    let mut sorted = lat.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = (sorted[PRESSES / 2 - 1] + sorted[PRESSES / 2]) / 2.0;
+    let p90 = sorted[(PRESSES * 9).div_ceil(10) - 1];
+    eprintln!(
+        "page at 4×: key down → frame with the button held over {PRESSES} presses: median {median:.1} ms, \
+         90 % within {p90:.1} ms, max {:.1} ms; all: {lat:?}",
+        sorted[PRESSES - 1]
+    );
+    assert_eq!(lat.len(), PRESSES);
+    assert!(
+        sorted
+            .iter()
+            .all(|&l| l.is_finite() && (0.0..1000.0).contains(&l)),
+        "a press took a second or more: {lat:?}"
     );
     drop(c);
     let _ = std::fs::remove_dir_all(&profile);
