@@ -150,3 +150,162 @@ fn errors_name_the_port_and_the_file() {
     let out = emu.robot(&["advise", "sideways"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A tmux server of this test's own (its socket named after the process), killed at the end.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn new() -> Self {
+        let t = Self {
+            socket: format!("teachbots-test-{}", std::process::id()),
+        };
+        assert!(
+            Command::new("tmux")
+                .arg("-V")
+                .output()
+                .is_ok_and(|o| o.status.success()),
+            "tmux is missing: scripts/test installs it (apt-get install -y tmux)"
+        );
+        t
+    }
+
+    fn run(&self, args: &[&str]) -> String {
+        let out = Command::new("tmux")
+            .args(["-L", &self.socket])
+            .args(args)
+            .output()
+            .expect("run tmux");
+        assert!(
+            out.status.success(),
+            "tmux {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// What the pane shows.
+    fn screen(&self) -> String {
+        self.run(&["capture-pane", "-p", "-t", "teach"])
+    }
+
+    /// Wait until the pane shows `what` (at most 10 s); the screen.
+    fn wait_for(&self, what: &str) -> String {
+        self.wait_until(what, |s| s.contains(what))
+    }
+
+    /// Wait until the pane passes `ok` (at most 10 s; `what` says what for the failure).
+    fn wait_until(&self, what: &str, ok: impl Fn(&str) -> bool) -> String {
+        let start = std::time::Instant::now();
+        loop {
+            let s = self.screen();
+            if ok(&s) {
+                return s;
+            }
+            assert!(
+                start.elapsed().as_secs() < 10,
+                "the pane never showed {what}; it shows:\n{s}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+    }
+
+    fn keys(&self, keys: &[&str]) {
+        let mut args = vec!["send-keys", "-t", "teach"];
+        args.extend_from_slice(keys);
+        self.run(&args);
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["-L", &self.socket, "kill-server"])
+            .output();
+    }
+}
+
+/// The terminal remote, as a person uses it: `teachbots robot teach` in a terminal (tmux), the
+/// emulated robot behind its pty. Keys switch modes and give advice; the screen shows what the
+/// robot reports back; what reached the robot is read out afterwards.
+#[test]
+fn the_terminal_remote_teaches_the_emulated_robot() {
+    let start = temp("teach-start.json");
+    teachbots_tables::save(&start, &tables(3)).unwrap();
+    let emu = Emulator::start(&["--tables", start.to_str().unwrap(), "--steps", "200000"]);
+    let tmux = Tmux::new();
+    let cmd = format!(
+        "{BIN} robot --port {} teach; echo \"teach exited with $?\"; sleep 60",
+        emu.port
+    );
+    tmux.run(&[
+        "new-session",
+        "-d",
+        "-s",
+        "teach",
+        "-x",
+        "230",
+        "-y",
+        "12",
+        &cmd,
+    ]);
+    let s = tmux.wait_for("teaching robot 0 on");
+    assert!(s.contains("q quits"), "{s}");
+    // The state line comes every 100 ms: test mode (the robot's mode at start), no advice.
+    tmux.wait_for("| test mode |");
+    tmux.wait_for("advice none");
+
+    // L: learning mode, on the robot (its own report says so).
+    tmux.keys(&["L"]);
+    tmux.wait_for("| learning mode (follow) |");
+    // ↑ (the terminal sends ESC [ A): forward advised; the robot reports its action as advised.
+    tmux.keys(&["Up"]);
+    tmux.wait_for("advice forward");
+    let s = tmux.wait_for("(advised)");
+    assert!(
+        s.contains("-> forward (advised)"),
+        "the robot did not act on the advice:\n{s}"
+    );
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // a, d, space: left, right, stop.
+    for (key, name) in [("a", "left"), ("d", "right"), ("Space", "stop")] {
+        tmux.keys(&[key]);
+        tmux.wait_for(&format!("advice {name}"));
+        tmux.wait_for(&format!("-> {name} (advised)"));
+        std::thread::sleep(std::time::Duration::from_millis(700));
+    }
+    // n withdraws the advice: the robot decides alone again.
+    tmux.keys(&["n"]);
+    tmux.wait_until("a state line without advice", |s| {
+        s.lines()
+            .any(|l| l.contains("advice none") && !l.contains("(advised)"))
+    });
+    // T: test mode again.
+    tmux.keys(&["T"]);
+    tmux.wait_for("| test mode |");
+    // q quits cleanly, and the terminal is left as it was (the shell's line starts fresh).
+    tmux.keys(&["q"]);
+    let s = tmux.wait_for("teach exited with 0");
+    assert!(
+        s.lines().any(|l| l.starts_with("teach exited with 0")),
+        "the terminal was not restored:\n{s}"
+    );
+
+    // What reached the robot: taught in learning mode, its follow table changed; the advice
+    // was withdrawn on the way out.
+    let dumped = temp("teach-dumped.json");
+    emu.ok(&["dump", "--out", dumped.to_str().unwrap()]);
+    let after = teachbots_tables::load(&dumped).unwrap();
+    assert_eq!(after.avoid, tables(3).avoid, "avoidance was not taught");
+    assert_ne!(
+        after.follow,
+        tables(3).follow,
+        "the advice taught the follow table nothing"
+    );
+    let state = emu.ok(&["state"]);
+    assert!(
+        state.contains("test mode") && !state.contains("(advised)"),
+        "{state}"
+    );
+}

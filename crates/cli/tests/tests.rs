@@ -6,7 +6,8 @@ mod bench;
 mod export;
 // Numbers on the command line: limits said, no panics, long values not echoed.
 mod numbers;
-// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
+// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty;
+// the terminal remote (`robot teach`) driven in tmux.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.
 mod teach;
