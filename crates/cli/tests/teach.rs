@@ -5,9 +5,11 @@ use crate::{teachbots, temp_dir};
 
 #[test]
 fn bad_flags_are_refused_with_their_exit_codes() {
+    // A speed out of range is a usage error that says the range.
     let o = teachbots(&["teach", "--speed", "9", "--port", "0"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--speed 9"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--speed: `9`") && err.contains("at most 4"), "{err}");
     // --resume needs --session: a usage error
     assert_eq!(teachbots(&["teach", "--resume"]).status.code(), Some(2));
     let dir = temp_dir("teach-noresume");
