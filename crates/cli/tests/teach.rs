@@ -9,7 +9,10 @@ fn bad_flags_are_refused_with_their_exit_codes() {
     let o = teachbots(&["teach", "--speed", "9", "--port", "0"]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--speed: `9`") && err.contains("at most 4"), "{err}");
+    assert!(
+        err.contains("--speed: `9`") && err.contains("at most 4"),
+        "{err}"
+    );
     // --resume needs --session: a usage error
     assert_eq!(teachbots(&["teach", "--resume"]).status.code(), Some(2));
     let dir = temp_dir("teach-noresume");
