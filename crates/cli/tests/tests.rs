@@ -1,10 +1,15 @@
 //! End-to-end tests of the `teachbots` binary (one binary, as ripgrep does).
 
+// `teachbots bench sim`: one-core and pool figures side by side, whatever --threads says.
+mod bench;
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
 // `teachbots report`: a recorded session replayed to the page's criterion time.
 mod report;
-// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
+// Numbers on the command line: limits said, no panics, long values not echoed.
+mod numbers;
+// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty;
+// the terminal remote (`robot teach`) driven in tmux.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.
 mod teach;

@@ -63,6 +63,9 @@ where
         path: path.to_owned(),
         message,
     };
+    if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).map_err(|e| err(e.to_string()))?;
+    }
     let tmp = tmp_path(path);
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
@@ -146,6 +149,25 @@ pub fn line_chart(
     y_label: &str,
     series: &[Series],
 ) -> Result<(), PlotError> {
+    line_chart_legend(
+        path,
+        title,
+        x_label,
+        y_label,
+        series,
+        SeriesLabelPosition::LowerRight,
+    )
+}
+
+/// [`line_chart`] with the legend at `at` (where the lines leave room).
+pub fn line_chart_legend(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    at: SeriesLabelPosition,
+) -> Result<(), PlotError> {
     let ((x0, x1), (y0, y1)) = bounds(series);
     png(path, (960, 540), |root| {
         let s = |e: &dyn std::fmt::Display| e.to_string();
@@ -171,7 +193,7 @@ pub fn line_chart(
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], c.stroke_width(3)));
         }
         if series.len() > 1 || series.iter().any(|s| !s.label.is_empty()) {
-            legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+            legend(&mut chart, at)?;
         }
         Ok(())
     })
