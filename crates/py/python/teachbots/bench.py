@@ -22,6 +22,7 @@ summed over the worlds). ``machine`` gives the cores and the load average before
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -120,6 +121,14 @@ def bench_vec(runs: int, seconds: float, n: int, threads: int | None) -> dict:
 
 
 def bench_irsim(runs: int, seconds: float) -> dict:
+    # IR-SIM (and matplotlib under it) print to stdout; the JSON owns stdout, so they go to
+    # stderr, and matplotlib gets a backend without a display.
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    with contextlib.redirect_stdout(sys.stderr):
+        return _bench_irsim(runs, seconds)
+
+
+def _bench_irsim(runs: int, seconds: float) -> dict:
     try:
         import irsim
     except ImportError as e:
@@ -150,9 +159,23 @@ def main(argv=None) -> int:
     ap.add_argument("--worlds", type=int, default=256, help="worlds of the VecWorld figure")
     ap.add_argument("--threads", type=int, default=None, help="VecWorld threads (default: all cores)")
     ap.add_argument("--skip-irsim", action="store_true", help="leave IR-SIM out")
+    ap.add_argument(
+        "--count-steps",
+        type=int,
+        metavar="N",
+        help="no timing, no JSON: 100 warm-up steps, then N step() calls (World, or VecWorld(--worlds) "
+        "on one thread with --vec), for instruction counts under valgrind --tool=callgrind",
+    )
+    ap.add_argument("--vec", action="store_true", help="with --count-steps: the VecWorld")
     a = ap.parse_args(argv)
     if a.runs < 1 or a.seconds <= 0 or a.worlds < 1:
         ap.error("--runs, --seconds and --worlds must be positive")
+    if a.count_steps is not None:
+        w = VecWorld(a.worlds, "multi-target", seed=1, threads=1) if a.vec else World("multi-target", seed=1)
+        w.step(100)
+        for _ in range(a.count_steps):
+            w.step()
+        return 0
     load0 = os.getloadavg()
     results = [bench_world(a.runs, a.seconds)]
     if not a.skip_irsim:
