@@ -25,6 +25,10 @@ typedef struct tb_sim {
 	uint64_t byte_cycles; // bytes go in at the line's rate, as from a real wire
 	int feeding;
 	uint16_t min_sp; uint32_t min_sp_pc; // the deepest stack seen, and where
+	int sp_half; // SPH written, SPL not yet: the stack pointer is half old, half new
+	uint64_t *profile; // cycles spent at each flash word while profiling is on (NULL: off)
+	uint32_t profile_words;
+	int profiling;
 	uint8_t ext_mask[8], ext_value[8]; // pins driven from outside, ports 'A'..'H'
 } tb_sim;
 
@@ -82,8 +86,24 @@ tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
 	return s;
 }
 
+// Profiling: while on, the cycles of each instruction are added to its flash word's count.
+void tb_profile(tb_sim *s, int on) {
+	if (!s->profile) {
+		s->profile_words = (s->avr->flashend + 1) / 2;
+		s->profile = calloc(s->profile_words, sizeof *s->profile);
+	}
+	s->profiling = on && s->profile;
+}
+// Copy the counts of the first `words` flash words; returns how many were copied.
+uint32_t tb_profile_take(tb_sim *s, uint64_t *buf, uint32_t words) {
+	uint32_t n = s->profile ? (words < s->profile_words ? words : s->profile_words) : 0;
+	if (n) memcpy(buf, s->profile, n * sizeof *buf);
+	return n;
+}
+
 void tb_free(tb_sim *s) {
 	if (!s) return;
+	free(s->profile);
 	avr_terminate(s->avr);
 	free(s);
 }
@@ -110,9 +130,21 @@ int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 	avr_cycle_count_t end = avr->cycle + cycles;
 	while (avr->cycle < end) {
 		if (addr && avr->data[addr] == value) return 0;
+		// A frame is made or freed by writing SPH, then SPL (interrupts off in between):
+		// between the two the stack pointer is neither the old nor the new one and nothing
+		// is pushed, so it is not a depth. `out A, Rr` is 1011 1AAr rrrr AAAA.
+		uint32_t pc = avr->pc;
+		uint16_t op = pc + 1 < avr->flashend ? avr->flash[pc] | (avr->flash[pc + 1] << 8) : 0;
+		avr_cycle_count_t c0 = avr->cycle;
 		int st = avr_run(avr);
+		if (s->profiling && pc / 2 < s->profile_words) s->profile[pc / 2] += avr->cycle - c0;
+		if ((op & 0xF800) == 0xB800) {
+			int io = ((op >> 5) & 0x30) | (op & 0x0F);
+			if (io + 0x20 == R_SPH) s->sp_half = 1;
+			if (io + 0x20 == R_SPL) s->sp_half = 0;
+		}
 		uint16_t sp = avr->data[R_SPL] | (avr->data[R_SPH] << 8);
-		if (sp < s->min_sp || s->min_sp == 0) { s->min_sp = sp; s->min_sp_pc = avr->pc; }
+		if (!s->sp_half && (sp < s->min_sp || s->min_sp == 0)) { s->min_sp = sp; s->min_sp_pc = avr->pc; }
 		if (st == cpu_Done || st == cpu_Crashed) return 1;
 	}
 	return (addr && avr->data[addr] != value) ? 2 : 0;

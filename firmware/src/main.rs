@@ -23,7 +23,7 @@ mod board;
 mod shared;
 
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::{Frame, Message, Receiver, TableImage};
+use teachbots_link::wire::Receiver;
 
 use shared::{RX, TX};
 
@@ -40,27 +40,22 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 /// The robot: brain, advice, buttons, save state (static, built at compile time: no
 /// robot-sized value on the stack).
 static mut ROBOT: Robot = Robot::new();
+/// The link's receiver: each request is read in its buffer, and the reply encoded and sent
+/// from there.
 static mut RECEIVER: Receiver = Receiver::new();
-/// The one frame in RAM: each request is decoded into it and answered in place.
-static mut FRAME: Frame = Frame::new(0, Message::GetState);
 
 #[avr_device::entry]
 fn main() -> ! {
     let mut eeprom = board::Eeprom::take();
-    // SAFETY: the robot, the receiver and the frame are used by the main loop only (never by
-    // an interrupt), and this is the only place that takes them.
-    let (robot, rx, frame) = unsafe {
+    // SAFETY: the robot and the receiver are used by the main loop only (never by an
+    // interrupt), and this is the only place that takes them.
+    let (robot, rx) = unsafe {
         (
             &mut *core::ptr::addr_of_mut!(ROBOT),
             &mut *core::ptr::addr_of_mut!(RECEIVER),
-            &mut *core::ptr::addr_of_mut!(FRAME),
         )
     };
-    // The EEPROM record is read into the frame's table image (free until the first request).
-    frame.msg = Message::Tables(TableImage::EMPTY);
-    if let Message::Tables(img) = &mut frame.msg {
-        robot.restore(&mut eeprom, img);
-    }
+    robot.restore(&mut eeprom);
     board::init();
     let mut ticks_done = shared::ticks();
     unsafe { avr_device::interrupt::enable() };
@@ -69,9 +64,9 @@ fn main() -> ! {
         // outstanding at a time, so the host waits for the reply before it sends again).
         while !TX.busy() {
             let Some(b) = RX.pop() else { break };
-            if robot.receive(rx, b, frame) {
+            if let Some(reply) = robot.receive(rx, b) {
                 // The reply goes out of the receiver's own buffer (free until the next frame).
-                TX.start(rx.encode_reply(frame));
+                TX.start(reply);
                 board::start_tx();
             }
         }

@@ -13,12 +13,14 @@
 //! | 1 | reset | chaser id, target id, seed u32, config byte (below) | — |
 //! | 2 | load tables | 84-byte image (chaser both tables; the target takes the avoid part) | — |
 //! | 3 | set modes | chaser mode byte, target mode byte | — |
-//! | 4 | chaser step | now u32, advice (0..=3 or 0xFF), [`Raw`] (below) | [`OUTPUT_LEN`] bytes |
-//! | 5 | target step | now u32, [`Raw`] | [`OUTPUT_LEN`] bytes |
+//! | 4 | chaser step | now u32, advice (0..=3 or 0xFF), readings (below) | [`OUTPUT_LEN`] bytes |
+//! | 5 | target step | now u32, readings | [`OUTPUT_LEN`] bytes |
 //! | 6 | read tables | — | chaser's 84-byte image, then the target's 48 avoid bytes |
 //!
-//! Raw: 4 distance bytes, channel count (0..=8), then per channel carrier, 3 strengths
-//! (u32), payload flag (0/1), from, captive.
+//! Readings: 4 distance bytes, channel count (0..=[`CHANNELS`]; more are ignored), then per
+//! channel carrier, 3 strengths (u32), payload flag (0/1), from, captive. The brains get them
+//! as the robot program gives them, through `step_from` (distances and a slice of channels;
+//! `step` with a whole `Raw` is the same code behind a wrapper).
 //!
 //! Config byte: bit 0 = tone model (else the receiver pair), bit 1 = plain-cap follow rule,
 //! bit 2 = roulette in test mode, bit 3 = plain ±1 follow reward, bit 4 = no capture,
@@ -26,15 +28,21 @@
 
 use teachbots_brain::{
     Behaviour, ChaserBrain, Config, DEFAULT_CONFIG, FollowAction, FollowReward, FollowRule,
-    IrChannel, Levels, Mode, Output, Payload, QTable, Raw, Selection, SensorModel, TargetBrain,
-    ToneCal, XorShift32,
+    IrChannel, Levels, Mode, Output, Payload, QTable, Selection, SensorModel, TargetBrain, ToneCal,
+    XorShift32,
 };
-use teachbots_link::wire::TableImage;
 
 /// Bytes of a step's answer.
 pub const OUTPUT_LEN: usize = 16;
-/// The largest command (a chaser step with 8 channels).
-pub const MAX_COMMAND: usize = 1 + 4 + 1 + 5 + 8 * 16;
+/// The most IR channels a step command carries (the robot program hears one carrier; the
+/// simulator's robots hear up to 8, and the brain's code is the same for any number).
+pub const CHANNELS: usize = 4;
+/// The largest command: a chaser step with [`CHANNELS`] channels, or a table load.
+pub const MAX_COMMAND: usize = {
+    let step = 1 + 4 + 1 + 5 + CHANNELS * 16;
+    let load = 1 + 84;
+    if step > load { step } else { load }
+};
 /// The largest answer (read tables).
 pub const MAX_ANSWER: usize = 84 + 48;
 
@@ -95,24 +103,24 @@ impl Cursor<'_> {
             learn_follow: m & 2 != 0,
         }
     }
-    fn raw(&mut self) -> Raw {
-        let mut raw = Raw::default();
-        for d in raw.distance.iter_mut() {
+    /// Read the readings into `r` (in place: kept in the probe's state, not on the stack).
+    fn readings_into(&mut self, r: &mut Heard) {
+        for d in r.distance.iter_mut() {
             *d = self.u8();
         }
-        let n = self.u8();
-        for _ in 0..n.min(8) {
+        let n = usize::from(self.u8()).min(CHANNELS);
+        for ch in r.channels.iter_mut().take(n) {
             let carrier = self.u8();
             let strength = [self.u32(), self.u32(), self.u32()];
             let has = self.u8() != 0;
             let (from, captive) = (self.u8(), self.u8());
-            let _ = raw.ir.push(IrChannel {
+            *ch = IrChannel {
                 carrier,
                 strength,
                 payload: has.then_some(Payload { from, captive }),
-            });
+            };
         }
-        raw
+        r.len = n as u8;
     }
 }
 
@@ -152,12 +160,59 @@ impl Out<'_> {
     }
 }
 
-/// The probe's state: a chaser, a target, their random generators and configuration.
+/// The readings of one step: the distances and the channels heard.
+struct Heard {
+    distance: [u8; 4],
+    channels: [IrChannel; CHANNELS],
+    len: u8,
+}
+
+impl Heard {
+    fn channels(&self) -> &[IrChannel] {
+        self.channels.get(..usize::from(self.len)).unwrap_or(&[])
+    }
+}
+
+const NO_CHANNEL: IrChannel = IrChannel {
+    carrier: teachbots_brain::NO_ID,
+    strength: [0; 3],
+    payload: None,
+};
+
+/// The probe's state: a chaser, a target, their random generator and configuration, and the
+/// readings of the step being run.
 pub struct Probe {
     chaser: ChaserBrain,
     target: TargetBrain,
     rng: XorShift32,
     cfg: Config,
+    heard: Heard,
+}
+
+/// The chaser's step, out of line as in the robot program (`robot::brain_step`): the step's
+/// locals get a frame of their own, so the cycles counted are those of the brain's code.
+#[inline(never)]
+fn chaser_step(
+    brain: &mut ChaserBrain,
+    now: u32,
+    heard: &Heard,
+    advice: Option<FollowAction>,
+    cfg: &Config,
+    rng: &mut XorShift32,
+) -> Output {
+    brain.step_from(now, &heard.distance, heard.channels(), advice, cfg, rng)
+}
+
+/// The target's step, out of line (see [`chaser_step`]).
+#[inline(never)]
+fn target_step(
+    brain: &mut TargetBrain,
+    now: u32,
+    heard: &Heard,
+    cfg: &Config,
+    rng: &mut XorShift32,
+) -> Output {
+    brain.step_from(now, &heard.distance, heard.channels(), cfg, rng)
 }
 
 impl Default for Probe {
@@ -174,7 +229,31 @@ impl Probe {
             target: TargetBrain::new(4, QTable::zeroed()),
             rng: XorShift32::new(1),
             cfg: DEFAULT_CONFIG,
+            heard: Heard {
+                distance: [0; 4],
+                channels: [NO_CHANNEL; CHANNELS],
+                len: 0,
+            },
         }
+    }
+
+    /// Command 1. Out of line, as is [`load`](Self::load): the new brains and configuration
+    /// are built in a frame of their own, not in one under every brain step.
+    #[inline(never)]
+    fn reset(&mut self, c: &mut Cursor<'_>) {
+        let (cid, tid, seed) = (c.u8(), c.u8(), c.u32());
+        self.cfg = config(c.u8());
+        self.chaser = ChaserBrain::new(cid, QTable::zeroed(), QTable::zeroed());
+        self.target = TargetBrain::new(tid, QTable::zeroed());
+        self.rng = XorShift32::new(seed);
+    }
+
+    /// Command 2: the image straight into both brains (values above `Q_MAX` clamped).
+    #[inline(never)]
+    fn load(&mut self, img: &[u8]) {
+        let byte = |i: usize| img.get(i).copied().unwrap_or(0);
+        self.target.load_table_with(byte);
+        self.chaser.load_tables_with(byte);
     }
 
     /// Run one command; the answer's length (written to `out`).
@@ -188,28 +267,8 @@ impl Probe {
         let mut c = Cursor { b: cmd, at: 1 };
         let mut o = Out { b: out, len: 0 };
         match cmd.first().copied().unwrap_or(0) {
-            1 => {
-                let (cid, tid, seed) = (c.u8(), c.u8(), c.u32());
-                self.cfg = config(c.u8());
-                self.chaser = ChaserBrain::new(cid, QTable::zeroed(), QTable::zeroed());
-                self.target = TargetBrain::new(tid, QTable::zeroed());
-                self.rng = XorShift32::new(seed);
-            }
-            2 => {
-                let mut img = TableImage {
-                    avoid: [[0; 3]; 16],
-                    follow: [[0; 4]; 9],
-                };
-                for v in img.avoid.iter_mut().flatten() {
-                    *v = c.u8().min(teachbots_brain::Q_MAX);
-                }
-                for v in img.follow.iter_mut().flatten() {
-                    *v = c.u8().min(teachbots_brain::Q_MAX);
-                }
-                let (a, f) = img.tables();
-                self.target.load_table(a);
-                self.chaser.load_tables(a, f);
-            }
+            1 => self.reset(&mut c),
+            2 => self.load(cmd.get(1..).unwrap_or(&[])),
             3 => {
                 self.chaser.mode = c.mode();
                 self.target.mode = c.mode();
@@ -217,11 +276,16 @@ impl Probe {
             4 => {
                 let now = c.u32();
                 let advice = FollowAction::from_index(usize::from(c.u8()));
-                let raw = c.raw();
+                c.readings_into(&mut self.heard);
                 mark(2);
-                let r = self
-                    .chaser
-                    .step(now, &raw, advice, &self.cfg, &mut self.rng);
+                let r = chaser_step(
+                    &mut self.chaser,
+                    now,
+                    &self.heard,
+                    advice,
+                    &self.cfg,
+                    &mut self.rng,
+                );
                 mark(1);
                 let ch = &self.chaser;
                 let known = ch.known_captured().to_be_bytes();
@@ -229,9 +293,9 @@ impl Probe {
             }
             5 => {
                 let now = c.u32();
-                let raw = c.raw();
+                c.readings_into(&mut self.heard);
                 mark(2);
-                let r = self.target.step(now, &raw, &self.cfg, &mut self.rng);
+                let r = target_step(&mut self.target, now, &self.heard, &self.cfg, &mut self.rng);
                 mark(1);
                 o.output(&r, [self.target.captured_by(), 0, 0, 0]);
             }

@@ -13,7 +13,7 @@ use teachbots_brain::{
     Report, XorShift32,
 };
 use teachbots_link::wire::{
-    ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo, StateReport, TableImage,
+    ErrorCode, PROTOCOL_VERSION, Receiver, Reply, Request, RobotInfo, StateReport, TableImage,
     TableSource,
 };
 
@@ -88,17 +88,19 @@ impl Robot {
         }
     }
 
-    /// Load the tables from EEPROM (or keep the defaults and say why). `scratch` is any
-    /// table image the caller can lend (the firmware lends its one frame's): the record is
-    /// read into it.
+    /// Load the tables from EEPROM (or keep the defaults and say why), straight from the
+    /// record into the brain.
     #[inline(never)]
-    pub fn restore(&mut self, e: &mut impl Eeprom, scratch: &mut TableImage) {
-        *scratch = DEFAULT_TABLES;
-        let (src, loaded) = store::load_into(e, scratch);
-        self.brain.load_tables(
-            QTable::from_rows(scratch.avoid),
-            QTable::from_rows(scratch.follow),
-        );
+    pub fn restore(&mut self, e: &mut impl Eeprom) {
+        let (src, loaded) = store::find(e);
+        match loaded {
+            Some((base, _)) => self
+                .brain
+                .load_tables_with(|i| store::stored_byte(e, base, i)),
+            None => self
+                .brain
+                .load_tables_with(|i| store::image_byte(&DEFAULT_TABLES, i)),
+        }
         self.tables = src;
         self.saver = Saver::new(loaded);
     }
@@ -197,98 +199,69 @@ impl Robot {
         }
     }
 
-    /// Answer one request (a reply type sent to the robot gets error not-a-request).
-    pub fn handle(&mut self, frame: &Frame) -> Message {
-        let mut f = *frame;
-        self.answer(&mut f);
-        f.msg
-    }
-
-    /// Replace the request in `f` with its answer (the tables are copied straight into the
-    /// reply: no 84-byte temporary on the stack).
+    /// Obey one request; the reply (its tables, for read-tables, borrowed from the brain: no
+    /// 84-byte value on the stack).
     #[inline(never)]
-    pub fn answer(&mut self, f: &mut Frame) {
-        let ty = f.msg.ty();
-        let ack = Message::Ack {
-            of: ty,
+    pub fn answer(&mut self, req: Request<'_>) -> Reply<'_> {
+        let ack = Reply::Ack {
+            of: req.ty(),
             step: self.step_number(),
         };
-        // Each arm writes its reply straight into the frame (a whole `Message` as a value
-        // would be 86 bytes on the stack).
-        match &f.msg {
-            Message::Hello { version } if *version != PROTOCOL_VERSION => {
-                f.msg = Message::Error {
-                    code: ErrorCode::BadVersion,
-                    detail: PROTOCOL_VERSION,
-                };
-            }
-            Message::Hello { .. } => {
-                f.msg = Message::HelloReply(RobotInfo {
-                    version: PROTOCOL_VERSION,
-                    robot_id: self.brain.id(),
-                    mode: self.brain.mode,
-                    tables: self.tables,
-                });
-            }
-            Message::SetMode(m) => {
-                let m = *m;
+        match req {
+            Request::Hello { version } if version != PROTOCOL_VERSION => Reply::Error {
+                code: ErrorCode::BadVersion,
+                detail: PROTOCOL_VERSION,
+            },
+            Request::Hello { .. } => Reply::HelloReply(RobotInfo {
+                version: PROTOCOL_VERSION,
+                robot_id: self.brain.id(),
+                mode: self.brain.mode,
+                tables: self.tables,
+            }),
+            Request::SetMode(m) => {
                 self.set_mode(m);
-                f.msg = ack;
+                ack
             }
-            Message::Advise { action, hold_ms } => {
-                let (action, hold_ms) = (*action, *hold_ms);
+            Request::Advise { action, hold_ms } => {
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
                 self.advice_until = (hold_ms > 0).then(|| {
                     let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
                     self.steps.wrapping_add(n.saturating_sub(1))
                 });
-                f.msg = ack;
+                ack
             }
-            Message::GetState => f.msg = Message::State(self.report()),
-            Message::ReadTables => {
-                f.msg = Message::Tables(TableImage::EMPTY);
-                if let Message::Tables(img) = &mut f.msg {
-                    img.avoid = *self.brain.avoid_table().rows();
-                    img.follow = *self.brain.follow_table().rows();
-                }
-            }
-            Message::WriteTables(img) => {
-                self.brain
-                    .load_tables(QTable::from_rows(img.avoid), QTable::from_rows(img.follow));
+            Request::GetState => Reply::State(self.report()),
+            Request::ReadTables => Reply::Tables {
+                avoid: self.brain.avoid_table().rows(),
+                follow: self.brain.follow_table().rows(),
+            },
+            Request::WriteTables(t) => {
+                // Checked already (each value ≤ Q_MAX): from the receiver's buffer into the
+                // brain.
+                self.brain.load_tables_with(|i| t.get(i));
                 self.request_save();
-                f.msg = ack;
-            }
-            _ => {
-                f.msg = Message::Error {
-                    code: ErrorCode::NotARequest,
-                    detail: ty,
-                };
+                ack
             }
         }
     }
 
-    /// Feed one received byte; true when it completed a request (or an intact frame that
-    /// must be refused) and `frame` holds the reply to send (`Receiver::encode_reply`).
-    /// `frame` is the one frame the robot keeps in RAM: the request is decoded into it and
-    /// answered in place.
+    /// Feed one received byte; at the end of a request (or of an intact frame that must be
+    /// refused), the reply's COBS bytes to send between two delimiters. The request is read
+    /// in the receiver's buffer and the reply encoded into it (`Receiver::push_request`,
+    /// `Receiver::encode`), so the robot keeps no frame in RAM; push no byte until the reply
+    /// has gone.
     #[inline(never)]
-    pub fn receive(&mut self, rx: &mut Receiver, byte: u8, frame: &mut Frame) -> bool {
-        match rx.push_into(byte, frame) {
-            Some(Ok(())) => {
-                self.answer(frame);
-                true
-            }
-            Some(Err(e)) => match (e.reply(), rx.refused_seq()) {
-                // Intact but refused: say why. Corrupt: drop it; the host retries.
-                (Some((code, detail)), Some(seq)) => {
-                    *frame = Frame::new(seq, Message::Error { code, detail });
-                    true
-                }
-                _ => false,
+    pub fn receive<'r>(&mut self, rx: &'r mut Receiver, byte: u8) -> Option<&'r [u8]> {
+        let (seq, reply) = match rx.push_request(byte)? {
+            Ok((seq, req)) => (seq, self.answer(req)),
+            // Intact but refused: say why. Corrupt: drop it; the host retries.
+            Err(e) => match (e.reply(), rx.refused_seq()) {
+                (Some((code, detail)), Some(seq)) => (seq, Reply::Error { code, detail }),
+                _ => return None,
             },
-            None => false,
-        }
+        };
+        Some(rx.encode(seq, &reply))
     }
 
     /// Let a save in progress write its next byte (call it often; it returns at once while
@@ -332,5 +305,175 @@ pub fn table_byte(brain: &ChaserBrain, i: usize) -> u8 {
     match i.checked_sub(a.len()) {
         None => a.get(i).copied().unwrap_or(0),
         Some(j) => f.get(j).copied().unwrap_or(0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teachbots_link::wire::{CRC16, Frame, MAX_COBS, MAX_RAW, Message, cobs_encode};
+
+    /// An EEPROM in memory that finishes each write at once.
+    struct Mem(Vec<u8>);
+
+    impl Eeprom for Mem {
+        fn read(&mut self, addr: u16) -> u8 {
+            self.0[usize::from(addr)]
+        }
+        fn ready(&mut self) -> bool {
+            true
+        }
+        fn write(&mut self, addr: u16, value: u8) {
+            self.0[usize::from(addr)] = value;
+        }
+    }
+
+    /// The COBS bytes the robot sends back for the bytes on the wire, if it replies.
+    fn exchange(robot: &mut Robot, rx: &mut Receiver, wire: &[u8]) -> Option<Vec<u8>> {
+        let mut reply = None;
+        for &b in wire {
+            if let Some(cobs) = robot.receive(rx, b) {
+                assert!(reply.is_none(), "one reply per frame");
+                reply = Some(cobs.to_vec());
+            }
+        }
+        reply
+    }
+
+    /// Send a request; the reply must be exactly the frame of `want` (the codec's own
+    /// encoding of the message, so no reply decoder is needed here).
+    fn expect(robot: &mut Robot, rx: &mut Receiver, seq: u8, req: Message, want: Message) {
+        let got = exchange(robot, rx, Frame::new(seq, req).encode().as_bytes());
+        let want_wire = Frame::new(seq, want).encode();
+        let w = want_wire.as_bytes();
+        assert_eq!(
+            got.as_deref(),
+            Some(&w[1..w.len() - 1]),
+            "{req:?} -> {want:?}"
+        );
+    }
+
+    fn image(k: u8) -> TableImage {
+        let mut img = DEFAULT_TABLES;
+        let (a, f) = (img.avoid.as_flattened_mut(), img.follow.as_flattened_mut());
+        for (i, v) in a.iter_mut().chain(f.iter_mut()).enumerate() {
+            *v = ((i as u8).wrapping_mul(7).wrapping_add(k)) % 241;
+        }
+        img
+    }
+
+    #[test]
+    fn every_request_is_answered_as_the_protocol_says() {
+        let mut ee = Mem(vec![0xFF; 512]);
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        robot.restore(&mut ee);
+        let info = RobotInfo {
+            version: PROTOCOL_VERSION,
+            robot_id: cal::ROBOT_ID,
+            mode: Mode::TEST,
+            tables: TableSource::Blank,
+        };
+        let (r, x) = (&mut robot, &mut rx);
+        expect(
+            r,
+            x,
+            1,
+            Message::Hello { version: 1 },
+            Message::HelloReply(info),
+        );
+        let bad_version = Message::Error {
+            code: ErrorCode::BadVersion,
+            detail: PROTOCOL_VERSION,
+        };
+        expect(r, x, 2, Message::Hello { version: 9 }, bad_version);
+        // No control step has run yet: the latest step number is u32::MAX (step -1).
+        let ack = |of| Message::Ack { of, step: u32::MAX };
+        expect(r, x, 3, Message::SetMode(LEARN), ack(0x02));
+        assert_eq!(r.brain().mode, LEARN);
+        let img = image(5);
+        expect(r, x, 4, Message::WriteTables(img), ack(0x06));
+        assert!(r.saving(), "a write-in is saved");
+        expect(r, x, 5, Message::ReadTables, Message::Tables(img));
+        let state = Message::State(r.report());
+        expect(r, x, 6, Message::GetState, state);
+        let advise = Message::Advise {
+            action: Some(FollowAction::Forward),
+            hold_ms: 100,
+        };
+        expect(r, x, 7, advise, ack(0x03));
+        // A reply type sent to the robot: refused, naming the type.
+        let refused = Message::Error {
+            code: ErrorCode::NotARequest,
+            detail: 0x80,
+        };
+        expect(r, x, 8, Message::Ack { of: 1, step: 0 }, refused);
+    }
+
+    #[test]
+    fn bad_values_are_refused_and_corrupt_frames_dropped() {
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        // A table value above Q_MAX at payload offset 10: error bad-value, detail 10, and
+        // the tables stay as they were.
+        let mut raw = [0_u8; MAX_RAW];
+        let n = Frame::new(8, Message::WriteTables(image(1))).to_raw(&mut raw);
+        raw[3 + 10] = 250;
+        let crc = CRC16.checksum(&raw[..n - 2]);
+        raw[n - 2..n].copy_from_slice(&crc.to_be_bytes());
+        let mut cobs = [0_u8; MAX_COBS];
+        let c = cobs_encode(&raw[..n], &mut cobs).unwrap();
+        let mut bytes = vec![0];
+        bytes.extend_from_slice(&cobs[..c]);
+        bytes.push(0);
+        let bad_value = Frame::new(
+            8,
+            Message::Error {
+                code: ErrorCode::BadValue,
+                detail: 10,
+            },
+        )
+        .encode();
+        let w = bad_value.as_bytes();
+        assert_eq!(
+            exchange(&mut robot, &mut rx, &bytes).as_deref(),
+            Some(&w[1..w.len() - 1])
+        );
+        assert_eq!(robot.brain().avoid_table().rows(), &[[0; 3]; 16]);
+        // A flipped bit: no reply (the host retries), and the next frame is answered.
+        let mut flipped = Frame::new(9, Message::GetState)
+            .encode()
+            .as_bytes()
+            .to_vec();
+        flipped[3] ^= 0x10;
+        assert_eq!(exchange(&mut robot, &mut rx, &flipped), None);
+        let state = Message::State(robot.report());
+        expect(&mut robot, &mut rx, 10, Message::GetState, state);
+    }
+
+    #[test]
+    fn tables_saved_come_back_after_a_reset() {
+        let mut ee = Mem(vec![0xFF; 512]);
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        robot.restore(&mut ee);
+        let img = image(9);
+        let ack = Message::Ack {
+            of: 0x06,
+            step: u32::MAX,
+        };
+        expect(&mut robot, &mut rx, 1, Message::WriteTables(img), ack);
+        while robot.saving() {
+            robot.eeprom_work(&mut ee);
+        }
+        let mut again = Robot::new();
+        again.restore(&mut ee);
+        assert_eq!(again.tables_source(), TableSource::Restored);
+        let b = again.brain();
+        assert_eq!(TableImage::of(b.avoid_table(), b.follow_table()), img);
+        // Both records damaged: the defaults, and hello says corrupt.
+        ee.0[10] ^= 1;
+        ee.0[usize::from(store::SLOT_B) + 10] ^= 1;
+        let mut third = Robot::new();
+        third.restore(&mut ee);
+        assert_eq!(third.tables_source(), TableSource::Corrupt);
+        assert_eq!(third.brain().follow_table().rows(), &[[0; 4]; 9]);
     }
 }

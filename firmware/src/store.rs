@@ -106,12 +106,19 @@ pub fn load(
     defaults: &TableImage,
 ) -> (TableImage, TableSource, Option<(u16, u8)>) {
     let mut img = *defaults;
-    let (src, loaded) = load_into(e, &mut img);
+    let (src, loaded) = find(e);
+    if let Some((base, _)) = loaded {
+        for i in 0..TABLE_IMAGE_LEN {
+            set_image_byte(&mut img, i, stored_byte(e, base, i));
+        }
+    }
     (img, src, loaded)
 }
 
-/// [`load`] into `img`, which keeps what it held (the defaults) unless a record is intact.
-pub fn load_into(e: &mut impl Eeprom, img: &mut TableImage) -> (TableSource, Option<(u16, u8)>) {
+/// Which record to load (its place and sequence number), if one is intact, and what the
+/// robot reports about its tables: [`TableSource::Restored`], or why it keeps its defaults.
+/// The tables themselves are read with [`stored_byte`], straight into where they go.
+pub fn find(e: &mut impl Eeprom) -> (TableSource, Option<(u16, u8)>) {
     let a = check(e, 0);
     let b = check(e, SLOT_B);
     let newest = match (&a, &b) {
@@ -128,15 +135,15 @@ pub fn load_into(e: &mut impl Eeprom, img: &mut TableImage) -> (TableSource, Opt
         _ => None,
     };
     match newest {
-        Some((base, seq)) => {
-            for i in 0..TABLE_IMAGE_LEN {
-                set_image_byte(img, i, e.read(base + 3 + i as u16));
-            }
-            (TableSource::Restored, Some((base, seq)))
-        }
+        Some(at) => (TableSource::Restored, Some(at)),
         None if matches!((a, b), (Slot::Erased, Slot::Erased)) => (TableSource::Blank, None),
         None => (TableSource::Corrupt, None),
     }
+}
+
+/// Byte `i` of the table image in the record at `base` (wire order).
+pub fn stored_byte(e: &mut impl Eeprom, base: u16, i: usize) -> u8 {
+    e.read(base.wrapping_add(3).wrapping_add(i as u16))
 }
 
 /// A save in progress: which place, which byte next, the CRC so far.

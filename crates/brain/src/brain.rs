@@ -32,6 +32,8 @@ use crate::state::{
 };
 use crate::trigger::TriggerBank;
 
+mod in_place;
+
 /// The avoidance table: 16 states × 3 actions.
 pub type AvoidTable = QTable<16, 3>;
 /// The follow table: 9 states × 4 actions.
@@ -426,8 +428,11 @@ impl ChaserBrain {
                 self.captured = with_id(self.captured, p.captive);
             }
         }
+        // The mask by value: a closure that kept `cfg` would make a firmware keep its whole
+        // configuration in SRAM to read one field through a pointer.
+        let targets = cfg.targets;
         let chasable =
-            |c: &&IrChannel| in_mask(cfg.targets, c.carrier) && !in_mask(self.captured, c.carrier);
+            |c: &&IrChannel| in_mask(targets, c.carrier) && !in_mask(self.captured, c.carrier);
         // Keep the locked target while it stays in view; otherwise lock on to the loudest.
         let locked = channels
             .iter()
@@ -714,11 +719,22 @@ impl TargetBrain {
     }
 
     /// One control step.
-    pub fn step(&mut self, _now_ms: u32, raw: &Raw, cfg: &Config, rng: &mut XorShift32) -> Output {
+    pub fn step(&mut self, now_ms: u32, raw: &Raw, cfg: &Config, rng: &mut XorShift32) -> Output {
+        self.step_from(now_ms, &raw.distance, raw.ir.channels(), cfg, rng)
+    }
+
+    /// [`step`](Self::step) from the parts of a [`Raw`]: the distance readings and the IR
+    /// channels heard (a firmware passes the few it heard, not a whole 8-channel `Raw`).
+    pub fn step_from(
+        &mut self,
+        _now_ms: u32,
+        distance: &[u8; 4],
+        channels: &[IrChannel],
+        cfg: &Config,
+        rng: &mut XorShift32,
+    ) -> Output {
         if self.captured_by == NO_ID {
-            if let Some(p) = raw
-                .ir
-                .channels()
+            if let Some(p) = channels
                 .iter()
                 .filter_map(|c| c.payload)
                 .find(|p| p.captive == self.id && p.from != self.id)
@@ -726,7 +742,7 @@ impl TargetBrain {
                 self.captured_by = p.from;
             }
         }
-        let s = sense::avoid_state(&mut self.triggers, &raw.distance, cfg.sense.proximity);
+        let s = sense::avoid_state(&mut self.triggers, distance, cfg.sense.proximity);
         let captured = self.captured_by != NO_ID;
         let (behaviour, action, reward, dwell, motor) = if captured {
             (

@@ -91,6 +91,16 @@ fn len_sq_q4(k: u32, s: u32) -> Option<u32> {
     num.checked_div(s)
 }
 
+/// `n / d` (0 for `d = 0`), in 16-bit arithmetic when both fit: an 8-bit chip has no divider,
+/// and its software division takes about a third of the time for 16-bit numbers. Below 250
+/// units the interpolation's `n` is under `16·(2k + 1) ≤ 8016`, so it always fits there.
+fn div_narrow(n: u32, d: u32) -> u32 {
+    match (u16::try_from(n), u16::try_from(d)) {
+        (Ok(n), Ok(d)) => n.checked_div(d).map_or(0, u32::from),
+        _ => n.checked_div(d).unwrap_or(0),
+    }
+}
+
 /// Whole-unit and 1/16-unit distance from `D²` in 1/16 unit².
 fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
     let whole_sq = dd_q4 >> FRAC_BITS;
@@ -105,10 +115,10 @@ fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
     } else {
         k
     };
-    let frac = dd_q4
-        .saturating_sub(k_sq_q4)
-        .checked_div(k32.saturating_mul(2).saturating_add(1))
-        .unwrap_or(0);
+    let frac = div_narrow(
+        dd_q4.saturating_sub(k_sq_q4),
+        k32.saturating_mul(2).saturating_add(1),
+    );
     let fine = (k32 << FRAC_BITS).saturating_add(frac);
     (rounded, fine)
 }
@@ -186,6 +196,34 @@ mod tests {
             }
         }
         lo as u8
+    }
+
+    #[test]
+    fn narrow_division_is_division() {
+        let edges = [
+            0,
+            1,
+            2,
+            3,
+            15,
+            16,
+            501,
+            8015,
+            65_535,
+            65_536,
+            1 << 20,
+            u32::MAX,
+        ];
+        for n in edges {
+            for d in edges {
+                assert_eq!(div_narrow(n, d), n.checked_div(d).unwrap_or(0), "{n} / {d}");
+            }
+        }
+        for n in 0..=9000_u32 {
+            for d in [1, 3, 7, 249, 499, 501] {
+                assert_eq!(div_narrow(n, d), n / d, "{n} / {d}");
+            }
+        }
     }
 
     #[test]

@@ -89,6 +89,16 @@ impl<const S: usize, const A: usize> QTable<S, A> {
         Self { q }
     }
 
+    /// Replace every entry in place with `value(i)`, `i` counting state-major from 0 (entry
+    /// `(s, a)` is `i = s·A + a`), clamped to `Q_MAX` as [`from_rows`](Self::from_rows)
+    /// clamps. A firmware fills its tables this way straight from a received frame or its
+    /// EEPROM, with no table-sized value on its stack.
+    pub fn fill_with(&mut self, mut value: impl FnMut(usize) -> u8) {
+        for (i, v) in self.q.as_flattened_mut().iter_mut().enumerate() {
+            *v = value(i).min(Q_MAX);
+        }
+    }
+
     /// Small random initial values in `0..=max_init` (the compact method starts at 0..9).
     pub fn randomized(rng: &mut XorShift32, max_init: u8) -> Self {
         let mut t = Self::zeroed();
@@ -317,6 +327,14 @@ mod tests {
         assert_eq!(p.update_plain_cap(0, 0, 2, 1), Ok(240));
         assert_eq!(p.update_plain_cap(0, 1, 2, 1), Ok(240));
         assert_eq!(p.ties_at_max(0), 2, "the plain cap piles up ties");
+    }
+
+    #[test]
+    fn fill_with_is_from_rows_in_place() {
+        let rows = [[255, 3, 241], [7, 240, 0]];
+        let mut t = QTable::<2, 3>::zeroed();
+        t.fill_with(|i| rows.as_flattened()[i]);
+        assert_eq!(t, QTable::from_rows(rows));
     }
 
     #[test]

@@ -239,11 +239,7 @@ pub fn follow_view(
                 [false, _, true] => Level::Low,
                 _ => Level::Ok,
             };
-            let avg = u64::from(a)
-                .saturating_add(u64::from(b))
-                .saturating_add(u64::from(c))
-                / 3;
-            let avg = clamp_i32(avg.min(u64::from(u32::MAX)) as u32);
+            let avg = clamp_i32(average3(a, b, c));
             let close = bank.feed(BIT_CLOSE, avg, t.close, Direction::Rising);
             let far = bank.feed(BIT_FAR, avg, t.far, Direction::Falling);
             Some(TargetView {
@@ -253,6 +249,20 @@ pub fn follow_view(
                 cos100: 0,
             })
         }
+    }
+}
+
+/// `⌊(a + b + c) / 3⌋`, exact for every input, in `u32` arithmetic: an 8-bit chip has no
+/// 64-bit divider, and a software one costs kilobytes of flash and thousands of cycles. When
+/// the sum overflows, `a = 3·qa + ra` (and so on) gives `qa + qb + qc + ⌊(ra + rb + rc) / 3⌋`,
+/// which never exceeds `u32::MAX` (the average of three `u32` values is one).
+pub fn average3(a: u32, b: u32, c: u32) -> u32 {
+    match a.checked_add(b).and_then(|s| s.checked_add(c)) {
+        Some(sum) => sum / 3,
+        None => (a / 3)
+            .saturating_add(b / 3)
+            .saturating_add(c / 3)
+            .saturating_add((a % 3).saturating_add(b % 3).saturating_add(c % 3) / 3),
     }
 }
 
@@ -282,4 +292,46 @@ pub fn loudness(ch: &IrChannel) -> u64 {
         .iter()
         .map(|&s| u64::from(s))
         .fold(0, u64::saturating_add)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::average3;
+
+    /// The 64-bit average the tone model used before (`average3` avoids 64-bit division).
+    fn wide(a: u32, b: u32, c: u32) -> u32 {
+        ((u64::from(a) + u64::from(b) + u64::from(c)) / 3) as u32
+    }
+
+    #[test]
+    fn average3_is_the_exact_average() {
+        let edges = [
+            0,
+            1,
+            2,
+            3,
+            4,
+            1 << 30,
+            u32::MAX / 3,
+            u32::MAX - 2,
+            u32::MAX - 1,
+            u32::MAX,
+        ];
+        for a in edges {
+            for b in edges {
+                for c in edges {
+                    assert_eq!(average3(a, b, c), wide(a, b, c), "{a} {b} {c}");
+                }
+            }
+        }
+        let mut rng = crate::XorShift32::new(7);
+        for _ in 0..200_000 {
+            let (a, b, c) = (
+                rng.next_u32(),
+                rng.next_u32(),
+                rng.next_u32() >> (rng.next_u32() % 32),
+            );
+            assert_eq!(average3(a, b, c), wide(a, b, c), "{a} {b} {c}");
+        }
+    }
 }

@@ -110,10 +110,19 @@ impl TriggerBank {
         }
     }
 
-    /// Feed `reading` to trigger `bit` and return its new state.
+    /// Feed `reading` to trigger `bit` and return its new state (a bit beyond 15 reads as
+    /// off and keeps no state, as with [`get`](Self::get) and [`set`](Self::set)).
     pub fn feed(&mut self, bit: u8, reading: i32, levels: Levels, dir: Direction) -> bool {
-        let on = schmitt(self.get(bit), reading, levels, dir);
-        self.set(bit, on);
+        // The mask once (an 8-bit chip shifts one place per instruction).
+        let Some(m) = 1_u16.checked_shl(u32::from(bit)) else {
+            return schmitt(false, reading, levels, dir);
+        };
+        let on = schmitt(self.0 & m != 0, reading, levels, dir);
+        if on {
+            self.0 |= m;
+        } else {
+            self.0 &= !m;
+        }
         on
     }
 
@@ -167,6 +176,24 @@ mod tests {
             on = n;
         }
         assert_eq!(flips, 5);
+    }
+
+    #[test]
+    fn feed_is_get_schmitt_set() {
+        let l = Levels::new(100, 80);
+        for bit in 0..20_u8 {
+            for start in [0_u16, 0xFFFF, 0x5A5A] {
+                for r in [0, 79, 80, 99, 100, 200] {
+                    for dir in [Direction::Rising, Direction::Falling] {
+                        let (mut a, mut b) = (TriggerBank(start), TriggerBank(start));
+                        let on = schmitt(a.get(bit), r, l, dir);
+                        a.set(bit, on);
+                        assert_eq!(b.feed(bit, r, l, dir), on);
+                        assert_eq!(a, b, "bit {bit} start {start:#x} reading {r}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

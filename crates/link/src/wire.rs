@@ -40,11 +40,13 @@ use teachbots_brain::{MotorCommand, QTable};
 mod cobs;
 mod payload;
 mod receiver;
+mod request;
 
-use payload::{Writer, read_payload, write_payload};
+use payload::{Writer, read_payload, write_payload, write_reply};
 
 pub use cobs::{cobs_decode, cobs_decode_in_place, cobs_encode, cobs_encode_in_place};
 pub use receiver::Receiver;
+pub use request::{Reply, Request, TableBytes};
 
 /// The protocol version this codec speaks (sent in [`Message::Hello`]).
 pub const PROTOCOL_VERSION: u8 = 1;
@@ -135,11 +137,6 @@ impl TableImage {
             QTable::from_rows(self.avoid),
             QTable::from_rows(self.follow),
         )
-    }
-
-    fn bytes(&self) -> impl Iterator<Item = u8> + '_ {
-        let a = self.avoid.iter().flat_map(|r| r.iter().copied());
-        a.chain(self.follow.iter().flat_map(|r| r.iter().copied()))
     }
 }
 
@@ -532,26 +529,9 @@ impl Frame {
     /// Write the raw frame at the start of `buf` (at least [`MAX_RAW`] bytes); its length.
     /// The payload goes straight to its place, so no other buffer is used.
     pub(crate) fn write_raw(&self, buf: &mut [u8]) -> usize {
-        let plen = match buf.get_mut(HEADER_LEN..) {
-            Some(payload) => {
-                let mut w = Writer {
-                    buf: payload,
-                    len: 0,
-                };
-                write_payload(&self.msg, &mut w);
-                w.len
-            }
-            None => 0,
-        };
-        let mut w = Writer { buf, len: 0 };
-        w.u8(self.msg.ty());
-        w.u8(self.seq);
-        w.u8(u8::try_from(plen).unwrap_or(u8::MAX));
-        let body = HEADER_LEN.saturating_add(plen);
-        let crc = CRC16.checksum(w.buf.get(..body).unwrap_or(&[]));
-        w.len = body;
-        w.u16(crc);
-        w.len
+        write_frame(buf, self.msg.ty(), self.seq, |w| {
+            write_payload(&self.msg, w)
+        })
     }
 
     /// The frame as sent on the wire: `00 COBS(raw) 00`.
@@ -594,35 +574,7 @@ impl Frame {
     // bytes makes every access to it several instructions long).
     #[inline(never)]
     pub fn from_raw_into(raw: &[u8], out: &mut Self) -> Result<(), DecodeError> {
-        let short = DecodeError::Short {
-            len: u8::try_from(raw.len()).unwrap_or(u8::MAX),
-        };
-        let body_len = raw.len().checked_sub(CRC_LEN).ok_or(short)?;
-        let (body, crc) = raw.split_at_checked(body_len).ok_or(short)?;
-        let (header, payload) = body.split_at_checked(HEADER_LEN).ok_or(short)?;
-        let [t, seq, declared] = *header else {
-            return Err(short);
-        };
-        let [c0, c1] = *crc else {
-            return Err(short);
-        };
-        let actual = u8::try_from(payload.len()).unwrap_or(u8::MAX);
-        if declared != actual {
-            return Err(DecodeError::LengthField { declared, actual });
-        }
-        let received = u16::from_be_bytes([c0, c1]);
-        let computed = CRC16.checksum(body);
-        if computed != received {
-            return Err(DecodeError::Crc { computed, received });
-        }
-        let expected = payload_len(t).ok_or(DecodeError::UnknownType { ty: t })?;
-        if payload.len() != expected {
-            return Err(DecodeError::PayloadLength {
-                ty: t,
-                expected: u8::try_from(expected).unwrap_or(u8::MAX),
-                found: actual,
-            });
-        }
+        let (t, seq, payload) = check_raw(raw)?;
         read_payload(t, payload, &mut out.msg)?;
         out.seq = seq;
         Ok(())
@@ -637,4 +589,72 @@ impl Frame {
         let n = cobs_decode(cobs, &mut raw)?;
         Self::from_raw(raw.get(..n).unwrap_or(&[]))
     }
+}
+
+/// Write a raw frame of type `t` at the start of `buf` (at least [`MAX_RAW`] bytes): the
+/// payload written by `payload` straight into its place, the header, the CRC; its length.
+fn write_frame(buf: &mut [u8], t: u8, seq: u8, payload: impl FnOnce(&mut Writer<'_>)) -> usize {
+    let plen = match buf.get_mut(HEADER_LEN..) {
+        Some(p) => {
+            let mut w = Writer { buf: p, len: 0 };
+            payload(&mut w);
+            w.len
+        }
+        None => 0,
+    };
+    let mut w = Writer { buf, len: 0 };
+    w.u8(t);
+    w.u8(seq);
+    w.u8(u8::try_from(plen).unwrap_or(u8::MAX));
+    let body = HEADER_LEN.saturating_add(plen);
+    let crc = CRC16.checksum(w.buf.get(..body).unwrap_or(&[]));
+    w.len = body;
+    w.u16(crc);
+    w.len
+}
+
+/// A reply's raw frame (see [`write_frame`]).
+fn write_reply_raw(buf: &mut [u8], seq: u8, reply: &Reply<'_>) -> usize {
+    write_frame(buf, reply.ty(), seq, |w| write_reply(reply, w))
+}
+
+/// The checks of a raw frame that come before its payload is read: the length byte, the
+/// CRC, a known type and its payload length. The type, the sequence number and the payload.
+fn check_raw(raw: &[u8]) -> Result<(u8, u8, &[u8]), DecodeError> {
+    let short = DecodeError::Short {
+        len: u8::try_from(raw.len()).unwrap_or(u8::MAX),
+    };
+    let body_len = raw.len().checked_sub(CRC_LEN).ok_or(short)?;
+    let (body, crc) = raw.split_at_checked(body_len).ok_or(short)?;
+    let (header, payload) = body.split_at_checked(HEADER_LEN).ok_or(short)?;
+    let [t, seq, declared] = *header else {
+        return Err(short);
+    };
+    let [c0, c1] = *crc else {
+        return Err(short);
+    };
+    let actual = u8::try_from(payload.len()).unwrap_or(u8::MAX);
+    if declared != actual {
+        return Err(DecodeError::LengthField { declared, actual });
+    }
+    let received = u16::from_be_bytes([c0, c1]);
+    let computed = CRC16.checksum(body);
+    if computed != received {
+        return Err(DecodeError::Crc { computed, received });
+    }
+    let expected = payload_len(t).ok_or(DecodeError::UnknownType { ty: t })?;
+    if payload.len() != expected {
+        return Err(DecodeError::PayloadLength {
+            ty: t,
+            expected: u8::try_from(expected).unwrap_or(u8::MAX),
+            found: actual,
+        });
+    }
+    Ok((t, seq, payload))
+}
+
+/// [`check_raw`], then the request it holds.
+fn request_from_raw(raw: &[u8]) -> Result<(u8, Request<'_>), DecodeError> {
+    let (t, seq, payload) = check_raw(raw)?;
+    Ok((seq, Request::parse(t, payload)?))
 }

@@ -16,8 +16,8 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode, MotorCommand};
 use teachbots_link::wire::{
-    DecodeError, ErrorCode, Frame, MAX_COBS, Message, Receiver, RobotInfo, StateReport, TableImage,
-    TableSource,
+    DecodeError, ErrorCode, Frame, MAX_COBS, Message, Receiver, Reply, RobotInfo, StateReport,
+    TableImage, TableSource,
 };
 
 fn mode() -> impl Strategy<Value = Mode> {
@@ -334,6 +334,58 @@ fn every_message_round_trips() {
             "zeros only as delimiters"
         );
         prop_assert_eq!(Frame::decode(&b[1..b.len() - 1]), Ok(f));
+        Ok(())
+    })
+    .unwrap();
+}
+
+/// The robot's receiver (`push_request`, no `Frame` in RAM) and the host's (`push`) see the
+/// same stream: every request comes out the same, every error is the same error with the same
+/// refused sequence number, and a reply type is refused as not-a-request (what a firmware
+/// answers); every reply encoded from a borrowed `Reply` is the frame's own bytes.
+#[test]
+fn the_robots_receiver_agrees_with_the_hosts() {
+    let units = prop::collection::vec((message(), any::<u8>(), fault()), 1..6);
+    let mut run = runner(20_000);
+    run.run(&units, |units| {
+        let mut stream = Vec::new();
+        for (msg, seq, fault) in &units {
+            send(&Frame::new(*seq, *msg), fault, &mut stream);
+        }
+        stream.push(0);
+        let (mut host, mut robot) = (Receiver::new(), Receiver::new());
+        let mut scratch = Message::GetState;
+        for &b in &stream {
+            let h = host.push(b);
+            let r = robot.push_request(b).map(|r| {
+                r.map(|(seq, req)| {
+                    req.write_message(&mut scratch);
+                    Frame::new(seq, scratch)
+                })
+            });
+            match (&h, &r) {
+                (Some(Ok(f)), Some(Err(DecodeError::NotARequest { ty })))
+                    if !f.msg.is_request() =>
+                {
+                    prop_assert_eq!(*ty, f.msg.ty());
+                    prop_assert_eq!(robot.refused_seq(), Some(f.seq));
+                }
+                _ => {
+                    prop_assert_eq!(&h, &r);
+                    if matches!(h, Some(Err(_))) {
+                        prop_assert_eq!(host.refused_seq(), robot.refused_seq());
+                    }
+                }
+            }
+        }
+        for (msg, seq, _) in &units {
+            if let Some(reply) = Reply::of(msg) {
+                let wire = Frame::new(*seq, *msg).encode();
+                let b = wire.as_bytes();
+                prop_assert_eq!(robot.encode(*seq, &reply), &b[1..b.len() - 1]);
+                prop_assert_eq!(reply.to_message(), *msg);
+            }
+        }
         Ok(())
     })
     .unwrap();

@@ -82,3 +82,33 @@ pub fn largest(elf: &Path, n: usize) -> anyhow::Result<Vec<(u32, String, String)
     v.truncate(n);
     Ok(v)
 }
+
+/// The functions of the program (`avr-nm -n`): start address, demangled name, in address
+/// order.
+pub fn functions(elf: &Path) -> anyhow::Result<Vec<(u32, String)>> {
+    let text = tool("avr-nm", &["-n", "-C", &elf.to_string_lossy()])?;
+    Ok(text
+        .lines()
+        .filter_map(|l| {
+            let mut f = l.splitn(3, ' ');
+            let (addr, ty, name) = (f.next()?, f.next()?, f.next()?);
+            matches!(ty, "t" | "T" | "W" | "w")
+                .then(|| Some((u32::from_str_radix(addr, 16).ok()?, name.to_string())))
+                .flatten()
+        })
+        .collect())
+}
+
+/// Cycles per function from per-word counts ([`crate::Sim::profile_counts`]), most first.
+pub fn profile(funcs: &[(u32, String)], counts: &[u64]) -> Vec<(u64, String)> {
+    let mut by: BTreeMap<&str, u64> = BTreeMap::new();
+    for (w, &c) in counts.iter().enumerate().filter(|(_, c)| **c > 0) {
+        let pc = w as u32 * 2;
+        let i = funcs.partition_point(|(a, _)| *a <= pc);
+        let name = i.checked_sub(1).map_or("?", |i| funcs[i].1.as_str());
+        *by.entry(name).or_default() += c;
+    }
+    let mut v: Vec<(u64, String)> = by.into_iter().map(|(n, c)| (c, n.to_string())).collect();
+    v.sort_by(|a, b| b.0.cmp(&a.0));
+    v
+}

@@ -35,6 +35,8 @@ unsafe extern "C" {
     fn tb_pin(s: *mut TbSim, port: c_char, bit: u8, level: u8);
     fn tb_eeprom(s: *mut TbSim, write: i32, offset: u16, buf: *mut u8, len: u32) -> i32;
     fn tb_reset(s: *mut TbSim);
+    fn tb_profile(s: *mut TbSim, on: i32);
+    fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
 }
 
 /// Why a run stopped early.
@@ -170,6 +172,20 @@ impl Sim {
     pub fn set_eeprom(&mut self, offset: u16, bytes: &[u8]) {
         let mut v = bytes.to_vec();
         unsafe { tb_eeprom(self.raw, 1, offset, v.as_mut_ptr(), v.len() as u32) };
+    }
+
+    /// Turn profiling on or off: while on, each instruction's cycles are counted at its
+    /// address.
+    pub fn profile(&mut self, on: bool) {
+        unsafe { tb_profile(self.raw, i32::from(on)) }
+    }
+
+    /// The cycles counted at each flash word (byte address / 2) while profiling was on.
+    pub fn profile_counts(&self) -> Vec<u64> {
+        let mut v = vec![0; 1 << 15];
+        let n = unsafe { tb_profile_take(self.raw, v.as_mut_ptr(), v.len() as u32) };
+        v.truncate(n as usize);
+        v
     }
 
     /// Reset the core (SRAM and EEPROM keep their contents).

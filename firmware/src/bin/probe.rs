@@ -9,6 +9,7 @@
 #![no_main]
 
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+use core::sync::atomic::{Ordering, compiler_fence};
 
 use teachbots_firmware::probe::{MAX_ANSWER, MAX_COMMAND, Probe};
 
@@ -44,16 +45,22 @@ fn status(s: u8) {
 fn main() -> ! {
     // SAFETY: only this loop uses the probe state and the buffers, between the harness's
     // writes (status 1) and reads (status 3).
-    let state = unsafe { &mut *addr_of_mut!(STATE) };
+    let (state, cmd, out) = unsafe {
+        (
+            &mut *addr_of_mut!(STATE),
+            &*addr_of!(PROBE_IN),
+            &mut *addr_of_mut!(PROBE_OUT),
+        )
+    };
     loop {
         while unsafe { read_volatile(addr_of!(PROBE_STATUS)) } != 1 {}
-        let cmd = unsafe { read_volatile(addr_of!(PROBE_IN)) };
-        let mut out = [0_u8; MAX_ANSWER];
-        let n = state.run_marked(&cmd, &mut out, status);
-        unsafe {
-            write_volatile(addr_of_mut!(PROBE_OUT), out);
-            write_volatile(addr_of_mut!(PROBE_OUT_LEN), n as u8);
-        }
+        // The harness wrote the command before the status: read it only now (and the answer
+        // is complete before the status says so). The buffers are used where they are, with
+        // no copy on the stack.
+        compiler_fence(Ordering::SeqCst);
+        let n = state.run_marked(cmd, out, status);
+        unsafe { write_volatile(addr_of_mut!(PROBE_OUT_LEN), n as u8) };
+        compiler_fence(Ordering::SeqCst);
         status(3);
     }
 }

@@ -4,7 +4,8 @@
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode, MotorCommand, Q_MAX};
 
 use super::{
-    DecodeError, ErrorCode, Message, NONE, RobotInfo, StateReport, TableImage, TableSource, ty,
+    DecodeError, ErrorCode, Message, NONE, Reply, Request, RobotInfo, StateReport, TableImage,
+    TableSource, ty,
 };
 
 /// Writes into a fixed buffer; the buffers are sized for the largest payload, so it never
@@ -41,7 +42,8 @@ fn action_byte(a: Option<FollowAction>) -> u8 {
 // over 63 bytes makes every access to it several instructions long).
 #[inline(never)]
 pub(super) fn write_payload(msg: &Message, w: &mut Writer<'_>) {
-    // By reference: a table image is not copied (84 bytes on a small stack).
+    // By reference: a table image is not copied (84 bytes on a small stack). Replies are
+    // written by `write_reply`, so a message and its `Reply` give the same bytes.
     match msg {
         Message::Hello { version } => w.u8(*version),
         Message::SetMode(m) => w.u8(mode_byte(*m)),
@@ -50,12 +52,51 @@ pub(super) fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u16(*hold_ms);
         }
         Message::GetState | Message::ReadTables => {}
-        Message::WriteTables(img) | Message::Tables(img) => img.bytes().for_each(|b| w.u8(b)),
-        Message::Ack { of, step } => {
+        Message::WriteTables(img) => write_tables(&img.avoid, &img.follow, w),
+        Message::Tables(img) => write_reply(
+            &Reply::Tables {
+                avoid: &img.avoid,
+                follow: &img.follow,
+            },
+            w,
+        ),
+        Message::Ack { of, step } => write_reply(
+            &Reply::Ack {
+                of: *of,
+                step: *step,
+            },
+            w,
+        ),
+        Message::HelloReply(i) => write_reply(&Reply::HelloReply(*i), w),
+        Message::State(s) => write_reply(&Reply::State(*s), w),
+        Message::Error { code, detail } => write_reply(
+            &Reply::Error {
+                code: *code,
+                detail: *detail,
+            },
+            w,
+        ),
+    }
+}
+
+fn write_tables(avoid: &[[u8; 3]; 16], follow: &[[u8; 4]; 9], w: &mut Writer<'_>) {
+    for &b in avoid.as_flattened().iter().chain(follow.as_flattened()) {
+        w.u8(b);
+    }
+}
+
+/// A reply's payload.
+// Out of line: its locals stay in a small frame of their own (on the AVR, a frame
+// over 63 bytes makes every access to it several instructions long).
+#[inline(never)]
+pub(super) fn write_reply(reply: &Reply<'_>, w: &mut Writer<'_>) {
+    match reply {
+        Reply::Tables { avoid, follow } => write_tables(avoid, follow, w),
+        Reply::Ack { of, step } => {
             w.u8(*of);
             w.u32(*step);
         }
-        Message::HelloReply(i) => {
+        Reply::HelloReply(i) => {
             w.u8(i.version);
             w.u8(i.robot_id);
             w.u8(mode_byte(i.mode));
@@ -64,7 +105,7 @@ pub(super) fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u8(Q_MAX);
             w.u8(i.tables as u8);
         }
-        Message::State(s) => {
+        Reply::State(s) => {
             w.u32(s.step);
             w.u8(mode_byte(s.mode));
             w.u8(s.behaviour as u8);
@@ -77,7 +118,7 @@ pub(super) fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u8(s.motor.left as u8);
             w.u8(s.motor.right as u8);
         }
-        Message::Error { code, detail } => {
+        Reply::Error { code, detail } => {
             w.u8(*code as u8);
             w.u8(*detail);
         }
@@ -113,9 +154,6 @@ impl Reader<'_> {
     fn upto(&mut self, max: u8) -> Result<u8, DecodeError> {
         let (at, b) = self.next();
         if b > max { Err(self.bad(at, b)) } else { Ok(b) }
-    }
-    fn u16(&mut self) -> u16 {
-        u16::from_be_bytes([self.u8(), self.u8()])
     }
     fn u32(&mut self) -> u32 {
         u32::from_be_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
@@ -225,29 +263,20 @@ pub(super) fn read_payload(t: u8, payload: &[u8], out: &mut Message) -> Result<(
         return Err(DecodeError::NotARequest { ty: t });
     }
     let msg = match t {
-        ty::HELLO => Message::Hello { version: r.u8() },
-        ty::SET_MODE => Message::SetMode(r.mode()?),
-        ty::ADVISE => {
-            let (at, a) = r.next();
-            let action = match a {
-                NONE => None,
-                _ => Some(FollowAction::from_index(usize::from(a)).ok_or(r.bad(at, a))?),
-            };
-            Message::Advise {
-                action,
-                hold_ms: r.u16(),
-            }
+        // Requests: the robot's own decoder (one set of checks for both).
+        ty::HELLO
+        | ty::SET_MODE
+        | ty::ADVISE
+        | ty::GET_STATE
+        | ty::READ_TABLES
+        | ty::WRITE_TABLES => {
+            Request::parse(t, payload)?.write_message(out);
+            return Ok(());
         }
-        ty::GET_STATE => Message::GetState,
-        ty::READ_TABLES => Message::ReadTables,
-        ty::WRITE_TABLES | ty::TABLES => {
+        ty::TABLES => {
             // Filled where it is, through a pointer (no 84-byte temporary).
-            *out = if t == ty::TABLES {
-                Message::Tables(TableImage::EMPTY)
-            } else {
-                Message::WriteTables(TableImage::EMPTY)
-            };
-            if let Message::Tables(img) | Message::WriteTables(img) = out {
+            *out = Message::Tables(TableImage::EMPTY);
+            if let Message::Tables(img) = out {
                 r.table_image(img)?;
             }
             return Ok(());

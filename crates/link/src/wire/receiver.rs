@@ -1,6 +1,9 @@
 //! The receiving end of a serial line: bytes in, frames out (`PROTOCOL.md` §6).
 
-use super::{DecodeError, Frame, MAX_COBS, Message, cobs_decode_in_place, cobs_encode_in_place};
+use super::{
+    DecodeError, Frame, MAX_COBS, Message, Reply, Request, cobs_decode_in_place,
+    cobs_encode_in_place, request_from_raw, write_reply_raw,
+};
 
 /// Cuts the byte stream at the delimiters and decodes each frame; fixed memory
 /// ([`MAX_COBS`] bytes), so a firmware can keep one per serial port.
@@ -38,46 +41,70 @@ impl Receiver {
         self.push_into(byte, &mut f).map(|r| r.map(|()| f))
     }
 
-    /// [`push`](Self::push), decoding into `out` (a firmware's one frame in RAM; it holds no
-    /// meaningful frame after an error): `Some(Ok(()))` when a frame was decoded into it.
+    /// [`push`](Self::push), decoding into `out` (it holds no meaningful frame after an
+    /// error): `Some(Ok(()))` when a frame was decoded into it.
     pub fn push_into(&mut self, byte: u8, out: &mut Frame) -> Option<Result<(), DecodeError>> {
-        if byte == 0 {
-            let r = if self.overflow {
-                Some(Err(DecodeError::Oversized))
-            } else if self.len == 0 {
-                None
-            } else {
-                // Decoded in place (a firmware has no room for a second frame buffer): the
-                // encoded bytes are not needed once decoded.
-                let bytes = self.buf.get_mut(..usize::from(self.len)).unwrap_or(&mut []);
-                let (r, seq) = match cobs_decode_in_place(bytes) {
-                    Err(e) => (Err(e), None),
-                    Ok(n) => {
-                        let raw = bytes.get(..n).unwrap_or(&[]);
-                        match Frame::from_raw_into(raw, out) {
-                            Ok(()) => (Ok(()), None),
-                            // Intact (its CRC matched) but refused: its seq can be trusted.
-                            Err(e) => (Err(e), e.reply().and(raw.get(1).copied())),
-                        }
+        let (raw, refused_seq) = match self.take(byte)? {
+            Ok(taken) => taken,
+            Err(e) => return Some(Err(e)),
+        };
+        let r = Frame::from_raw_into(raw, out);
+        // Intact (its CRC matched) but refused: its seq can be trusted.
+        *refused_seq = r.err().and_then(|e| e.reply()).and(raw.get(1).copied());
+        Some(r)
+    }
+
+    /// Feed one byte; at a delimiter, the request it ends (None for an empty frame), read in
+    /// place: a table write-in stays in the receiver's buffer until the next byte is pushed.
+    /// This is a robot's receiver: reply types are refused as
+    /// [`DecodeError::NotARequest`] (answer them as [`refused_seq`](Self::refused_seq)
+    /// says), and no `Frame` is needed in RAM.
+    pub fn push_request(&mut self, byte: u8) -> Option<Result<(u8, Request<'_>), DecodeError>> {
+        let (raw, refused_seq) = match self.take(byte)? {
+            Ok(taken) => taken,
+            Err(e) => return Some(Err(e)),
+        };
+        let r = request_from_raw(raw);
+        *refused_seq = match &r {
+            Err(e) => e.reply().and(raw.get(1).copied()),
+            Ok(_) => None,
+        };
+        Some(r)
+    }
+
+    /// Take a byte; at the end of a non-empty frame, its bytes before COBS (decoded in place:
+    /// a firmware has no room for a second frame buffer, and the encoded bytes are not needed
+    /// once decoded) and the refused sequence number to set. The receiver is empty again for
+    /// the next frame either way.
+    #[allow(clippy::type_complexity)]
+    fn take(&mut self, byte: u8) -> Option<Result<(&[u8], &mut Option<u8>), DecodeError>> {
+        if byte != 0 {
+            if !self.overflow {
+                match self.buf.get_mut(usize::from(self.len)) {
+                    Some(slot) => {
+                        *slot = byte;
+                        self.len = self.len.saturating_add(1);
                     }
-                };
-                self.refused_seq = seq;
-                Some(r)
-            };
-            self.len = 0;
-            self.overflow = false;
-            return r;
-        }
-        if !self.overflow {
-            match self.buf.get_mut(usize::from(self.len)) {
-                Some(slot) => {
-                    *slot = byte;
-                    self.len = self.len.saturating_add(1);
+                    None => self.overflow = true,
                 }
-                None => self.overflow = true,
             }
+            return None;
         }
-        None
+        let (len, overflow) = (self.len, self.overflow);
+        self.len = 0;
+        self.overflow = false;
+        self.refused_seq = None;
+        if overflow {
+            return Some(Err(DecodeError::Oversized));
+        }
+        if len == 0 {
+            return None;
+        }
+        let bytes = self.buf.get_mut(..usize::from(len)).unwrap_or(&mut []);
+        Some(match cobs_decode_in_place(bytes) {
+            Ok(n) => Ok((bytes.get(..n).unwrap_or(&[]), &mut self.refused_seq)),
+            Err(e) => Err(e),
+        })
     }
 
     /// Encode a reply into the receiver's own buffer and give its COBS bytes (the frame on
@@ -89,6 +116,17 @@ impl Receiver {
         self.len = 0;
         self.overflow = false;
         let n = frame.write_raw(self.buf.get_mut(1..).unwrap_or(&mut []));
+        let cobs = cobs_encode_in_place(&mut self.buf, n).unwrap_or(0);
+        self.buf.get(..cobs).unwrap_or(&[])
+    }
+
+    /// Encode a reply into the receiver's own buffer and give its COBS bytes, as
+    /// [`encode_reply`](Self::encode_reply) does for a [`Frame`]: the same bytes as the
+    /// frame of [`Reply::to_message`], from a reply that borrows its tables.
+    pub fn encode(&mut self, seq: u8, reply: &Reply<'_>) -> &[u8] {
+        self.len = 0;
+        self.overflow = false;
+        let n = write_reply_raw(self.buf.get_mut(1..).unwrap_or(&mut []), seq, reply);
         let cobs = cobs_encode_in_place(&mut self.buf, n).unwrap_or(0);
         self.buf.get(..cobs).unwrap_or(&[])
     }

@@ -7,8 +7,8 @@
 //! step. `--json` prints the JSON array; `--check` fails (exit 1) naming every figure
 //! past its bar.
 //!
-//! Usage: `firmware-report [--json] [--check] [--allow ram-8535] [--steps N] [--seed S]
-//! [--dir firmware/target] [--boards atmega16,atmega328p]`
+//! Usage: `firmware-report [--json] [--check] [--steps N] [--seed S] [--dir firmware/target]
+//! [--boards atmega16,atmega328p] [--profile CASE]`
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -16,18 +16,15 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail, ensure};
 use serde_json::json;
 use teachbots_brain::Mode;
-use teachbots_firmware::probe::{OUTPUT_LEN, Probe};
+use teachbots_firmware::probe::{MAX_COMMAND, OUTPUT_LEN, Probe};
 use teachbots_link::wire::{Frame, Message, Receiver, TableImage, TableSource};
 use teachbots_simavr::{Sim, elf};
 
 /// A board: its simavr cores, clock and budget.
 struct Board {
     name: &'static str,
-    /// The robot program's core.
+    /// The simavr core of the robot program and of the probe.
     mcu: &'static str,
-    /// The probe's core: the same AVR core family with room for the probe (which carries
-    /// both brains and both sensor models); the same instruction timings.
-    probe_mcu: &'static str,
     freq: u32,
     /// Bar: static RAM + stack peak.
     ram_bar: u32,
@@ -43,7 +40,6 @@ const BOARDS: [Board; 2] = [
     Board {
         name: "atmega16",
         mcu: "atmega16",
-        probe_mcu: "atmega32",
         freq: 8_000_000,
         ram_bar: 512,
         sram: 1_024,
@@ -53,7 +49,6 @@ const BOARDS: [Board; 2] = [
     Board {
         name: "atmega328p",
         mcu: "atmega328p",
-        probe_mcu: "atmega328p",
         freq: 16_000_000,
         ram_bar: 2_048,
         sram: 2_048,
@@ -70,23 +65,23 @@ const PAINT: u8 = 0xA5;
 struct Args {
     json: bool,
     check: bool,
-    /// Bars known not to be met, reported but not failed (`--allow ram-8535`).
-    allow: Vec<String>,
     steps: u32,
     seed: u64,
     dir: PathBuf,
     boards: Vec<String>,
+    /// Profile the brain steps of this case (cycles per function).
+    profile: Option<String>,
 }
 
 fn args() -> anyhow::Result<Args> {
     let mut a = Args {
         json: false,
         check: false,
-        allow: Vec::new(),
         steps: 12_000,
         seed: 0,
         dir: PathBuf::from("firmware/target"),
         boards: BOARDS.iter().map(|b| b.name.to_string()).collect(),
+        profile: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(x) = it.next() {
@@ -94,11 +89,11 @@ fn args() -> anyhow::Result<Args> {
         match x.as_str() {
             "--json" => a.json = true,
             "--check" => a.check = true,
-            "--allow" => a.allow.push(val("--allow")?),
             "--steps" => a.steps = val("--steps")?.parse().context("--steps")?,
             "--seed" => a.seed = val("--seed")?.parse().context("--seed")?,
             "--dir" => a.dir = PathBuf::from(val("--dir")?),
             "--boards" => a.boards = val("--boards")?.split(',').map(String::from).collect(),
+            "--profile" => a.profile = Some(val("--profile")?),
             _ => bail!("unknown argument {x} (see the source's header for the usage)"),
         }
     }
@@ -215,6 +210,7 @@ struct AvrProbe {
     input: u16,
     output: u16,
     out_len: u16,
+    bss_end: u16,
 }
 
 impl AvrProbe {
@@ -222,6 +218,9 @@ impl AvrProbe {
         let syms = elf::symbols(elf)?;
         let mut sim = Sim::load(mcu, elf, freq)?;
         let status = elf::address(&syms, "PROBE_STATUS")?;
+        let bss_end = elf::address(&syms, "__bss_end")?;
+        let ramend = sim.ramend();
+        sim.poke(bss_end, &vec![PAINT; usize::from(ramend - bss_end + 1)]);
         sim.run(10_000)
             .map_err(|e| anyhow::anyhow!("probe start: {e:?}"))?;
         Ok(Self {
@@ -230,11 +229,33 @@ impl AvrProbe {
             input: elf::address(&syms, "PROBE_IN")?,
             output: elf::address(&syms, "PROBE_OUT")?,
             out_len: elf::address(&syms, "PROBE_OUT_LEN")?,
+            bss_end,
         })
     }
 
-    /// Run a command; the answer and the cycles of the brain step (if it ran one).
-    fn run(&mut self, cmd: &[u8]) -> anyhow::Result<(Vec<u8>, Option<u64>)> {
+    /// The stack's high-water mark and the room left between it and the static data; an
+    /// error if the stack ran into the static data (the answers would not be trusted).
+    fn stack(&self) -> anyhow::Result<(u32, u32)> {
+        let ramend = self.sim.ramend();
+        let painted = self.sim.peek(self.bss_end, ramend - self.bss_end + 1);
+        let free = painted.iter().take_while(|&&v| v == PAINT).count() as u32;
+        let (min_sp, _) = self.sim.min_sp();
+        ensure!(
+            free > 0 && min_sp > self.bss_end,
+            "the probe's stack ran into its static data (stack pointer {min_sp:#06x}, static data up to {:#06x})",
+            self.bss_end
+        );
+        Ok((u32::from(ramend - self.bss_end + 1) - free, free))
+    }
+
+    /// Run a command; the answer and the cycles of the brain step (if it ran one), profiled
+    /// if `profile`.
+    fn run(&mut self, cmd: &[u8], profile: bool) -> anyhow::Result<(Vec<u8>, Option<u64>)> {
+        ensure!(
+            cmd.len() <= MAX_COMMAND,
+            "a probe command of {} bytes (the image's buffer holds {MAX_COMMAND})",
+            cmd.len()
+        );
         self.sim.poke(self.input, cmd);
         self.sim.poke(self.status, &[1]);
         let stop = |e| anyhow::anyhow!("probe: {e:?} running command {}", cmd[0]);
@@ -244,9 +265,11 @@ impl AvrProbe {
                 .run_until(self.status, 2, 2_000_000)
                 .map_err(stop)?;
             let c0 = self.sim.cycle();
+            self.sim.profile(profile);
             self.sim
                 .run_until(self.status, 1, 2_000_000)
                 .map_err(stop)?;
+            self.sim.profile(false);
             step = Some(self.sim.cycle() - c0);
         }
         self.sim
@@ -258,8 +281,14 @@ impl AvrProbe {
 }
 
 /// The differential test: the same commands through the host's probe and the AVR's.
-fn differential(b: &Board, elf: &Path, steps: u32, seed: u64) -> anyhow::Result<Stats> {
-    let mut avr = AvrProbe::new(b.probe_mcu, elf, b.freq)?;
+fn differential(
+    b: &Board,
+    elf: &Path,
+    steps: u32,
+    seed: u64,
+    profile: Option<&str>,
+) -> anyhow::Result<Stats> {
+    let mut avr = AvrProbe::new(b.mcu, elf, b.freq)?;
     let mut host = Probe::new();
     let mut g = Gen(seed);
     let mut st = Stats::default();
@@ -267,7 +296,7 @@ fn differential(b: &Board, elf: &Path, steps: u32, seed: u64) -> anyhow::Result<
     let mut episode = 0_u32;
     let mut check = |cmd: &[u8], st: &mut Stats, what: &'static str| -> anyhow::Result<Vec<u8>> {
         let n = host.run(cmd, &mut out);
-        let (got, cycles) = avr.run(cmd)?;
+        let (got, cycles) = avr.run(cmd, profile == Some(what))?;
         if got != out[..n] {
             st.mismatches += 1;
             if st.mismatches <= 5 {
@@ -339,6 +368,28 @@ fn differential(b: &Board, elf: &Path, steps: u32, seed: u64) -> anyhow::Result<
             st.steps += 1;
         }
         check(&[6], &mut st, "tables")?;
+    }
+    let (peak, free) = avr.stack()?;
+    eprintln!(
+        "{}: the probe's stack: {peak} bytes at most, {free} bytes to spare",
+        b.name
+    );
+    if let Some(case) = profile {
+        let counts = avr.sim.profile_counts();
+        let total: u64 = counts.iter().sum();
+        let n = st.cycles.get(case).map_or(0, Vec::len).max(1) as u64;
+        eprintln!(
+            "{}: profile of {case} ({n} steps, {} cycles a step):",
+            b.name,
+            total / n
+        );
+        for (c, f) in elf::profile(&elf::functions(elf)?, &counts).iter().take(25) {
+            eprintln!(
+                "  {:6} a step {:5.1} %  {f}",
+                c / n,
+                *c as f64 * 100.0 / total as f64
+            );
+        }
     }
     Ok(st)
 }
@@ -502,7 +553,7 @@ fn robot(b: &Board, elf: &Path) -> anyhow::Result<u32> {
     let peak = u32::from(ramend - bss_end + 1) - untouched as u32;
     let (min_sp, pc) = sim.min_sp();
     eprintln!(
-        "{}: deepest stack pointer {min_sp:#06x} ({} bytes) at pc {pc:#x}",
+        "{}: stack: {peak} bytes painted over; deepest stack pointer {min_sp:#06x} ({} bytes) at pc {pc:#x}",
         b.name,
         ramend - min_sp
     );
@@ -575,7 +626,7 @@ fn main() -> anyhow::Result<()> {
         let flash = text + data;
         let ram = data + bss;
         let stack = robot(b, &robot_elf).with_context(|| format!("{name}: robot program"))?;
-        let d = differential(b, &probe_elf, a.steps, a.seed)
+        let d = differential(b, &probe_elf, a.steps, a.seed, a.profile.as_deref())
             .with_context(|| format!("{name}: differential test"))?;
         let mut means = serde_json::Map::new();
         let mut maxes = serde_json::Map::new();
@@ -612,18 +663,11 @@ fn main() -> anyhow::Result<()> {
             ));
         }
         if ram + stack > b.ram_bar {
-            let f = format!(
+            failures.push(format!(
                 "{name}: ram_static_bytes + stack_peak_bytes = {ram} + {stack} = {} > {} (bar)",
                 ram + stack,
                 b.ram_bar
-            );
-            if b.name == "atmega16" && a.allow.iter().any(|x| x == "ram-8535") {
-                eprintln!(
-                    "BUDGET NOT MET (allowed by --allow ram-8535, see firmware/README.md): {f}"
-                );
-            } else {
-                failures.push(f);
-            }
+            ));
         }
         if ram + stack > b.sram {
             failures.push(format!(
