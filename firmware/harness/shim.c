@@ -26,6 +26,8 @@ typedef struct tb_sim {
 	int feeding;
 	uint16_t min_sp; uint32_t min_sp_pc; // the deepest stack seen, and where
 	int sp_half; // SPH written, SPL not yet: the stack pointer is half old, half new
+	uint32_t time_pc; int timing; uint16_t time_sp; uint64_t time_t0; // a function timed
+	uint64_t time_n, time_sum, time_max; // its calls: how many, cycles in all, the most
 	uint64_t *profile; // cycles spent at each flash word while profiling is on (NULL: off)
 	uint32_t profile_words;
 	int profiling;
@@ -86,6 +88,16 @@ tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
 	return s;
 }
 
+// Time every call of the function at byte address `pc` (0: none), from its first
+// instruction until it returns (its return address popped); interrupts in between count.
+void tb_time(tb_sim *s, uint32_t pc) {
+	s->time_pc = pc; s->timing = 0; s->time_n = s->time_sum = s->time_max = 0;
+}
+// The calls timed so far: how many, their cycles in all, the most.
+void tb_timed(tb_sim *s, uint64_t *n, uint64_t *sum, uint64_t *max) {
+	*n = s->time_n; *sum = s->time_sum; *max = s->time_max;
+}
+
 // Profiling: while on, the cycles of each instruction are added to its flash word's count.
 void tb_profile(tb_sim *s, int on) {
 	if (!s->profile) {
@@ -134,6 +146,11 @@ int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 		// between the two the stack pointer is neither the old nor the new one and nothing
 		// is pushed, so it is not a depth. `out A, Rr` is 1011 1AAr rrrr AAAA.
 		uint32_t pc = avr->pc;
+		if (s->time_pc && !s->timing && pc == s->time_pc) {
+			s->timing = 1;
+			s->time_t0 = avr->cycle;
+			s->time_sp = avr->data[R_SPL] | (avr->data[R_SPH] << 8);
+		}
 		uint16_t op = pc + 1 < avr->flashend ? avr->flash[pc] | (avr->flash[pc + 1] << 8) : 0;
 		avr_cycle_count_t c0 = avr->cycle;
 		int st = avr_run(avr);
@@ -144,6 +161,13 @@ int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 			if (io + 0x20 == R_SPL) s->sp_half = 0;
 		}
 		uint16_t sp = avr->data[R_SPL] | (avr->data[R_SPH] << 8);
+		if (s->timing && !s->sp_half && sp > s->time_sp) { // it returned
+			uint64_t dt = avr->cycle - s->time_t0;
+			s->timing = 0;
+			s->time_n++;
+			s->time_sum += dt;
+			if (dt > s->time_max) s->time_max = dt;
+		}
 		if (!s->sp_half && (sp < s->min_sp || s->min_sp == 0)) { s->min_sp = sp; s->min_sp_pc = avr->pc; }
 		if (st == cpu_Done || st == cpu_Crashed) return 1;
 	}

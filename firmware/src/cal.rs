@@ -8,12 +8,20 @@
 
 use teachbots_brain::{Config, DEFAULT_CONFIG, Levels, LocatorCal, SensorModel, ToneCal};
 
-/// This robot's ID, which is also its IR carrier (0..=15; IDs 4..=7 are targets by default).
-pub const ROBOT_ID: u8 = 0;
+/// The chaser program's robot ID, which is also its IR carrier (0..=15; IDs 4..=7 are
+/// targets by default, the others chasers).
+pub const CHASER_ID: u8 = 0;
+
+/// The target program's robot ID (and carrier): one of [`CONFIG`]'s target IDs, the one the
+/// chasers' receivers are tuned to ([`TARGET_CARRIER`]).
+pub const TARGET_ID: u8 = TARGET_CARRIER;
 
 /// The carrier of the target the receivers' band-pass filters are tuned to (the tone
 /// detectors, or the receiver pair's filter). It must be in [`CONFIG`]'s target mask.
 pub const TARGET_CARRIER: u8 = 4;
+
+const _: () = assert!(CONFIG.sense.targets & (1 << TARGET_CARRIER) != 0);
+const _: () = assert!(CONFIG.sense.targets & (1 << CHASER_ID) == 0);
 
 /// Seed of the roulette wheel's xorshift32 (any non-zero value; mixed with the ID).
 pub const RNG_SEED: u32 = 0x7EAC_4B07;
@@ -75,7 +83,7 @@ pub const DEBOUNCE_STEPS: u8 = 2;
 /// (938 × 32 ms ≈ 30 s) if they changed; they are also saved on leaving learning mode and
 /// after a table write-in. Each cell of the two alternating records is then rewritten at most
 /// once a minute: 100,000 EEPROM cycles last about 70 days of continuous teaching.
-pub const SAVE_EVERY_STEPS: u32 = 938;
+pub const SAVE_EVERY_STEPS: u16 = 938;
 
 /// Link baud rate (PROTOCOL.md §1: 9600 for common RF serial modules).
 pub const BAUD: u32 = 9600;

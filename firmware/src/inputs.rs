@@ -1,7 +1,7 @@
 //! What the board reads each control step, and how it becomes the brain's [`Raw`] and the
 //! remote's buttons.
 
-use teachbots_brain::{FollowAction, IrChannel, Raw, SensorModel};
+use teachbots_brain::{FollowAction, IrChannel, Payload, Raw, SensorModel};
 
 use crate::cal;
 
@@ -54,6 +54,27 @@ pub fn target_channel(r: &Readings, model: &SensorModel) -> Option<IrChannel> {
         strength,
         payload: None,
     })
+}
+
+/// The channel the brain hears: the target channel (if the receivers hear one) with the
+/// payload decoded on its carrier, or a payload heard alone as a channel of zero strength
+/// (which no locator places: the brain takes only its payload, a capture heard). The
+/// receivers' filters pass one carrier, so a payload from another carrier than the target
+/// channel's cannot have come through them and is dropped.
+pub fn heard(target: Option<IrChannel>, payload: Option<Payload>) -> Option<IrChannel> {
+    match (target, payload) {
+        (Some(ch), Some(p)) if p.from == ch.carrier => Some(IrChannel {
+            payload: Some(p),
+            ..ch
+        }),
+        (Some(ch), _) => Some(ch),
+        (None, Some(p)) => Some(IrChannel {
+            carrier: p.from,
+            strength: [0; 3],
+            payload: Some(p),
+        }),
+        (None, None) => None,
+    }
 }
 
 /// The three detectors' strengths for the brain's tone model: the brain fires a detector
@@ -163,8 +184,10 @@ mod tests {
     #[test]
     fn pair_channel_ignores_noise() {
         let model = SensorModel::Pair(cal::PAIR);
-        let mut r = Readings::default();
-        r.magnitude = [cal::PAIR_FLOOR - 1, 3];
+        let mut r = Readings {
+            magnitude: [cal::PAIR_FLOOR - 1, 3],
+            ..Readings::default()
+        };
         assert_eq!(target_channel(&r, &model), None);
         r.magnitude = [900, cal::PAIR_FLOOR - 1];
         let ch = target_channel(&r, &model).unwrap();

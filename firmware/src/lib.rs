@@ -11,8 +11,10 @@
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code, missing_docs)]
 
+pub mod brains;
 pub mod cal;
 pub mod inputs;
+pub mod ir;
 pub mod probe;
 pub mod robot;
 pub mod store;

@@ -16,6 +16,18 @@
 //! | 4 | chaser step | now u32, advice (0..=3 or 0xFF), readings (below) | [`OUTPUT_LEN`] bytes |
 //! | 5 | target step | now u32, readings | [`OUTPUT_LEN`] bytes |
 //! | 6 | read tables | — | chaser's 84-byte image, then the target's 48 avoid bytes |
+//! | 7 | the chaser program's step | now u32, advice, robot readings (below) | [`OUTPUT_LEN`] bytes |
+//! | 8 | the target program's step | now u32, 4 distance bytes, heard payload | [`OUTPUT_LEN`] bytes |
+//!
+//! Commands 4 and 5 run the brains with the configuration of the reset (generic code, any
+//! configuration: the `teachbots-probe` image); 7 and 8 run exactly what the robot programs
+//! run each tick (`brains::Brain::step` with `cal::CONFIG`, folded into the code, and the
+//! firmware's own conversion of ADC counts and a heard payload into IR channels: the
+//! `teachbots-probe-robot` image). An image answers nothing to the other image's steps.
+//!
+//! Robot readings: 4 distance bytes, the two 10-bit magnitudes (u16), the tone detectors
+//! fired (bits 0–2), then the heard payload as the IR mailbox holds it (flag, from, captive;
+//! `ir`).
 //!
 //! Readings: 4 distance bytes, channel count (0..=[`CHANNELS`]; more are ignored), then per
 //! channel carrier, 3 strengths (u32), payload flag (0/1), from, captive. The brains get them
@@ -26,6 +38,9 @@
 //! bit 2 = roulette in test mode, bit 3 = plain ±1 follow reward, bit 4 = no capture,
 //! bit 5 = no hysteresis.
 
+use crate::brains::Brain;
+use crate::inputs::{self, Readings};
+use crate::ir;
 use teachbots_brain::{
     Behaviour, ChaserBrain, Config, DEFAULT_CONFIG, FollowAction, FollowReward, FollowRule,
     IrChannel, Levels, Mode, Output, Payload, QTable, Selection, SensorModel, TargetBrain, ToneCal,
@@ -95,6 +110,22 @@ impl Cursor<'_> {
     }
     fn u32(&mut self) -> u32 {
         u32::from_be_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_be_bytes([self.u8(), self.u8()])
+    }
+    /// Robot readings (the buttons are the robot program's business, not the brain's).
+    fn readings(&mut self) -> Readings {
+        Readings {
+            distance: [self.u8(), self.u8(), self.u8(), self.u8()],
+            magnitude: [self.u16(), self.u16()],
+            tones: self.u8(),
+            buttons: 0,
+        }
+    }
+    /// A heard payload as the IR mailbox holds it.
+    fn payload(&mut self) -> Option<Payload> {
+        ir::heard([self.u8(), self.u8(), self.u8()])
     }
     fn mode(&mut self) -> Mode {
         let m = self.u8();
@@ -256,14 +287,20 @@ impl Probe {
         self.chaser.load_tables_with(byte);
     }
 
-    /// Run one command; the answer's length (written to `out`).
-    pub fn run(&mut self, cmd: &[u8], out: &mut [u8]) -> usize {
-        self.run_marked(cmd, out, |_| {})
+    /// Run one command as the image `ROBOT` (true: the robot programs' steps, 7 and 8; false:
+    /// the generic steps, 4 and 5); the answer's length (written to `out`).
+    pub fn run<const ROBOT: bool>(&mut self, cmd: &[u8], out: &mut [u8]) -> usize {
+        self.run_marked::<ROBOT>(cmd, out, |_| {})
     }
 
     /// [`run`](Self::run), calling `mark(2)` just before a brain step and `mark(1)` just
     /// after it (the AVR image sets its status byte, so the harness counts the step's cycles).
-    pub fn run_marked(&mut self, cmd: &[u8], out: &mut [u8], mark: impl Fn(u8)) -> usize {
+    pub fn run_marked<const ROBOT: bool>(
+        &mut self,
+        cmd: &[u8],
+        out: &mut [u8],
+        mark: impl Fn(u8),
+    ) -> usize {
         let mut c = Cursor { b: cmd, at: 1 };
         let mut o = Out { b: out, len: 0 };
         match cmd.first().copied().unwrap_or(0) {
@@ -273,7 +310,42 @@ impl Probe {
                 self.chaser.mode = c.mode();
                 self.target.mode = c.mode();
             }
-            4 => {
+            7 if ROBOT => {
+                let now = c.u32();
+                let advice = FollowAction::from_index(usize::from(c.u8()));
+                let r = c.readings();
+                let heard = inputs::heard(<ChaserBrain as Brain>::sense(&r), c.payload());
+                mark(2);
+                let out = Brain::step(
+                    &mut self.chaser,
+                    &mut self.rng,
+                    now,
+                    &r.distance,
+                    heard.as_slice(),
+                    advice,
+                );
+                mark(1);
+                let ch = &self.chaser;
+                let known = ch.known_captured().to_be_bytes();
+                o.output(&out, [known[0], known[1], ch.locked(), ch.captive()]);
+            }
+            8 if ROBOT => {
+                let now = c.u32();
+                let distance = [c.u8(), c.u8(), c.u8(), c.u8()];
+                let heard = inputs::heard(None, c.payload());
+                mark(2);
+                let out = Brain::step(
+                    &mut self.target,
+                    &mut self.rng,
+                    now,
+                    &distance,
+                    heard.as_slice(),
+                    None,
+                );
+                mark(1);
+                o.output(&out, [self.target.captured_by(), 0, 0, 0]);
+            }
+            4 if !ROBOT => {
                 let now = c.u32();
                 let advice = FollowAction::from_index(usize::from(c.u8()));
                 c.readings_into(&mut self.heard);
@@ -291,7 +363,7 @@ impl Probe {
                 let known = ch.known_captured().to_be_bytes();
                 o.output(&r, [known[0], known[1], ch.locked(), ch.captive()]);
             }
-            5 => {
+            5 if !ROBOT => {
                 let now = c.u32();
                 c.readings_into(&mut self.heard);
                 mark(2);

@@ -1,31 +1,26 @@
-//! The robot, without its board: the brain, the remote's buttons, the link protocol and the
-//! tables' EEPROM records. The board reads the sensors into [`Readings`], calls
+//! The robot, without its board: the brain (a chaser's or a target's, [`Brain`]), the
+//! remote's buttons, the link protocol, the IR payload and the tables' EEPROM records. The
+//! board reads the sensors into [`Readings`] and the IR mailbox ([`crate::ir`]), calls
 //! [`Robot::control_step`] once per 32 ms tick and drives the wheels and lights from the
-//! [`Output`]; it feeds received bytes to [`Robot::receive`] and sends the replies it encodes;
-//! and it lets [`Robot::eeprom_work`] write a byte now and then.
+//! [`Output`] (and publishes its payload); it feeds received bytes to [`Robot::receive`] and
+//! sends the replies it encodes; and it lets [`Robot::eeprom_work`] write a byte now and then.
 //!
 //! The protocol is answered as `teachbots emulate` answers it (`crates/link/src/emu.rs`): a
 //! mode, advice or table write received while step `k` is the latest takes effect in step
 //! `k + 1` and is acknowledged with `k`.
 
 use teachbots_brain::{
-    Behaviour, ChaserBrain, FollowAction, Lights, Mode, MotorCommand, Output, Payload, QTable,
-    Report, XorShift32,
+    Behaviour, FollowAction, Lights, Mode, MotorCommand, NO_ID, Output, Payload, Report, XorShift32,
 };
 use teachbots_link::wire::{
     ErrorCode, PROTOCOL_VERSION, Receiver, Reply, Request, RobotInfo, StateReport, TableImage,
     TableSource,
 };
 
+use crate::brains::Brain;
 use crate::cal;
 use crate::inputs::{self, Debounce, Readings, button};
 use crate::store::{self, Eeprom, Saver};
-
-/// Learning mode as the remote's learn button and `teachbots robot mode learn` set it.
-pub const LEARN: Mode = Mode {
-    learn_avoid: false,
-    learn_follow: true,
-};
 
 /// The tables a robot starts with when its EEPROM holds none: all zero (it learns from
 /// scratch, as in the paper).
@@ -34,26 +29,28 @@ pub const DEFAULT_TABLES: TableImage = TableImage {
     follow: [[0; 4]; 9],
 };
 
-const IDLE_OUTPUT: Output = Output {
-    motor: MotorCommand { left: 0, right: 0 },
-    lights: Lights(0),
-    payload: Payload {
-        from: cal::ROBOT_ID,
-        captive: teachbots_brain::NO_ID,
-    },
-    report: Report {
-        behaviour: Behaviour::Avoid,
-        state: 0,
-        action: 0,
-        advised: false,
-        reward: None,
-        captured: None,
-    },
-};
+const fn idle_output(id: u8) -> Output {
+    Output {
+        motor: MotorCommand { left: 0, right: 0 },
+        lights: Lights(0),
+        payload: Payload {
+            from: id,
+            captive: NO_ID,
+        },
+        report: Report {
+            behaviour: Behaviour::Avoid,
+            state: 0,
+            action: 0,
+            advised: false,
+            reward: None,
+            captured: None,
+        },
+    }
+}
 
 /// The whole robot's state (what lives in SRAM besides the link buffers).
-pub struct Robot {
-    brain: ChaserBrain,
+pub struct Robot<B> {
+    brain: B,
     rng: XorShift32,
     /// Control steps run; the latest is `steps - 1`.
     steps: u32,
@@ -65,22 +62,28 @@ pub struct Robot {
     tables: TableSource,
     saver: Saver,
     /// Steps until the next periodic save while learning.
-    save_in: u32,
+    save_in: u16,
     /// The tables changed since the last save.
     dirty: bool,
 }
 
-impl Robot {
+impl<B: Brain> Default for Robot<B> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<B: Brain> Robot<B> {
     /// The robot at power-on, before [`restore`](Self::restore): zero tables, test mode.
     pub const fn new() -> Self {
         Self {
-            brain: ChaserBrain::new(cal::ROBOT_ID, QTable::zeroed(), QTable::zeroed()),
-            rng: XorShift32::new(cal::RNG_SEED ^ cal::ROBOT_ID as u32),
+            brain: B::NEW,
+            rng: XorShift32::new(cal::RNG_SEED ^ B::ID as u32),
             steps: 0,
             advice: None,
             advice_until: None,
             buttons: Debounce::new(),
-            last: IDLE_OUTPUT,
+            last: idle_output(B::ID),
             tables: TableSource::Blank,
             saver: Saver::new(None),
             save_in: cal::SAVE_EVERY_STEPS,
@@ -94,19 +97,17 @@ impl Robot {
     pub fn restore(&mut self, e: &mut impl Eeprom) {
         let (src, loaded) = store::find(e);
         match loaded {
-            Some((base, _)) => self
-                .brain
-                .load_tables_with(|i| store::stored_byte(e, base, i)),
+            Some((base, _)) => self.brain.load_with(|i| store::stored_byte(e, base, i)),
             None => self
                 .brain
-                .load_tables_with(|i| store::image_byte(&DEFAULT_TABLES, i)),
+                .load_with(|i| store::image_byte(&DEFAULT_TABLES, i)),
         }
         self.tables = src;
         self.saver = Saver::new(loaded);
     }
 
     /// The brain.
-    pub const fn brain(&self) -> &ChaserBrain {
+    pub const fn brain(&self) -> &B {
         &self.brain
     }
 
@@ -125,9 +126,14 @@ impl Robot {
         self.saver.busy()
     }
 
+    fn learning(&self) -> bool {
+        let m = self.brain.mode();
+        m.learn_avoid || m.learn_follow
+    }
+
     fn set_mode(&mut self, m: Mode) {
-        let was_learning = self.brain.mode.learn_avoid || self.brain.mode.learn_follow;
-        self.brain.mode = m;
+        let was_learning = self.learning();
+        self.brain.set_mode(m);
         if was_learning && m == Mode::TEST {
             self.request_save();
         }
@@ -139,32 +145,32 @@ impl Robot {
         self.saver.start();
     }
 
-    /// One control step: buttons, advice, the brain. The board drives wheels and lights from
-    /// the output.
+    /// One control step: buttons, advice, the brain, from the readings and the IR payload
+    /// heard since the last step (if any). The board drives wheels and lights from the
+    /// output and transmits its payload.
     #[inline(never)]
-    pub fn control_step(&mut self, r: &Readings) -> Output {
+    pub fn control_step(&mut self, r: &Readings, payload: Option<Payload>) -> &Output {
         let (held, pressed) = self.buttons.feed(r.buttons);
         if pressed & button::LEARN != 0 {
-            self.set_mode(LEARN);
+            self.set_mode(B::LEARN);
         } else if pressed & button::TEST != 0 {
             self.set_mode(Mode::TEST);
         }
-        if let Some(until) = self.advice_until {
-            if self.steps > until {
-                self.advice = None;
-                self.advice_until = None;
-            }
+        if self.advice_until.is_some_and(|until| self.steps > until) {
+            self.advice = None;
+            self.advice_until = None;
         }
         // A button held on the remote is the teacher's advice; else the link's advice.
         let advice = inputs::held_action(held).or(self.advice);
-        // One channel, not a whole 8-channel `Raw`: the robot hears one carrier.
-        let target = inputs::target_channel(r, &cal::CONFIG.sense.model);
+        // One channel, not a whole 8-channel `Raw`: the robot's receivers hear one carrier.
+        let heard = inputs::heard(B::sense(r), payload);
         let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
-        let out = brain_step(&mut self.brain, &mut self.rng, now_ms, r, &target, advice);
+        let out = self
+            .brain
+            .step(&mut self.rng, now_ms, &r.distance, heard.as_slice(), advice);
         // A reward means a table update (which may have left the value as it was).
         self.dirty |= out.report.reward.is_some();
-        let learning = self.brain.mode.learn_avoid || self.brain.mode.learn_follow;
-        if learning {
+        if self.learning() {
             self.save_in = self.save_in.saturating_sub(1);
             if self.save_in == 0 && self.dirty {
                 self.request_save();
@@ -174,7 +180,7 @@ impl Robot {
         }
         self.last = out;
         self.steps = self.steps.wrapping_add(1);
-        out
+        &self.last
     }
 
     /// The number of the latest control step.
@@ -187,7 +193,7 @@ impl Robot {
         let r = self.last.report;
         StateReport {
             step: self.step_number(),
-            mode: self.brain.mode,
+            mode: self.brain.mode(),
             behaviour: r.behaviour,
             state: r.state,
             action: r.action,
@@ -214,8 +220,8 @@ impl Robot {
             },
             Request::Hello { .. } => Reply::HelloReply(RobotInfo {
                 version: PROTOCOL_VERSION,
-                robot_id: self.brain.id(),
-                mode: self.brain.mode,
+                robot_id: B::ID,
+                mode: self.brain.mode(),
                 tables: self.tables,
             }),
             Request::SetMode(m) => {
@@ -233,13 +239,13 @@ impl Robot {
             }
             Request::GetState => Reply::State(self.report()),
             Request::ReadTables => Reply::Tables {
-                avoid: self.brain.avoid_table().rows(),
-                follow: self.brain.follow_table().rows(),
+                avoid: self.brain.avoid_rows(),
+                follow: self.brain.follow_rows(),
             },
             Request::WriteTables(t) => {
                 // Checked already (each value ≤ Q_MAX): from the receiver's buffer into the
                 // brain.
-                self.brain.load_tables_with(|i| t.get(i));
+                self.brain.load_with(|i| t.get(i));
                 self.request_save();
                 ack
             }
@@ -269,49 +275,31 @@ impl Robot {
     #[inline(never)]
     pub fn eeprom_work(&mut self, e: &mut impl Eeprom) {
         if self.saver.busy() {
-            let brain = &self.brain;
-            self.saver.work(e, |i| table_byte(brain, i));
+            let (a, f) = (
+                self.brain.avoid_rows().as_flattened(),
+                self.brain.follow_rows().as_flattened(),
+            );
+            self.saver.work(e, |i| table_byte(a, f, i));
         }
     }
 }
 
-/// The brain's step, out of line: on the AVR a stack frame over 63 bytes makes every access
-/// to it several instructions long, so the brain's locals get a frame of their own.
-#[inline(never)]
-fn brain_step(
-    brain: &mut ChaserBrain,
-    rng: &mut XorShift32,
-    now_ms: u32,
-    r: &Readings,
-    target: &Option<teachbots_brain::IrChannel>,
-    advice: Option<FollowAction>,
-) -> Output {
-    brain.step_from(
-        now_ms,
-        &r.distance,
-        target.as_slice(),
-        advice,
-        &cal::CONFIG,
-        rng,
-    )
-}
-
-/// Byte `i` of the brain's tables in wire order (avoid 16×3, then follow 9×4).
-pub fn table_byte(brain: &ChaserBrain, i: usize) -> u8 {
-    let (a, f) = (
-        brain.avoid_table().rows().as_flattened(),
-        brain.follow_table().rows().as_flattened(),
-    );
-    match i.checked_sub(a.len()) {
-        None => a.get(i).copied().unwrap_or(0),
-        Some(j) => f.get(j).copied().unwrap_or(0),
+/// Byte `i` of two tables in wire order (avoid 16×3, then follow 9×4).
+fn table_byte(avoid: &[u8], follow: &[u8], i: usize) -> u8 {
+    match i.checked_sub(avoid.len()) {
+        None => avoid.get(i).copied().unwrap_or(0),
+        Some(j) => follow.get(j).copied().unwrap_or(0),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use teachbots_link::wire::{CRC16, Frame, MAX_COBS, MAX_RAW, Message, cobs_encode};
+    use teachbots_brain::ChaserBrain;
+    use teachbots_link::wire::{Frame, MAX_COBS, MAX_RAW, Message, cobs_encode, crc16};
+
+    type Robot = super::Robot<ChaserBrain>;
+    const LEARN: Mode = <ChaserBrain as Brain>::LEARN;
 
     /// An EEPROM in memory that finishes each write at once.
     struct Mem(Vec<u8>);
@@ -369,7 +357,7 @@ mod tests {
         robot.restore(&mut ee);
         let info = RobotInfo {
             version: PROTOCOL_VERSION,
-            robot_id: cal::ROBOT_ID,
+            robot_id: cal::CHASER_ID,
             mode: Mode::TEST,
             tables: TableSource::Blank,
         };
@@ -417,7 +405,7 @@ mod tests {
         let mut raw = [0_u8; MAX_RAW];
         let n = Frame::new(8, Message::WriteTables(image(1))).to_raw(&mut raw);
         raw[3 + 10] = 250;
-        let crc = CRC16.checksum(&raw[..n - 2]);
+        let crc = crc16(&raw[..n - 2]);
         raw[n - 2..n].copy_from_slice(&crc.to_be_bytes());
         let mut cobs = [0_u8; MAX_COBS];
         let c = cobs_encode(&raw[..n], &mut cobs).unwrap();

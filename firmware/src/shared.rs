@@ -3,7 +3,11 @@
 //! atomic load or store is one instruction, so no locks are needed.
 
 use core::cell::UnsafeCell;
+use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+
+use teachbots_brain::Payload;
+use teachbots_firmware::ir;
 
 /// Timer ticks (32 ms each) since reset, mod 256: written by the timer interrupt.
 static TICKS: AtomicU8 = AtomicU8::new(0);
@@ -11,6 +15,42 @@ static TICKS: AtomicU8 = AtomicU8::new(0);
 /// The latest control step (for a simulator or debugger to read).
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_STEP: u32 = 0;
+
+/// The IR payload mailbox (`teachbots_firmware::ir`: what to transmit, what was heard), for
+/// a transmitter driver, a receiver driver or a simulator to read and write.
+#[unsafe(no_mangle)]
+static mut TEACHBOTS_IR: [u8; ir::LEN] = ir::mailbox(teachbots_brain::NO_ID);
+
+/// Take the payload heard since the last control step, if any (interrupts off while the
+/// three bytes are read and the flag cleared).
+pub fn ir_heard() -> Option<Payload> {
+    avr_device::interrupt::free(|_| {
+        let p = addr_of_mut!(TEACHBOTS_IR);
+        // SAFETY: volatile accesses to the mailbox, with interrupts off.
+        unsafe {
+            let rx = [
+                read_volatile(addr_of!((*p)[ir::RX_FLAG])),
+                read_volatile(addr_of!((*p)[ir::RX_FROM])),
+                read_volatile(addr_of!((*p)[ir::RX_CAPTIVE])),
+            ];
+            if rx[0] != 0 {
+                write_volatile(addr_of_mut!((*p)[ir::RX_FLAG]), 0);
+            }
+            ir::heard(rx)
+        }
+    })
+}
+
+/// Publish the payload to transmit.
+pub fn ir_publish(payload: Payload) {
+    let p = addr_of_mut!(TEACHBOTS_IR);
+    let [from, captive] = ir::tx(payload);
+    // SAFETY: written by the main loop only; read from outside the program.
+    unsafe {
+        write_volatile(addr_of_mut!((*p)[ir::TX_FROM]), from);
+        write_volatile(addr_of_mut!((*p)[ir::TX_CAPTIVE]), captive);
+    }
+}
 
 /// The tick count.
 pub fn ticks() -> u8 {
@@ -28,12 +68,14 @@ pub fn tick() {
 /// Publish the latest control step.
 pub fn mark_step(step: u32) {
     // SAFETY: written by the main loop only; read from outside the program.
-    unsafe { core::ptr::write_volatile(core::ptr::addr_of_mut!(TEACHBOTS_STEP), step) }
+    unsafe { write_volatile(addr_of_mut!(TEACHBOTS_STEP), step) }
 }
 
-/// Bytes of the receive ring (9600 baud is a byte per 1.04 ms; the main loop empties the
-/// ring after each control step, which takes well under 2 ms).
-const RING: usize = 16;
+/// Bytes of the receive ring: 9600 baud is a byte per 1.04 ms, and the main loop empties the
+/// ring after each control step, which takes about 1.5 ms at the most (the six ADC
+/// conversions and the brain's step); while a reply is being sent nothing arrives (the host
+/// has one request outstanding).
+const RING: usize = 8;
 
 /// The receive ring: the UART interrupt pushes, the main loop pops.
 pub struct Ring {

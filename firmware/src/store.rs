@@ -20,7 +20,7 @@
 //! leaves that record with a bad CRC and the other, older one intact.
 
 use teachbots_brain::Q_MAX;
-use teachbots_link::wire::{CRC16, TABLE_IMAGE_LEN, TableImage, TableSource};
+use teachbots_link::wire::{CRC16_INIT, TABLE_IMAGE_LEN, TableImage, TableSource, crc16_update};
 
 /// The record's magic byte.
 pub const MAGIC: u8 = 0x54;
@@ -71,7 +71,7 @@ enum Slot {
 }
 
 fn check(e: &mut impl Eeprom, base: u16) -> Slot {
-    let mut crc = CRC16.digest();
+    let mut crc = CRC16_INIT;
     let mut erased = true;
     let mut in_range = true;
     let mut head = [0_u8; 3];
@@ -83,7 +83,7 @@ fn check(e: &mut impl Eeprom, base: u16) -> Slot {
         } else {
             in_range &= b <= Q_MAX;
         }
-        crc.update(&[b]);
+        crc = crc16_update(crc, b);
     }
     let stored = u16::from_be_bytes([e.read(base + RECORD_LEN - 2), e.read(base + RECORD_LEN - 1)]);
     erased &= stored == 0xFFFF;
@@ -91,7 +91,7 @@ fn check(e: &mut impl Eeprom, base: u16) -> Slot {
         return Slot::Erased;
     }
     let [magic, version, seq] = head;
-    if magic == MAGIC && version == VERSION && in_range && crc.finalize() == stored {
+    if magic == MAGIC && version == VERSION && in_range && crc == stored {
         Slot::Intact { seq }
     } else {
         Slot::Bad
@@ -159,8 +159,8 @@ struct Job {
     base: u16,
     seq: u8,
     next: u16,
+    /// The CRC of the bytes written so far (final once the body is written).
     crc: u16,
-    crc_bytes: [u8; 2],
 }
 
 impl Saver {
@@ -188,8 +188,7 @@ impl Saver {
             base,
             seq,
             next: 0,
-            crc: CRC16.algorithm.init,
-            crc_bytes: [0; 2],
+            crc: CRC16_INIT,
         });
     }
 
@@ -216,17 +215,14 @@ impl Saver {
                 1 => VERSION,
                 2 => job.seq,
                 _ if i < body => tables(usize::from(i - 3)),
-                _ => *job.crc_bytes.get(usize::from(i - body)).unwrap_or(&0),
+                _ => *job
+                    .crc
+                    .to_be_bytes()
+                    .get(usize::from(i - body))
+                    .unwrap_or(&0),
             };
             if i < body {
-                let mut d = CRC16.digest_with_initial(job.crc);
-                d.update(&[v]);
-                // Keep the running value: finalize is the identity for this CRC (no xorout,
-                // no reflection), so it can be fed back as the next initial value.
-                job.crc = d.finalize();
-                if i + 1 == body {
-                    job.crc_bytes = job.crc.to_be_bytes();
-                }
+                job.crc = crc16_update(job.crc, v);
             }
             job.next += 1;
             if e.read(job.base + i) != v {
@@ -313,7 +309,7 @@ mod tests {
         let mut s = Saver::new(None);
         save(&mut e, &mut s, &img);
         let body = &e.bytes[..usize::from(RECORD_LEN - 2)];
-        let crc = CRC16.checksum(body).to_be_bytes();
+        let crc = teachbots_link::wire::crc16(body).to_be_bytes();
         assert_eq!(
             &e.bytes[usize::from(RECORD_LEN - 2)..usize::from(RECORD_LEN)],
             &crc

@@ -63,13 +63,33 @@ pub const MAX_COBS: usize = MAX_RAW + 1;
 /// The largest frame on the wire, both delimiters included.
 pub const MAX_WIRE: usize = MAX_COBS + 2;
 
-/// The CRC of every frame: CRC-16/CCITT-FALSE (a.k.a. CRC-16/IBM-3740).
+/// The CRC of every frame: CRC-16/CCITT-FALSE (a.k.a. CRC-16/IBM-3740: poly 0x1021, init
+/// 0xFFFF, no reflection, no final xor), bitwise.
 ///
-/// Bitwise, without a lookup table: on a Harvard-machine microcontroller a 512-byte table
-/// would be copied into SRAM (the ATmega8535 has 512 B in all), and at 9600 baud speed does
-/// not matter.
-pub const CRC16: crc::Crc<u16, crc::NoTable> =
-    crc::Crc::<u16, crc::NoTable>::new(&crc::CRC_16_IBM_3740);
+/// Written out here rather than taken from the `crc` crate (which the tests check it
+/// against): on a Harvard-machine microcontroller a lookup table, and even the crate's
+/// algorithm descriptor that its code reads through a pointer, would be copied into SRAM
+/// (the ATmega8535 has 512 B in all), and its generic code costs over half a kilobyte of
+/// flash; at 9600 baud speed does not matter.
+pub fn crc16(bytes: &[u8]) -> u16 {
+    bytes.iter().fold(CRC16_INIT, |c, &b| crc16_update(c, b))
+}
+
+/// The CRC's initial value.
+pub const CRC16_INIT: u16 = 0xFFFF;
+
+/// The running CRC after one more byte (no final step: the running value is the CRC).
+pub fn crc16_update(crc: u16, byte: u8) -> u16 {
+    let mut c = crc ^ u16::from(byte).wrapping_shl(8);
+    for _ in 0..8 {
+        let top = c & 0x8000 != 0;
+        c = c.wrapping_shl(1);
+        if top {
+            c ^= 0x1021;
+        }
+    }
+    c
+}
 
 /// Bytes in a [`TableImage`].
 pub const TABLE_IMAGE_LEN: usize = 16 * 3 + 9 * 4;
@@ -607,7 +627,7 @@ fn write_frame(buf: &mut [u8], t: u8, seq: u8, payload: impl FnOnce(&mut Writer<
     w.u8(seq);
     w.u8(u8::try_from(plen).unwrap_or(u8::MAX));
     let body = HEADER_LEN.saturating_add(plen);
-    let crc = CRC16.checksum(w.buf.get(..body).unwrap_or(&[]));
+    let crc = crc16(w.buf.get(..body).unwrap_or(&[]));
     w.len = body;
     w.u16(crc);
     w.len
@@ -638,7 +658,7 @@ fn check_raw(raw: &[u8]) -> Result<(u8, u8, &[u8]), DecodeError> {
         return Err(DecodeError::LengthField { declared, actual });
     }
     let received = u16::from_be_bytes([c0, c1]);
-    let computed = CRC16.checksum(body);
+    let computed = crc16(body);
     if computed != received {
         return Err(DecodeError::Crc { computed, received });
     }

@@ -3,7 +3,7 @@
 
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode, MotorCommand};
 use teachbots_link::wire::{
-    self, CRC16, DecodeError, ErrorCode, Frame, MAX_COBS, MAX_WIRE, Message, Receiver, RobotInfo,
+    self, DecodeError, ErrorCode, Frame, MAX_COBS, MAX_WIRE, Message, Receiver, RobotInfo,
     StateReport, TableSource, cobs_decode, cobs_decode_in_place, cobs_encode, cobs_encode_in_place,
 };
 
@@ -188,7 +188,7 @@ fn a_hello_reply_names_where_the_tables_came_from() {
     }
     // Source byte 4 is out of range: a bad value at payload offset 6.
     let mut raw = hex("81 01 07 01 00 00 10 09 f0 04");
-    let crc = CRC16.checksum(&raw).to_be_bytes();
+    let crc = wire::crc16(&raw).to_be_bytes();
     raw.extend_from_slice(&crc);
     assert_eq!(
         Frame::from_raw(&raw),
@@ -270,7 +270,29 @@ fn all_fixtures_back_to_back_decode_in_order() {
 #[test]
 fn crc_is_ccitt_false() {
     // The catalogue's check value of CRC-16/IBM-3740 (CCITT-FALSE).
-    assert_eq!(CRC16.checksum(b"123456789"), 0x29b1);
+    assert_eq!(wire::crc16(b"123456789"), 0x29b1);
+    // And the crc crate's implementation of it, on every length up to a frame and more.
+    let reference = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
+    let mut x = 0x7eac_4b07_u32;
+    for len in 0..300 {
+        let bytes: Vec<u8> = (0..len)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x as u8
+            })
+            .collect();
+        assert_eq!(
+            wire::crc16(&bytes),
+            reference.checksum(&bytes),
+            "{bytes:02x?}"
+        );
+        let running = bytes
+            .iter()
+            .fold(wire::CRC16_INIT, |c, &b| wire::crc16_update(c, b));
+        assert_eq!(running, wire::crc16(&bytes));
+    }
 }
 
 #[test]
@@ -344,7 +366,7 @@ fn bad_frames_give_the_documented_errors() {
         raw[..3].copy_from_slice(&[ty, 9, payload.len() as u8]);
         raw[3..3 + payload.len()].copy_from_slice(payload);
         let n = 3 + payload.len();
-        let crc = CRC16.checksum(&raw[..n]).to_be_bytes();
+        let crc = wire::crc16(&raw[..n]).to_be_bytes();
         raw[n..n + 2].copy_from_slice(&crc);
         let mut coded = vec![0_u8; 100];
         let m = cobs_encode(&raw[..n + 2], &mut coded).unwrap();

@@ -14,7 +14,7 @@ use teachbots_link::client::{Client, LinkError};
 use teachbots_link::emu::{Emulator, STEP_MS, StandIn};
 use teachbots_link::fault::{FaultInjector, FaultRates};
 use teachbots_link::serial::{self, Pty};
-use teachbots_link::wire::{self, CRC16, ErrorCode, Frame, Message, Receiver, TableImage};
+use teachbots_link::wire::{self, ErrorCode, Frame, Message, Receiver, TableImage};
 
 use crate::util::pattern_image;
 
@@ -230,7 +230,7 @@ fn advice_with_a_hold_time_expires() {
 fn raw_frame(ty: u8, seq: u8, payload: &[u8]) -> Vec<u8> {
     let mut raw = vec![ty, seq, payload.len() as u8];
     raw.extend_from_slice(payload);
-    raw.extend_from_slice(&CRC16.checksum(&raw).to_be_bytes());
+    raw.extend_from_slice(&wire::crc16(&raw).to_be_bytes());
     let mut coded = vec![0_u8; wire::MAX_WIRE];
     let n = wire::cobs_encode(&raw, &mut coded[1..]).unwrap();
     coded.truncate(n + 2);

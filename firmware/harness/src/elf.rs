@@ -62,10 +62,7 @@ pub fn sizes(elf: &Path) -> anyhow::Result<(u32, u32, u32)> {
 
 /// The largest symbols (`avr-nm --size-sort`), largest first: (bytes, type, demangled name).
 pub fn largest(elf: &Path, n: usize) -> anyhow::Result<Vec<(u32, String, String)>> {
-    let text = tool(
-        "avr-nm",
-        &["--size-sort", "-C", "-S", &elf.to_string_lossy()],
-    )?;
+    let text = tool("avr-nm", &["--size-sort", "-S", &elf.to_string_lossy()])?;
     let mut v: Vec<(u32, String, String)> = text
         .lines()
         .filter_map(|l| {
@@ -74,26 +71,31 @@ pub fn largest(elf: &Path, n: usize) -> anyhow::Result<Vec<(u32, String, String)
             Some((
                 u32::from_str_radix(size, 16).ok()?,
                 ty.to_string(),
-                name.to_string(),
+                demangle(name),
             ))
         })
         .collect();
-    v.sort_by(|a, b| b.0.cmp(&a.0));
+    v.sort_by_key(|e| std::cmp::Reverse(e.0));
     v.truncate(n);
     Ok(v)
+}
+
+/// A symbol's name as Rust writes it, without the crates' hashes.
+pub fn demangle(name: &str) -> String {
+    format!("{:#}", rustc_demangle::demangle(name))
 }
 
 /// The functions of the program (`avr-nm -n`): start address, demangled name, in address
 /// order.
 pub fn functions(elf: &Path) -> anyhow::Result<Vec<(u32, String)>> {
-    let text = tool("avr-nm", &["-n", "-C", &elf.to_string_lossy()])?;
+    let text = tool("avr-nm", &["-n", &elf.to_string_lossy()])?;
     Ok(text
         .lines()
         .filter_map(|l| {
             let mut f = l.splitn(3, ' ');
             let (addr, ty, name) = (f.next()?, f.next()?, f.next()?);
             matches!(ty, "t" | "T" | "W" | "w")
-                .then(|| Some((u32::from_str_radix(addr, 16).ok()?, name.to_string())))
+                .then(|| Some((u32::from_str_radix(addr, 16).ok()?, demangle(name))))
                 .flatten()
         })
         .collect())
@@ -109,6 +111,6 @@ pub fn profile(funcs: &[(u32, String)], counts: &[u64]) -> Vec<(u64, String)> {
         *by.entry(name).or_default() += c;
     }
     let mut v: Vec<(u64, String)> = by.into_iter().map(|(n, c)| (c, n.to_string())).collect();
-    v.sort_by(|a, b| b.0.cmp(&a.0));
+    v.sort_by_key(|e| std::cmp::Reverse(e.0));
     v
 }

@@ -36,6 +36,8 @@ unsafe extern "C" {
     fn tb_eeprom(s: *mut TbSim, write: i32, offset: u16, buf: *mut u8, len: u32) -> i32;
     fn tb_reset(s: *mut TbSim);
     fn tb_profile(s: *mut TbSim, on: i32);
+    fn tb_time(s: *mut TbSim, pc: u32);
+    fn tb_timed(s: *mut TbSim, n: *mut u64, sum: *mut u64, max: *mut u64);
     fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
 }
 
@@ -172,6 +174,19 @@ impl Sim {
     pub fn set_eeprom(&mut self, offset: u16, bytes: &[u8]) {
         let mut v = bytes.to_vec();
         unsafe { tb_eeprom(self.raw, 1, offset, v.as_mut_ptr(), v.len() as u32) };
+    }
+
+    /// Time every call of the function at byte address `pc` from now on (its first
+    /// instruction to its return; interrupts taken meanwhile count).
+    pub fn time_function(&mut self, pc: u32) {
+        unsafe { tb_time(self.raw, pc) }
+    }
+
+    /// The calls timed: how many, the mean and the most cycles.
+    pub fn timed(&self) -> (u64, u64, u64) {
+        let (mut n, mut sum, mut max) = (0, 0, 0);
+        unsafe { tb_timed(self.raw, &mut n, &mut sum, &mut max) };
+        (n, sum.checked_div(n).unwrap_or(0), max)
     }
 
     /// Turn profiling on or off: while on, each instruction's cycles are counted at its

@@ -30,8 +30,9 @@ fn dp() -> Peripherals {
     unsafe { Peripherals::steal() }
 }
 
-/// Set up ports, timers, ADC and UART (interrupts still disabled).
-pub fn init() {
+/// Set up ports, timers, ADC and UART (interrupts still disabled); the IR carrier of robot
+/// `id`.
+pub fn init(id: u8) {
     let p = dp();
     // JTAG off (it owns PC2–PC5 on a new ATmega16): JTD written twice within four cycles.
     let m = p.CPU.mcucsr().read().bits() | 0x80;
@@ -46,7 +47,7 @@ pub fn init() {
     p.PORTD.ddrd().write(|w| unsafe { w.bits(0xF2) });
     p.PORTD.portd().write(|w| unsafe { w.bits(0x0C) });
     // Timer 0: the IR carrier, CTC toggling OC0, clk/8.
-    let ocr0 = (F_CPU / 16 / cal::carrier_hz(cal::ROBOT_ID)).saturating_sub(1);
+    let ocr0 = (F_CPU / 16 / cal::carrier_hz(id)).saturating_sub(1);
     p.TC0
         .ocr0()
         .write(|w| unsafe { w.bits(ocr0.min(255) as u8) });

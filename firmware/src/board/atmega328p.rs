@@ -28,15 +28,16 @@ fn dp() -> Peripherals {
     unsafe { Peripherals::steal() }
 }
 
-/// Set up ports, timers, ADC and UART (interrupts still disabled).
-pub fn init() {
+/// Set up ports, timers, ADC and UART (interrupts still disabled); the IR carrier of robot
+/// `id`.
+pub fn init(id: u8) {
     let p = dp();
     p.PORTB.ddrb().write(|w| unsafe { w.bits(0x3E) });
     p.PORTB.portb().write(|w| unsafe { w.bits(0x01) });
     p.PORTD.ddrd().write(|w| unsafe { w.bits(0x42) });
     p.PORTD.portd().write(|w| unsafe { w.bits(0xBC) });
     // Timer 0: the IR carrier, CTC toggling OC0A, clk/8.
-    let ocr0 = (F_CPU / 16 / cal::carrier_hz(cal::ROBOT_ID)).saturating_sub(1);
+    let ocr0 = (F_CPU / 16 / cal::carrier_hz(id)).saturating_sub(1);
     p.TC0
         .ocr0a()
         .write(|w| unsafe { w.bits(ocr0.min(255) as u8) });

@@ -1,0 +1,140 @@
+//! The two robot programs' brains behind one face: a **chaser** (`ChaserBrain`: avoids,
+//! follows the target its receivers hear, captures it) and a **target** (`TargetBrain`: only
+//! avoids, and stops once a chaser's payload names it as its captive). [`Robot`] is generic
+//! over [`Brain`], so both programs share the tick, the buttons, the link protocol and the
+//! EEPROM records.
+//!
+//! Each brain steps with the robot's configuration, [`cal::CONFIG`], a constant the optimiser
+//! folds into the code (no configuration in SRAM).
+//!
+//! [`Robot`]: crate::robot::Robot
+
+use teachbots_brain::{
+    ChaserBrain, FollowAction, IrChannel, Mode, Output, QTable, TargetBrain, XorShift32,
+};
+
+use crate::cal;
+use crate::inputs::{self, Readings};
+
+/// A robot program's brain.
+pub trait Brain {
+    /// The brain at power-on: zero tables, test mode.
+    const NEW: Self;
+    /// The robot's ID, which is also its IR carrier.
+    const ID: u8;
+    /// The mode the remote's learn button sets.
+    const LEARN: Mode;
+    /// The target channel the robot's receivers hear in these readings (a target senses
+    /// no target).
+    fn sense(r: &Readings) -> Option<IrChannel>;
+    /// The mode now.
+    fn mode(&self) -> Mode;
+    /// Set the mode.
+    fn set_mode(&mut self, m: Mode);
+    /// The avoidance table's rows.
+    fn avoid_rows(&self) -> &[[u8; 3]; 16];
+    /// The follow table's rows (a target has none: all zero).
+    fn follow_rows(&self) -> &[[u8; 4]; 9];
+    /// Load the tables in place from a table image's bytes in wire order (a target takes
+    /// the avoidance part).
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8);
+    /// One control step: the distance readings, the IR channels heard and the teacher's
+    /// advice (a target has no teacher).
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        advice: Option<FollowAction>,
+    ) -> Output;
+}
+
+/// The chaser learns to follow (its learn button teaches the follow table).
+const FOLLOW_LEARNS: Mode = Mode {
+    learn_avoid: false,
+    learn_follow: true,
+};
+
+impl Brain for ChaserBrain {
+    const NEW: Self = ChaserBrain::new(cal::CHASER_ID, QTable::zeroed(), QTable::zeroed());
+    const ID: u8 = cal::CHASER_ID;
+    const LEARN: Mode = FOLLOW_LEARNS;
+
+    fn sense(r: &Readings) -> Option<IrChannel> {
+        inputs::target_channel(r, &cal::MODEL)
+    }
+
+    fn mode(&self) -> Mode {
+        self.mode
+    }
+    fn set_mode(&mut self, m: Mode) {
+        self.mode = m;
+    }
+    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+        self.avoid_table().rows()
+    }
+    fn follow_rows(&self) -> &[[u8; 4]; 9] {
+        self.follow_table().rows()
+    }
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+        self.load_tables_with(value);
+    }
+    // Out of line: on the AVR a stack frame over 63 bytes makes every access to it several
+    // instructions long, so the brain's locals get a frame of their own.
+    #[inline(never)]
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        advice: Option<FollowAction>,
+    ) -> Output {
+        self.step_from(now_ms, distance, heard, advice, &cal::CONFIG, rng)
+    }
+}
+
+/// A target has no follow table: the rows it reports.
+static NO_FOLLOW: [[u8; 4]; 9] = [[0; 4]; 9];
+
+impl Brain for TargetBrain {
+    const NEW: Self = TargetBrain::new(cal::TARGET_ID, QTable::zeroed());
+    const ID: u8 = cal::TARGET_ID;
+    /// A target learns to avoid (the only table it has).
+    const LEARN: Mode = Mode {
+        learn_avoid: true,
+        learn_follow: false,
+    };
+
+    fn sense(_: &Readings) -> Option<IrChannel> {
+        None
+    }
+
+    fn mode(&self) -> Mode {
+        self.mode
+    }
+    fn set_mode(&mut self, m: Mode) {
+        self.mode = m;
+    }
+    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+        self.avoid_table().rows()
+    }
+    fn follow_rows(&self) -> &[[u8; 4]; 9] {
+        &NO_FOLLOW
+    }
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+        self.load_table_with(value);
+    }
+    #[inline(never)]
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        _advice: Option<FollowAction>,
+    ) -> Output {
+        self.step_from(now_ms, distance, heard, &cal::CONFIG, rng)
+    }
+}

@@ -1,0 +1,54 @@
+//! The robot program's main loop, the same for the chaser (`src/main.rs`) and the target
+//! (`src/bin/target.rs`) and for both boards:
+//!
+//! * a 32 ms control tick from a hardware timer; the CPU sleeps between ticks and bytes;
+//! * each tick: read the distance sensors, target sensors and buttons, and take the IR
+//!   payload heard ([`shared::ir_heard`]); run the brain ([`Robot::control_step`]); drive
+//!   the wheels and lights and publish the payload to transmit ([`shared::ir_publish`]);
+//!   write a byte of a pending EEPROM save;
+//! * between ticks: bytes received on the UART (interrupt, into a small ring) are fed to the
+//!   protocol's receiver, which reads each request in its own buffer; the robot answers it,
+//!   the reply is encoded into the same buffer and sent from there by the UART's
+//!   data-register-empty interrupt (no byte is taken from the ring until it has gone: the
+//!   protocol has one request outstanding at a time).
+
+use teachbots_firmware::brains::Brain;
+use teachbots_firmware::robot::Robot;
+use teachbots_link::wire::Receiver;
+
+use crate::board;
+use crate::shared::{self, RX, TX};
+
+/// Run the robot program (never returns). `robot` and `rx` are the program's statics,
+/// used by the main loop only (never by an interrupt).
+pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Receiver) -> ! {
+    let mut eeprom = board::Eeprom::take();
+    robot.restore(&mut eeprom);
+    shared::ir_publish(robot.last().payload);
+    board::init(B::ID);
+    let mut ticks_done = shared::ticks();
+    unsafe { avr_device::interrupt::enable() };
+    loop {
+        // Received bytes: only while no reply is being sent (the protocol has one request
+        // outstanding at a time, so the host waits for the reply before it sends again).
+        while !TX.busy() {
+            let Some(b) = RX.pop() else { break };
+            if let Some(reply) = robot.receive(rx, b) {
+                // The reply goes out of the receiver's own buffer (free until the next frame).
+                TX.start(reply);
+                board::start_tx();
+            }
+        }
+        let now = shared::ticks();
+        if now != ticks_done {
+            ticks_done = now;
+            let readings = board::read();
+            let out = robot.control_step(&readings, shared::ir_heard());
+            board::output(out.motor, out.lights);
+            shared::ir_publish(out.payload);
+            robot.eeprom_work(&mut eeprom);
+            shared::mark_step(robot.step_number());
+        }
+        board::sleep_unless(|| shared::ticks() != ticks_done || (!TX.busy() && !RX.is_empty()));
+    }
+}
