@@ -106,6 +106,10 @@ void tb_profile(tb_sim *s, int on) {
 	}
 	s->profiling = on && s->profile;
 }
+// Forget the counts so far.
+void tb_profile_clear(tb_sim *s) {
+	if (s->profile) memset(s->profile, 0, s->profile_words * sizeof *s->profile);
+}
 // Copy the counts of the first `words` flash words; returns how many were copied.
 uint32_t tb_profile_take(tb_sim *s, uint64_t *buf, uint32_t words) {
 	uint32_t n = s->profile ? (words < s->profile_words ? words : s->profile_words) : 0;

@@ -36,6 +36,7 @@ unsafe extern "C" {
     fn tb_eeprom(s: *mut TbSim, write: i32, offset: u16, buf: *mut u8, len: u32) -> i32;
     fn tb_reset(s: *mut TbSim);
     fn tb_profile(s: *mut TbSim, on: i32);
+    fn tb_profile_clear(s: *mut TbSim);
     fn tb_time(s: *mut TbSim, pc: u32);
     fn tb_timed(s: *mut TbSim, n: *mut u64, sum: *mut u64, max: *mut u64);
     fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
@@ -193,6 +194,11 @@ impl Sim {
     /// address.
     pub fn profile(&mut self, on: bool) {
         unsafe { tb_profile(self.raw, i32::from(on)) }
+    }
+
+    /// Forget the profile's counts so far.
+    pub fn profile_clear(&mut self) {
+        unsafe { tb_profile_clear(self.raw) }
     }
 
     /// The cycles counted at each flash word (byte address / 2) while profiling was on.

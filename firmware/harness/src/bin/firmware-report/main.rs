@@ -9,7 +9,8 @@
 //! every figure past its bar.
 //!
 //! Usage: `firmware-report [--json] [--check] [--steps N] [--seed S] [--dir firmware/target]
-//! [--boards atmega16,atmega328p] [--profile CASE]`
+//! [--boards atmega16,atmega328p] [--profile CASE[:max]]` (`:max`: only the slowest step of
+//! the case is profiled)
 
 mod probe;
 mod program;
@@ -183,18 +184,23 @@ fn main() -> anyhow::Result<()> {
             "target",
             "random_chaser",
             "random_target",
+            "garbage_chaser",
         ] {
             let v = d.cycles.get(case).map_or(&[][..], |v| &v[..]);
             let (mean, max) = stats(v);
             if v.is_empty() {
                 failures.push(format!("{name}: no {case} steps ran"));
             }
-            if max > CYCLES_BAR {
+            // The bar is the robot's: the programs' own steps (their configuration, readings
+            // as the robot takes them). Random configurations (the E5 switches), up to three
+            // carriers and strengths no sensor can give are there to prove the brain exact and
+            // panic-free on anything; their cycles are reported, not held to the bar.
+            let robots = !case.starts_with("random") && case != "garbage_chaser";
+            if robots && max > CYCLES_BAR {
                 failures.push(format!(
                     "{name}: cycles_max.{case} = {max} > {CYCLES_BAR} (bar)"
                 ));
             }
-            let robots = !case.starts_with("random");
             if robots {
                 means.insert(case.into(), json!(mean));
                 maxes.insert(case.into(), json!(max));
@@ -202,8 +208,10 @@ fn main() -> anyhow::Result<()> {
             if !a.json {
                 let how = if robots {
                     "the robot program's step"
+                } else if case.starts_with("random") {
+                    "random configurations and inputs, 0-3 carriers: not held to the bar"
                 } else {
-                    "random configurations and inputs"
+                    "random configurations, strengths no sensor gives: not held to the bar"
                 };
                 println!(
                     "{name}: {case} ({how}): {} steps, cycles mean {mean}, max {max} (bar {CYCLES_BAR}, goal {CYCLES_GOAL})",

@@ -68,10 +68,15 @@ fn geometry(k: f64, dist: f64, phi: f64, tones: bool) -> [f64; 3] {
     }
 }
 
+/// The largest strength a sensor can give: `K / L²` with `K ≤ K_MAX` and `L ≥ 1` unit.
+const SENSOR_MAX: u32 = teachbots_brain::locator::K_MAX;
+
 /// A random reading for the generic image: up to three IR channels, mostly a target located
 /// by geometry (so every follow state comes up), sometimes noise, strengths in the 10-bit
-/// range of the robot's ADC, other robots and capture payloads.
-fn generic_raw(g: &mut Gen, tones: bool, goal: bool, c: &mut Vec<u8>) {
+/// range of the robot's ADC, other robots and capture payloads. True if it holds a strength
+/// no sensor can give (garbage, above [`SENSOR_MAX`]).
+fn generic_raw(g: &mut Gen, tones: bool, goal: bool, c: &mut Vec<u8>) -> bool {
+    let mut garbage = false;
     distances(g, goal, c);
     let n = if goal { 1 } else { g.below(4) };
     c.push(n as u8);
@@ -99,6 +104,7 @@ fn generic_raw(g: &mut Gen, tones: bool, goal: bool, c: &mut Vec<u8>) {
             _ => {}
         }
         for v in s {
+            garbage |= v > SENSOR_MAX;
             be32(v, c);
         }
         let has = goal || g.chance(70);
@@ -110,6 +116,7 @@ fn generic_raw(g: &mut Gen, tones: bool, goal: bool, c: &mut Vec<u8>) {
             0xFF
         });
     }
+    garbage
 }
 
 /// The robot's calibration of the receiver pair (`cal::PAIR.k`, ADC counts · cm²).
@@ -257,13 +264,27 @@ struct Pair<const ROBOT: bool> {
     host: Probe,
     seed: u64,
     profile: Option<String>,
+    /// Profile only the slowest step of the case (`--profile CASE:max`): its cycles and
+    /// counts.
+    worst: Option<(u64, Vec<u64>)>,
 }
 
 impl<const ROBOT: bool> Pair<ROBOT> {
     fn check(&mut self, cmd: &[u8], st: &mut Stats, what: &'static str) -> anyhow::Result<Vec<u8>> {
         let mut out = [0_u8; 256];
         let n = self.host.run::<ROBOT>(cmd, &mut out);
-        let (got, cycles) = self.avr.run(cmd, self.profile.as_deref() == Some(what))?;
+        let case = self.profile.as_deref().map(|p| p.trim_end_matches(":max"));
+        let profiled = case == Some(what);
+        let only_worst = self.profile.as_deref().is_some_and(|p| p.ends_with(":max"));
+        if profiled && only_worst {
+            self.avr.sim.profile_clear();
+        }
+        let (got, cycles) = self.avr.run(cmd, profiled)?;
+        if let (true, true, Some(c)) = (profiled, only_worst, cycles)
+            && self.worst.as_ref().is_none_or(|(w, _)| c > *w)
+        {
+            self.worst = Some((c, self.avr.sim.profile_counts()));
+        }
         if got != out[..n] {
             st.mismatches += 1;
             if st.mismatches <= 5 {
@@ -306,10 +327,15 @@ impl<const ROBOT: bool> Pair<ROBOT> {
         let Some(case) = self.profile.as_deref() else {
             return Ok(());
         };
-        let Some(n) = st.cycles.get(case).map(Vec::len).filter(|&n| n > 0) else {
-            return Ok(());
+        let (case, counts, n) = match &self.worst {
+            Some((_, counts)) => (case, counts.clone(), 1),
+            None => {
+                let Some(n) = st.cycles.get(case).map(Vec::len).filter(|&n| n > 0) else {
+                    return Ok(());
+                };
+                (case, self.avr.sim.profile_counts(), n)
+            }
         };
-        let counts = self.avr.sim.profile_counts();
         let total: u64 = counts.iter().sum();
         let n = n as u64;
         eprintln!(
@@ -344,6 +370,7 @@ pub fn differential(
         host: Probe::new(),
         seed,
         profile: profile.map(String::from),
+        worst: None,
     };
     robot_episodes(&mut robot, &mut g, &mut st, steps)?;
     st.stacks.push(robot.avr.stack()?);
@@ -354,6 +381,7 @@ pub fn differential(
         host: Probe::new(),
         seed,
         profile: profile.map(String::from),
+        worst: None,
     };
     generic_episodes(&mut generic, &mut g, &mut st, steps)?;
     st.stacks.push(generic.avr.stack()?);
@@ -442,11 +470,11 @@ fn generic_episodes(
                 }
                 c.push(advice);
             }
-            generic_raw(g, tones, goal, &mut c);
-            let what = if is_target {
-                "random_target"
-            } else {
-                "random_chaser"
+            let garbage = generic_raw(g, tones, goal, &mut c);
+            let what = match (is_target, garbage) {
+                (true, _) => "random_target",
+                (false, false) => "random_chaser",
+                (false, true) => "garbage_chaser",
             };
             let a = p.check(&c, st, what)?;
             if !is_target && a.len() == OUTPUT_LEN && a[11] != 0xFF {
