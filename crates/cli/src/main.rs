@@ -7,6 +7,8 @@ mod bench_brain;
 mod bench_lab;
 mod emulate;
 mod export;
+mod num;
+mod report;
 mod reproduce;
 mod robot;
 mod run;
@@ -58,10 +60,14 @@ enum Command {
     /// Re-run the paper's experiments E1–E5 and write a report with figures.
     ///
     /// Writes report.md, summary.json, figures/, data/, tables/ and the scenarios used to the
-    /// output folder. `--quick` takes about a minute; the full run a few minutes.
+    /// output folder. `--quick` takes a few seconds; the full run under a minute (release
+    /// build, 2 cores).
     Reproduce(reproduce::Args),
     /// Combine the folders of a sharded `reproduce --shard K/N` into one report.
     Merge(reproduce::MergeArgs),
+    /// Turn a recorded teaching session (a `teach --session` folder) into the lab's E3 table
+    /// and figures for it: criterion time, states met, like expert, a 2-minute test, the track.
+    Report(report::Args),
     /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
@@ -107,11 +113,55 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Merge(a) => reproduce::merge(a),
+        Command::Report(a) => report::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),
         Command::Teach(a) => teach::run(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{CommandFactory, Parser};
+
+    use super::Cli;
+
+    /// Every command parses with its defaults: a value parser whose type differs from its
+    /// field's panics here, not in a user's hands.
+    #[test]
+    fn every_command_parses_its_defaults() {
+        Cli::command().debug_assert();
+        for args in [
+            &["run", "open", "--out", "x"][..],
+            &[
+                "run", "open", "--out", "x", "--pace", "2", "--seed", "3", "--trial", "1",
+            ],
+            &[
+                "reproduce",
+                "--trials",
+                "10",
+                "--jobs",
+                "2",
+                "--shard",
+                "1/4",
+            ],
+            &["merge", "--out", "x", "a", "b"],
+            &["emulate", "--steps", "5"],
+            &["robot", "--port", "p", "advise", "stop", "--hold-ms", "5"],
+            &["teach", "--speed", "2"],
+            &["bench", "sim", "--threads", "1"],
+            &["bench", "brain"],
+            &["bench", "lab"],
+            &["export", "builtin:expert"],
+            &["scenario", "list"],
+        ] {
+            let argv = std::iter::once("teachbots").chain(args.iter().copied());
+            if let Err(e) = Cli::try_parse_from(argv) {
+                panic!("{args:?}: {e}");
+            }
+        }
     }
 }

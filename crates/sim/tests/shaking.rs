@@ -11,14 +11,14 @@ use crate::common::{FULL, STOP, scenario_with, world};
 fn sudden_stop_overshoots_and_rocks() {
     let s = scenario_with(&[(Kind::Target, 4, [20.0, 100.0, 0.0])], true);
     let mut w = world(&s);
-    w.set_manual(0, Some(FULL)).unwrap();
+    w.override_wheels(0, Some(FULL)).unwrap();
     let mut pts = Vec::new();
     for _ in 0..40 {
         w.step();
     }
     let t0 = w.time_ms();
     let before = w.robots()[0].speed();
-    w.set_manual(0, Some(STOP)).unwrap();
+    w.override_wheels(0, Some(STOP)).unwrap();
     for _ in 0..60 {
         w.step();
         pts.push(((w.time_ms() - t0) as f64 / 1000.0, w.robots()[0].speed()));
@@ -82,7 +82,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
     );
     let mut w = world(&s);
     w.set_config(cfg);
-    w.set_manual(1, Some(STOP)).unwrap();
+    w.override_wheels(1, Some(STOP)).unwrap();
     let mut total = 0;
     for trial in 0..trials {
         w.reset_trial(trial).unwrap();
@@ -95,7 +95,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
             },
         )
         .unwrap();
-        w.set_manual(0, Some(FULL)).unwrap();
+        w.override_wheels(0, Some(FULL)).unwrap();
         // Drive at the target until the brain reports "too close", then stop at once:
         // the paper's case, where stop is the right action.
         let mut guard = 0;
@@ -108,7 +108,7 @@ fn flips(cfg: Config, trials: u32) -> u32 {
             guard += 1;
             assert!(guard < 400, "never came too close");
         }
-        w.set_manual(0, Some(STOP)).unwrap();
+        w.override_wheels(0, Some(STOP)).unwrap();
         let mut last = w.robots()[0].output().unwrap().report.state;
         for _ in 0..63 {
             w.step();
@@ -138,9 +138,9 @@ fn without_hysteresis(mut c: Config) -> Config {
 fn schmitt_triggers_flip_clearly_less_after_a_stop() {
     // A narrow centre band (left/right beyond ~11.5 deg, back inside ~7 deg) rather than the
     // scenarios' wide one: then the target sits close to the angle thresholds after the stop,
-    // the paper's case. With the wide default band (35/15) neither kind of trigger flips in
-    // this straight-ahead stop, and E5's stop test measures the default (0.01 vs 0.27 flips
-    // per stop).
+    // the paper's case. With the wide default band (45/25) neither kind of trigger flips in
+    // this straight-ahead stop, and E5's stop test measures the default (0.00 vs 0.00 flips
+    // per stop in `teachbots reproduce --seed 1`).
     let mut cfg = teachbots_sim::Scenario::builtin("multi-target")
         .unwrap()
         .brain;

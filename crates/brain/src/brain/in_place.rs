@@ -12,7 +12,7 @@ impl ChaserBrain {
         let n = self.avoider.table.rows().as_flattened().len();
         self.avoider.table.fill_with(&mut value);
         self.follow.fill_with(|i| value(n.saturating_add(i)));
-        self.prev = None;
+        self.segment = None;
     }
 }
 
@@ -21,7 +21,7 @@ impl TargetBrain {
     /// state-major; clamped to `Q_MAX`).
     pub fn load_table_with(&mut self, value: impl FnMut(usize) -> u8) {
         self.avoider.table.fill_with(value);
-        self.prev = None;
+        self.segment = None;
     }
 }
 
