@@ -1,31 +1,26 @@
-//! The robot, without its board: the brain, the remote's buttons, the link protocol and the
-//! tables' EEPROM records. The board reads the sensors into [`Readings`], calls
+//! The robot, without its board: the brain (a chaser's or a target's, [`Brain`]), the
+//! remote's buttons, the link protocol, the IR payload and the tables' EEPROM records. The
+//! board reads the sensors into [`Readings`] and the IR mailbox ([`crate::ir`]), calls
 //! [`Robot::control_step`] once per 32 ms tick and drives the wheels and lights from the
-//! [`Output`]; it feeds received bytes to [`Robot::receive`] and sends the replies it encodes;
-//! and it lets [`Robot::eeprom_work`] write a byte now and then.
+//! [`Output`] (and publishes its payload); it feeds received bytes to [`Robot::receive`] and
+//! sends the replies it encodes; and it lets [`Robot::eeprom_work`] write a byte now and then.
 //!
 //! The protocol is answered as `teachbots emulate` answers it (`crates/link/src/emu.rs`): a
 //! mode, advice or table write received while step `k` is the latest takes effect in step
 //! `k + 1` and is acknowledged with `k`.
 
 use teachbots_brain::{
-    Behaviour, ChaserBrain, FollowAction, Lights, Mode, MotorCommand, Output, Payload, QTable,
-    Report, XorShift32,
+    Behaviour, FollowAction, Lights, Mode, MotorCommand, NO_ID, Output, Payload, Report, XorShift32,
 };
 use teachbots_link::wire::{
-    ErrorCode, Frame, Message, PROTOCOL_VERSION, Receiver, RobotInfo, StateReport, TableImage,
+    ErrorCode, PROTOCOL_VERSION, Receiver, Reply, Request, RobotInfo, StateReport, TableImage,
     TableSource,
 };
 
+use crate::brains::Brain;
 use crate::cal;
 use crate::inputs::{self, Debounce, Readings, button};
 use crate::store::{self, Eeprom, Saver};
-
-/// Learning mode as the remote's learn button and `teachbots robot mode learn` set it.
-pub const LEARN: Mode = Mode {
-    learn_avoid: false,
-    learn_follow: true,
-};
 
 /// The tables a robot starts with when its EEPROM holds none: all zero (it learns from
 /// scratch, as in the paper).
@@ -34,26 +29,28 @@ pub const DEFAULT_TABLES: TableImage = TableImage {
     follow: [[0; 4]; 9],
 };
 
-const IDLE_OUTPUT: Output = Output {
-    motor: MotorCommand { left: 0, right: 0 },
-    lights: Lights(0),
-    payload: Payload {
-        from: cal::ROBOT_ID,
-        captive: teachbots_brain::NO_ID,
-    },
-    report: Report {
-        behaviour: Behaviour::Avoid,
-        state: 0,
-        action: 0,
-        advised: false,
-        reward: None,
-        captured: None,
-    },
-};
+const fn idle_output(id: u8) -> Output {
+    Output {
+        motor: MotorCommand { left: 0, right: 0 },
+        lights: Lights(0),
+        payload: Payload {
+            from: id,
+            captive: NO_ID,
+        },
+        report: Report {
+            behaviour: Behaviour::Avoid,
+            state: 0,
+            action: 0,
+            advised: false,
+            reward: None,
+            captured: None,
+        },
+    }
+}
 
 /// The whole robot's state (what lives in SRAM besides the link buffers).
-pub struct Robot {
-    brain: ChaserBrain,
+pub struct Robot<B> {
+    brain: B,
     rng: XorShift32,
     /// Control steps run; the latest is `steps - 1`.
     steps: u32,
@@ -65,22 +62,28 @@ pub struct Robot {
     tables: TableSource,
     saver: Saver,
     /// Steps until the next periodic save while learning.
-    save_in: u32,
+    save_in: u16,
     /// The tables changed since the last save.
     dirty: bool,
 }
 
-impl Robot {
+impl<B: Brain> Default for Robot<B> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<B: Brain> Robot<B> {
     /// The robot at power-on, before [`restore`](Self::restore): zero tables, test mode.
     pub const fn new() -> Self {
         Self {
-            brain: ChaserBrain::new(cal::ROBOT_ID, QTable::zeroed(), QTable::zeroed()),
-            rng: XorShift32::new(cal::RNG_SEED ^ cal::ROBOT_ID as u32),
+            brain: B::NEW,
+            rng: XorShift32::new(cal::RNG_SEED ^ B::ID as u32),
             steps: 0,
             advice: None,
             advice_until: None,
             buttons: Debounce::new(),
-            last: IDLE_OUTPUT,
+            last: idle_output(B::ID),
             tables: TableSource::Blank,
             saver: Saver::new(None),
             save_in: cal::SAVE_EVERY_STEPS,
@@ -88,23 +91,23 @@ impl Robot {
         }
     }
 
-    /// Load the tables from EEPROM (or keep the defaults and say why). `scratch` is any
-    /// table image the caller can lend (the firmware lends its one frame's): the record is
-    /// read into it.
+    /// Load the tables from EEPROM (or keep the defaults and say why), straight from the
+    /// record into the brain.
     #[inline(never)]
-    pub fn restore(&mut self, e: &mut impl Eeprom, scratch: &mut TableImage) {
-        *scratch = DEFAULT_TABLES;
-        let (src, loaded) = store::load_into(e, scratch);
-        self.brain.load_tables(
-            QTable::from_rows(scratch.avoid),
-            QTable::from_rows(scratch.follow),
-        );
+    pub fn restore(&mut self, e: &mut impl Eeprom) {
+        let (src, loaded) = store::find(e);
+        match loaded {
+            Some((base, _)) => self.brain.load_with(|i| store::stored_byte(e, base, i)),
+            None => self
+                .brain
+                .load_with(|i| store::image_byte(&DEFAULT_TABLES, i)),
+        }
         self.tables = src;
         self.saver = Saver::new(loaded);
     }
 
     /// The brain.
-    pub const fn brain(&self) -> &ChaserBrain {
+    pub const fn brain(&self) -> &B {
         &self.brain
     }
 
@@ -123,9 +126,14 @@ impl Robot {
         self.saver.busy()
     }
 
+    fn learning(&self) -> bool {
+        let m = self.brain.mode();
+        m.learn_avoid || m.learn_follow
+    }
+
     fn set_mode(&mut self, m: Mode) {
-        let was_learning = self.brain.mode.learn_avoid || self.brain.mode.learn_follow;
-        self.brain.mode = m;
+        let was_learning = self.learning();
+        self.brain.set_mode(m);
         if was_learning && m == Mode::TEST {
             self.request_save();
         }
@@ -137,32 +145,32 @@ impl Robot {
         self.saver.start();
     }
 
-    /// One control step: buttons, advice, the brain. The board drives wheels and lights from
-    /// the output.
+    /// One control step: buttons, advice, the brain, from the readings and the IR payload
+    /// heard since the last step (if any). The board drives wheels and lights from the
+    /// output and transmits its payload.
     #[inline(never)]
-    pub fn control_step(&mut self, r: &Readings) -> Output {
+    pub fn control_step(&mut self, r: &Readings, payload: Option<Payload>) -> &Output {
         let (held, pressed) = self.buttons.feed(r.buttons);
         if pressed & button::LEARN != 0 {
-            self.set_mode(LEARN);
+            self.set_mode(B::LEARN);
         } else if pressed & button::TEST != 0 {
             self.set_mode(Mode::TEST);
         }
-        if let Some(until) = self.advice_until {
-            if self.steps > until {
-                self.advice = None;
-                self.advice_until = None;
-            }
+        if self.advice_until.is_some_and(|until| self.steps > until) {
+            self.advice = None;
+            self.advice_until = None;
         }
         // A button held on the remote is the teacher's advice; else the link's advice.
         let advice = inputs::held_action(held).or(self.advice);
-        // One channel, not a whole 8-channel `Raw`: the robot hears one carrier.
-        let target = inputs::target_channel(r, &cal::CONFIG.sense.model);
+        // One channel, not a whole 8-channel `Raw`: the robot's receivers hear one carrier.
+        let heard = inputs::heard(B::sense(r), payload);
         let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
-        let out = brain_step(&mut self.brain, &mut self.rng, now_ms, r, &target, advice);
+        let out = self
+            .brain
+            .step(&mut self.rng, now_ms, &r.distance, heard.as_slice(), advice);
         // A reward means a table update (which may have left the value as it was).
         self.dirty |= out.report.reward.is_some();
-        let learning = self.brain.mode.learn_avoid || self.brain.mode.learn_follow;
-        if learning {
+        if self.learning() {
             self.save_in = self.save_in.saturating_sub(1);
             if self.save_in == 0 && self.dirty {
                 self.request_save();
@@ -172,7 +180,7 @@ impl Robot {
         }
         self.last = out;
         self.steps = self.steps.wrapping_add(1);
-        out
+        &self.last
     }
 
     /// The number of the latest control step.
@@ -185,7 +193,7 @@ impl Robot {
         let r = self.last.report;
         StateReport {
             step: self.step_number(),
-            mode: self.brain.mode,
+            mode: self.brain.mode(),
             behaviour: r.behaviour,
             state: r.state,
             action: r.action,
@@ -197,98 +205,69 @@ impl Robot {
         }
     }
 
-    /// Answer one request (a reply type sent to the robot gets error not-a-request).
-    pub fn handle(&mut self, frame: &Frame) -> Message {
-        let mut f = *frame;
-        self.answer(&mut f);
-        f.msg
-    }
-
-    /// Replace the request in `f` with its answer (the tables are copied straight into the
-    /// reply: no 84-byte temporary on the stack).
+    /// Obey one request; the reply (its tables, for read-tables, borrowed from the brain: no
+    /// 84-byte value on the stack).
     #[inline(never)]
-    pub fn answer(&mut self, f: &mut Frame) {
-        let ty = f.msg.ty();
-        let ack = Message::Ack {
-            of: ty,
+    pub fn answer(&mut self, req: Request<'_>) -> Reply<'_> {
+        let ack = Reply::Ack {
+            of: req.ty(),
             step: self.step_number(),
         };
-        // Each arm writes its reply straight into the frame (a whole `Message` as a value
-        // would be 86 bytes on the stack).
-        match &f.msg {
-            Message::Hello { version } if *version != PROTOCOL_VERSION => {
-                f.msg = Message::Error {
-                    code: ErrorCode::BadVersion,
-                    detail: PROTOCOL_VERSION,
-                };
-            }
-            Message::Hello { .. } => {
-                f.msg = Message::HelloReply(RobotInfo {
-                    version: PROTOCOL_VERSION,
-                    robot_id: self.brain.id(),
-                    mode: self.brain.mode,
-                    tables: self.tables,
-                });
-            }
-            Message::SetMode(m) => {
-                let m = *m;
+        match req {
+            Request::Hello { version } if version != PROTOCOL_VERSION => Reply::Error {
+                code: ErrorCode::BadVersion,
+                detail: PROTOCOL_VERSION,
+            },
+            Request::Hello { .. } => Reply::HelloReply(RobotInfo {
+                version: PROTOCOL_VERSION,
+                robot_id: B::ID,
+                mode: self.brain.mode(),
+                tables: self.tables,
+            }),
+            Request::SetMode(m) => {
                 self.set_mode(m);
-                f.msg = ack;
+                ack
             }
-            Message::Advise { action, hold_ms } => {
-                let (action, hold_ms) = (*action, *hold_ms);
+            Request::Advise { action, hold_ms } => {
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
                 self.advice_until = (hold_ms > 0).then(|| {
                     let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
                     self.steps.wrapping_add(n.saturating_sub(1))
                 });
-                f.msg = ack;
+                ack
             }
-            Message::GetState => f.msg = Message::State(self.report()),
-            Message::ReadTables => {
-                f.msg = Message::Tables(TableImage::EMPTY);
-                if let Message::Tables(img) = &mut f.msg {
-                    img.avoid = *self.brain.avoid_table().rows();
-                    img.follow = *self.brain.follow_table().rows();
-                }
-            }
-            Message::WriteTables(img) => {
-                self.brain
-                    .load_tables(QTable::from_rows(img.avoid), QTable::from_rows(img.follow));
+            Request::GetState => Reply::State(self.report()),
+            Request::ReadTables => Reply::Tables {
+                avoid: self.brain.avoid_rows(),
+                follow: self.brain.follow_rows(),
+            },
+            Request::WriteTables(t) => {
+                // Checked already (each value ≤ Q_MAX): from the receiver's buffer into the
+                // brain.
+                self.brain.load_with(|i| t.get(i));
                 self.request_save();
-                f.msg = ack;
-            }
-            _ => {
-                f.msg = Message::Error {
-                    code: ErrorCode::NotARequest,
-                    detail: ty,
-                };
+                ack
             }
         }
     }
 
-    /// Feed one received byte; true when it completed a request (or an intact frame that
-    /// must be refused) and `frame` holds the reply to send (`Receiver::encode_reply`).
-    /// `frame` is the one frame the robot keeps in RAM: the request is decoded into it and
-    /// answered in place.
+    /// Feed one received byte; at the end of a request (or of an intact frame that must be
+    /// refused), the reply's COBS bytes to send between two delimiters. The request is read
+    /// in the receiver's buffer and the reply encoded into it (`Receiver::push_request`,
+    /// `Receiver::encode`), so the robot keeps no frame in RAM; push no byte until the reply
+    /// has gone.
     #[inline(never)]
-    pub fn receive(&mut self, rx: &mut Receiver, byte: u8, frame: &mut Frame) -> bool {
-        match rx.push_into(byte, frame) {
-            Some(Ok(())) => {
-                self.answer(frame);
-                true
-            }
-            Some(Err(e)) => match (e.reply(), rx.refused_seq()) {
-                // Intact but refused: say why. Corrupt: drop it; the host retries.
-                (Some((code, detail)), Some(seq)) => {
-                    *frame = Frame::new(seq, Message::Error { code, detail });
-                    true
-                }
-                _ => false,
+    pub fn receive<'r>(&mut self, rx: &'r mut Receiver, byte: u8) -> Option<&'r [u8]> {
+        let (seq, reply) = match rx.push_request(byte)? {
+            Ok((seq, req)) => (seq, self.answer(req)),
+            // Intact but refused: say why. Corrupt: drop it; the host retries.
+            Err(e) => match (e.reply(), rx.refused_seq()) {
+                (Some((code, detail)), Some(seq)) => (seq, Reply::Error { code, detail }),
+                _ => return None,
             },
-            None => false,
-        }
+        };
+        Some(rx.encode(seq, &reply))
     }
 
     /// Let a save in progress write its next byte (call it often; it returns at once while
@@ -296,41 +275,193 @@ impl Robot {
     #[inline(never)]
     pub fn eeprom_work(&mut self, e: &mut impl Eeprom) {
         if self.saver.busy() {
-            let brain = &self.brain;
-            self.saver.work(e, |i| table_byte(brain, i));
+            let (a, f) = (
+                self.brain.avoid_rows().as_flattened(),
+                self.brain.follow_rows().as_flattened(),
+            );
+            self.saver.work(e, |i| table_byte(a, f, i));
         }
     }
 }
 
-/// The brain's step, out of line: on the AVR a stack frame over 63 bytes makes every access
-/// to it several instructions long, so the brain's locals get a frame of their own.
-#[inline(never)]
-fn brain_step(
-    brain: &mut ChaserBrain,
-    rng: &mut XorShift32,
-    now_ms: u32,
-    r: &Readings,
-    target: &Option<teachbots_brain::IrChannel>,
-    advice: Option<FollowAction>,
-) -> Output {
-    brain.step_from(
-        now_ms,
-        &r.distance,
-        target.as_slice(),
-        advice,
-        &cal::CONFIG,
-        rng,
-    )
+/// Byte `i` of two tables in wire order (avoid 16×3, then follow 9×4).
+fn table_byte(avoid: &[u8], follow: &[u8], i: usize) -> u8 {
+    match i.checked_sub(avoid.len()) {
+        None => avoid.get(i).copied().unwrap_or(0),
+        Some(j) => follow.get(j).copied().unwrap_or(0),
+    }
 }
 
-/// Byte `i` of the brain's tables in wire order (avoid 16×3, then follow 9×4).
-pub fn table_byte(brain: &ChaserBrain, i: usize) -> u8 {
-    let (a, f) = (
-        brain.avoid_table().rows().as_flattened(),
-        brain.follow_table().rows().as_flattened(),
-    );
-    match i.checked_sub(a.len()) {
-        None => a.get(i).copied().unwrap_or(0),
-        Some(j) => f.get(j).copied().unwrap_or(0),
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teachbots_brain::ChaserBrain;
+    use teachbots_link::wire::{Frame, MAX_COBS, MAX_RAW, Message, cobs_encode, crc16};
+
+    type Robot = super::Robot<ChaserBrain>;
+    const LEARN: Mode = <ChaserBrain as Brain>::LEARN;
+
+    /// An EEPROM in memory that finishes each write at once.
+    struct Mem(Vec<u8>);
+
+    impl Eeprom for Mem {
+        fn read(&mut self, addr: u16) -> u8 {
+            self.0[usize::from(addr)]
+        }
+        fn ready(&mut self) -> bool {
+            true
+        }
+        fn write(&mut self, addr: u16, value: u8) {
+            self.0[usize::from(addr)] = value;
+        }
+    }
+
+    /// The COBS bytes the robot sends back for the bytes on the wire, if it replies.
+    fn exchange(robot: &mut Robot, rx: &mut Receiver, wire: &[u8]) -> Option<Vec<u8>> {
+        let mut reply = None;
+        for &b in wire {
+            if let Some(cobs) = robot.receive(rx, b) {
+                assert!(reply.is_none(), "one reply per frame");
+                reply = Some(cobs.to_vec());
+            }
+        }
+        reply
+    }
+
+    /// Send a request; the reply must be exactly the frame of `want` (the codec's own
+    /// encoding of the message, so no reply decoder is needed here).
+    fn expect(robot: &mut Robot, rx: &mut Receiver, seq: u8, req: Message, want: Message) {
+        let got = exchange(robot, rx, Frame::new(seq, req).encode().as_bytes());
+        let want_wire = Frame::new(seq, want).encode();
+        let w = want_wire.as_bytes();
+        assert_eq!(
+            got.as_deref(),
+            Some(&w[1..w.len() - 1]),
+            "{req:?} -> {want:?}"
+        );
+    }
+
+    fn image(k: u8) -> TableImage {
+        let mut img = DEFAULT_TABLES;
+        let (a, f) = (img.avoid.as_flattened_mut(), img.follow.as_flattened_mut());
+        for (i, v) in a.iter_mut().chain(f.iter_mut()).enumerate() {
+            *v = ((i as u8).wrapping_mul(7).wrapping_add(k)) % 241;
+        }
+        img
+    }
+
+    #[test]
+    fn every_request_is_answered_as_the_protocol_says() {
+        let mut ee = Mem(vec![0xFF; 512]);
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        robot.restore(&mut ee);
+        let info = RobotInfo {
+            version: PROTOCOL_VERSION,
+            robot_id: cal::CHASER_ID,
+            mode: Mode::TEST,
+            tables: TableSource::Blank,
+        };
+        let (r, x) = (&mut robot, &mut rx);
+        expect(
+            r,
+            x,
+            1,
+            Message::Hello { version: 1 },
+            Message::HelloReply(info),
+        );
+        let bad_version = Message::Error {
+            code: ErrorCode::BadVersion,
+            detail: PROTOCOL_VERSION,
+        };
+        expect(r, x, 2, Message::Hello { version: 9 }, bad_version);
+        // No control step has run yet: the latest step number is u32::MAX (step -1).
+        let ack = |of| Message::Ack { of, step: u32::MAX };
+        expect(r, x, 3, Message::SetMode(LEARN), ack(0x02));
+        assert_eq!(r.brain().mode, LEARN);
+        let img = image(5);
+        expect(r, x, 4, Message::WriteTables(img), ack(0x06));
+        assert!(r.saving(), "a write-in is saved");
+        expect(r, x, 5, Message::ReadTables, Message::Tables(img));
+        let state = Message::State(r.report());
+        expect(r, x, 6, Message::GetState, state);
+        let advise = Message::Advise {
+            action: Some(FollowAction::Forward),
+            hold_ms: 100,
+        };
+        expect(r, x, 7, advise, ack(0x03));
+        // A reply type sent to the robot: refused, naming the type.
+        let refused = Message::Error {
+            code: ErrorCode::NotARequest,
+            detail: 0x80,
+        };
+        expect(r, x, 8, Message::Ack { of: 1, step: 0 }, refused);
+    }
+
+    #[test]
+    fn bad_values_are_refused_and_corrupt_frames_dropped() {
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        // A table value above Q_MAX at payload offset 10: error bad-value, detail 10, and
+        // the tables stay as they were.
+        let mut raw = [0_u8; MAX_RAW];
+        let n = Frame::new(8, Message::WriteTables(image(1))).to_raw(&mut raw);
+        raw[3 + 10] = 250;
+        let crc = crc16(&raw[..n - 2]);
+        raw[n - 2..n].copy_from_slice(&crc.to_be_bytes());
+        let mut cobs = [0_u8; MAX_COBS];
+        let c = cobs_encode(&raw[..n], &mut cobs).unwrap();
+        let mut bytes = vec![0];
+        bytes.extend_from_slice(&cobs[..c]);
+        bytes.push(0);
+        let bad_value = Frame::new(
+            8,
+            Message::Error {
+                code: ErrorCode::BadValue,
+                detail: 10,
+            },
+        )
+        .encode();
+        let w = bad_value.as_bytes();
+        assert_eq!(
+            exchange(&mut robot, &mut rx, &bytes).as_deref(),
+            Some(&w[1..w.len() - 1])
+        );
+        assert_eq!(robot.brain().avoid_table().rows(), &[[0; 3]; 16]);
+        // A flipped bit: no reply (the host retries), and the next frame is answered.
+        let mut flipped = Frame::new(9, Message::GetState)
+            .encode()
+            .as_bytes()
+            .to_vec();
+        flipped[3] ^= 0x10;
+        assert_eq!(exchange(&mut robot, &mut rx, &flipped), None);
+        let state = Message::State(robot.report());
+        expect(&mut robot, &mut rx, 10, Message::GetState, state);
+    }
+
+    #[test]
+    fn tables_saved_come_back_after_a_reset() {
+        let mut ee = Mem(vec![0xFF; 512]);
+        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        robot.restore(&mut ee);
+        let img = image(9);
+        let ack = Message::Ack {
+            of: 0x06,
+            step: u32::MAX,
+        };
+        expect(&mut robot, &mut rx, 1, Message::WriteTables(img), ack);
+        while robot.saving() {
+            robot.eeprom_work(&mut ee);
+        }
+        let mut again = Robot::new();
+        again.restore(&mut ee);
+        assert_eq!(again.tables_source(), TableSource::Restored);
+        let b = again.brain();
+        assert_eq!(TableImage::of(b.avoid_table(), b.follow_table()), img);
+        // Both records damaged: the defaults, and hello says corrupt.
+        ee.0[10] ^= 1;
+        ee.0[usize::from(store::SLOT_B) + 10] ^= 1;
+        let mut third = Robot::new();
+        third.restore(&mut ee);
+        assert_eq!(third.tables_source(), TableSource::Corrupt);
+        assert_eq!(third.brain().follow_table().rows(), &[[0; 4]; 9]);
     }
 }
