@@ -63,6 +63,18 @@ impl VecWorld {
     }
 }
 
+/// Step consecutive worlds `k` steps each, one after another, prefetching the next world;
+/// `caps[i]`: the captures of world `i`.
+fn step_run(worlds: &mut [World], caps: &mut [u64], k: u64) {
+    for i in 0..worlds.len() {
+        if let Some(next) = worlds.get(i + 1) {
+            next.prefetch();
+        }
+        let w = &mut worlds[i];
+        caps[i] = (0..k).map(|_| w.step() as u64).sum();
+    }
+}
+
 #[pymethods]
 impl VecWorld {
     #[new]
@@ -132,22 +144,32 @@ impl VecWorld {
     }
 
     /// Step every world `k` control steps; returns the captures per world, `(n,)`.
+    ///
+    /// Each thread steps a run of consecutive worlds, one world after another (a world's `k`
+    /// steps in a row), and asks for the next world's memory while the current one steps
+    /// (`World::prefetch`): 256 worlds do not fit in a core's cache, and stepping a cold world
+    /// took 2.5 times the CPU time of a warm one.
     #[pyo3(signature = (k = 1))]
     fn step<'py>(&mut self, py: Python<'py>, k: u64) -> PyResult<Bound<'py, PyArrayDyn<u64>>> {
+        let threads = self.threads();
         let worlds = &mut self.worlds;
         let pool = &self.pool;
-        let caps: Vec<u64> = py.detach(|| {
+        let mut caps = vec![0_u64; worlds.len()];
+        // A few runs per thread, so that a thread the OS holds back leaves work to the others.
+        let run = worlds.len().div_ceil(threads * 4).max(1);
+        py.detach(|| {
             guard(|| {
                 let mut go = || {
                     worlds
-                        .par_iter_mut()
-                        .map(|w| (0..k).map(|_| w.step() as u64).sum())
-                        .collect()
+                        .par_chunks_mut(run)
+                        .zip(caps.par_chunks_mut(run))
+                        .for_each(|(ws, cs)| step_run(ws, cs, k));
                 };
-                Ok(match pool {
+                match pool {
                     Some(p) => p.install(go),
                     None => go(),
-                })
+                }
+                Ok(())
             })
         })?;
         arrays::array(py, &[caps.len()], caps)

@@ -71,6 +71,12 @@ impl Trail {
         }
     }
 
+    /// Hint the CPU to bring the newest point (read by every push) into the cache.
+    pub(crate) fn prefetch(&self) {
+        let n = self.points.len();
+        crate::world::prefetch::lines(&self.points[n.saturating_sub(1)..]);
+    }
+
     /// The kept points, oldest first.
     pub fn points(&self) -> &[TrailPoint] {
         &self.points

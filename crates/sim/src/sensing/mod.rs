@@ -282,6 +282,28 @@ pub(crate) struct Found {
     statics: Vec<u32>,
 }
 
+impl Scratch {
+    /// Hint the CPU to bring the buffers in (see `World::prefetch`).
+    pub(crate) fn prefetch(&self) {
+        use crate::world::prefetch::lines;
+        lines(&self.near.buf);
+        lines(&self.ray_robots);
+        lines(&self.shapes);
+        lines(&self.obst.buf);
+    }
+}
+
+impl Found {
+    /// Hint the CPU to bring the lists in (see `World::prefetch`).
+    pub(crate) fn prefetch(&self) {
+        use crate::world::prefetch::lines;
+        lines(&self.links);
+        lines(&self.lower);
+        lines(&self.pairs);
+        lines(&self.statics);
+    }
+}
+
 impl SenseCtx<'_> {
     /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
     /// (into `f`), and its distance readings.

@@ -34,6 +34,7 @@ pub mod hooks;
 pub mod params;
 pub mod physics;
 pub mod placement;
+pub(crate) mod prefetch;
 pub mod robot;
 pub mod statics;
 
