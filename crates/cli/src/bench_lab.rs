@@ -1,14 +1,15 @@
 //! `teachbots bench lab`: the lab's numbers to reach, measured on this machine.
 //!
 //! * simulated minutes until the follow criterion with the scripted teacher and with the
-//!   simulated human (median over 20 seeds; criterion: greedy policy = expert's in all 9 states);
+//!   simulated human (median over 20 seeds: the E3 sessions of `reproduce --seed 1..=20`, the
+//!   same roots by the one seed scheme; criterion: greedy policy = expert's in all 9 states);
 //! * wall time of E4 with 1000 trials (parallel over trials) with the learned tables;
 //! * wall time of `reproduce --quick`.
 
 use std::time::Instant;
 
 use teachbots_brain::FollowTable;
-use teachbots_lab::experiments::{self, Arm, Settings, TeacherKind};
+use teachbots_lab::experiments::{self, Arm, Part, Settings, TeacherKind};
 use teachbots_lab::progress::Progress;
 use teachbots_lab::reproduce;
 use teachbots_sim::Scenario;
@@ -32,9 +33,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let ft = Scenario::builtin("follow-training")?;
     let set = Settings::full(1).taught_in(&ft)?;
     let mut crit = Vec::new();
-    for teacher in [TeacherKind::Scripted, TeacherKind::SimulatedHuman] {
+    for (k, teacher) in [TeacherKind::Scripted, TeacherKind::SimulatedHuman]
+        .into_iter()
+        .enumerate()
+    {
         let mut v = Vec::new();
-        for seed in 1..=SEEDS {
+        for run in 1..=SEEDS {
+            // The root of the E3 session of `reproduce --seed run` with this teacher.
+            let seed = Part::E3(k as u32).seed(u64::from(run));
             let arm = Arm {
                 scenario: &ft,
                 teacher,
@@ -49,7 +55,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         crit.push((teacher.name(), median(v)));
     }
     let open = Scenario::builtin("open")?;
-    let (e1, _) = experiments::avoidance(&open, 1, 300.0, 1.0, 7)?;
+    // E4's wall time, on the tables of shortened E1 and E3 of `reproduce --seed 1`'s parts.
+    let (e1, _) = experiments::avoidance(&open, 1, 300.0, 1.0, Part::E1.seed(1))?;
     let avoid = teachbots_brain::AvoidTable::from_rows(
         e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]),
     );
@@ -61,9 +68,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         training: Some(set.training),
         config: None,
     };
-    let (taught, _) = experiments::teach(&arm, set.human, 3, None)?;
+    let (taught, _) = experiments::teach(&arm, set.human, Part::E3(0).seed(1), None)?;
     let follow = FollowTable::from_rows(taught.table.clone().try_into().unwrap_or([[0; 4]; 9]));
-    let mt = Scenario::builtin("multi-target")?;
+    let mut mt = Scenario::builtin("multi-target")?;
+    mt.seed = Part::E4.seed(1);
     let idx: Vec<u32> = (0..1000).collect();
     let t0 = Instant::now();
     let trials = experiments::multi_target(

@@ -16,16 +16,16 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context as _, bail};
-use teachbots_brain::{
-    AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Mode, Output, QTable, XorShift32,
-};
-use teachbots_lab::lesson::{Lesson, Pupil, SimPupil};
+use teachbots_brain::{AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Mode, Output};
+use teachbots_lab::avoidance::initial_avoid;
+use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, initial_follow};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Nobody;
 use teachbots_lab::trainer::Trainer;
 use teachbots_link::emu::{Body, Emulator, InWorld, STEP_MS, Served, StandIn, serve as link_serve};
 use teachbots_link::serial::Pty;
 use teachbots_link::wire::Receiver;
+use teachbots_sim::rng::{Stream, at, seed32_for};
 use teachbots_sim::{ControlInput, Controller, ExternalController, Kind, Scenario, World};
 
 #[derive(clap::Args, Debug)]
@@ -40,10 +40,12 @@ pub struct Args {
     /// Pace: real time × S (0.1..=100).
     #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
     speed: f64,
-    /// Seed of the brain's random generator (and, with --stand-in, of its starting tables,
-    /// values 0..9; a world's chaser starts with the world's tables).
-    #[arg(long, default_value_t = 1)]
-    seed: u32,
+    /// The session's root seed [default: the scenario's; 1 with --stand-in]: the world's
+    /// placement and noise, the brain's random generator (the one the world's own brain would
+    /// get), the training target and, with --stand-in, the starting tables (values 0..9; a
+    /// world's chaser starts with the world's tables), by the one seed scheme.
+    #[arg(long)]
+    seed: Option<u64>,
     /// Start from the tables of this Q-table file (a table it lacks stays as it was).
     #[arg(long)]
     tables: Option<PathBuf>,
@@ -101,7 +103,7 @@ impl ExternalController for Firmware {
 }
 
 /// A simulated world stepped as a teaching session, the firmware in its chaser's slot.
-struct SimHost {
+pub(crate) struct SimHost {
     lesson: Lesson<SimPupil>,
     index: usize,
 }
@@ -166,30 +168,53 @@ fn serve(
         .with_context(|| format!("emulated robot on {}", pty.path))
 }
 
+/// The brain generator's seed of robot `index` in a world of root seed `root` at its first
+/// trial: what the world gives its own brain there.
+pub(crate) fn brain_seed(root: u64, index: usize) -> u32 {
+    seed32_for(root, Stream::Brain, at(0, index as u32))
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let mut rng = XorShift32::new(a.seed);
-    let mut avoid = QTable::randomized(&mut rng, 9);
-    let mut follow = QTable::randomized(&mut rng, 9);
     let from_file = match &a.tables {
         Some(p) => Some(teachbots_tables::load(p)?),
         None => None,
     };
     if a.stand_in {
+        let root = a.seed.unwrap_or(1);
+        let (mut avoid, mut follow) = (initial_avoid(root, 0), initial_follow(root, 0));
         if let Some(t) = from_file {
             avoid = t.avoid.unwrap_or(avoid);
             follow = t.follow.unwrap_or(follow);
         }
         let brain = ChaserBrain::new(a.id, avoid, follow);
-        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, a.seed, StandIn::new());
+        let seed = brain_seed(root, 0);
+        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, seed, StandIn::new());
         let body = emu.body().describe();
         return serve(&mut emu, &a, a.id, "stand-in", &body);
     }
-    let scenario = Scenario::resolve(&a.scenario)?;
-    let world = World::new(&scenario)?;
+    let mut scenario = Scenario::resolve(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        scenario.seed = seed;
+    }
+    let mut host = world_host(&scenario, from_file.as_ref())?;
+    let id = host.lesson.pupil().world().robots()[host.index].id();
+    let body = host.describe();
+    serve(&mut host, &a, id, &a.scenario, &body)
+}
+
+/// The firmware in the first chaser's slot of a world of `scenario` (its seed the session's
+/// root), starting from the world's tables or those of `tables`, in test mode as a robot
+/// switched on is, stepped once (so that there is always a report).
+pub(crate) fn world_host(
+    scenario: &Scenario,
+    tables: Option<&teachbots_tables::Tables>,
+) -> anyhow::Result<SimHost> {
+    let root = scenario.seed;
+    let name = &scenario.name;
+    let mut world = World::new(scenario)?;
     if world.step_ms() != STEP_MS {
         bail!(
-            "scenario `{}`: control_step_ms is {}, the robot's firmware steps every {STEP_MS} ms",
-            a.scenario,
+            "scenario `{name}`: control_step_ms is {}, the robot's firmware steps every {STEP_MS} ms",
             world.step_ms()
         );
     }
@@ -197,35 +222,31 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .robots()
         .iter()
         .position(|r| r.kind() == Kind::Chaser)
-        .with_context(|| format!("scenario `{}` has no chaser", a.scenario))?;
+        .with_context(|| format!("scenario `{name}` has no chaser"))?;
     let robot = world.robot(index)?;
     // The world's starting tables for that chaser, unless a file says otherwise.
-    if let Some(b) = robot.chaser() {
-        avoid = *b.avoid_table();
-        follow = *b.follow_table();
-    }
-    if let Some(t) = from_file {
+    let mut avoid = *robot.avoid_table();
+    let mut follow = robot
+        .follow_table()
+        .copied()
+        .unwrap_or_else(FollowTable::zeroed);
+    if let Some(t) = tables {
         avoid = t.avoid.unwrap_or(avoid);
         follow = t.follow.unwrap_or(follow);
     }
-    let id = robot.id();
-    let brain = ChaserBrain::new(id, avoid, follow);
+    let brain = ChaserBrain::new(robot.id(), avoid, follow);
     let cfg = *world.config();
-    let mut world = world;
-    let fw = Firmware(Emulator::in_world(brain, cfg, a.seed));
+    let fw = Firmware(Emulator::in_world(brain, cfg, brain_seed(root, index)));
     world.set_controller(index, Controller::External(Box::new(fw)))?;
-    let training = LabSections::of(&scenario)?.training.for_a_person();
-    let trainer = Trainer::new(training, scenario.seed as u32);
-    let pupil = SimPupil::new(world, None, Some(trainer))?;
+    let training = LabSections::of(scenario)?.training.for_a_person();
+    let trainer = Trainer::new(training, root);
+    let mut pupil = SimPupil::new(world, None, Some(trainer))?;
     // The firmware starts in test mode, as a robot switched on does: `robot mode learn`.
-    let mut pupil = pupil;
     pupil.set_learning(false)?;
     let mut host = SimHost {
         lesson: Lesson::new(pupil),
         index,
     };
-    // One step at once, so that there is always a report (as on the stand-in body).
     Served::control_step(&mut host);
-    let body = host.describe();
-    serve(&mut host, &a, id, &a.scenario, &body)
+    Ok(host)
 }

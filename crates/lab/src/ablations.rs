@@ -7,7 +7,7 @@ use teachbots_brain::{Behaviour, FollowReward, FollowRule, FollowState, MotorCom
 use teachbots_sim::{Kind, Scenario, SimError, World};
 
 use crate::follow::{Arm, TeachResult, TeacherKind, teach};
-use crate::settings::{Settings, sub_seed, with_seed};
+use crate::settings::{Part, Settings, with_seed};
 use crate::stats::{Summary, summarize};
 use crate::teacher::HumanParams;
 
@@ -16,7 +16,7 @@ use crate::teacher::HumanParams;
 /// Over `stops` repetitions (each from a slightly different start), counts follow-state flips
 /// and punishments of the stop action in the two seconds after the stop, while the chaser
 /// learns (Algorithm 2, the scenario's reward). Returns (flips per stop, punishments per stop).
-pub fn stop_test(base: &Scenario, seed: u32, stops: u32) -> Result<(f64, f64), SimError> {
+pub fn stop_test(base: &Scenario, seed: u64, stops: u32) -> Result<(f64, f64), SimError> {
     use teachbots_brain::{FollowAction, Mode};
     let mut s = with_seed(base, seed);
     s.world.boxes.clear();
@@ -129,8 +129,8 @@ pub fn ablations(
     open: &Scenario,
     set: &Settings,
 ) -> Result<Vec<Ablation>, SimError> {
-    let seeds: Vec<u32> = (0..set.e5_seeds)
-        .map(|k| sub_seed(set.seed, 5, k))
+    let seeds: Vec<u64> = (0..set.e5_seeds)
+        .map(|k| Part::E5(k).seed(set.seed))
         .collect();
     let run_as = |human: HumanParams,
                   sc: &Scenario,

@@ -3,13 +3,16 @@
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidTable, Mode, QTable, XorShift32};
+use teachbots_sim::rng::{Stream, seed32_for};
 use teachbots_sim::{Scenario, SimError, World};
 
 use crate::settings::with_seed;
 
-/// Small random initial avoidance values 0..=9 (seeded).
-pub fn initial_avoid(seed: u32) -> AvoidTable {
-    QTable::randomized(&mut XorShift32::new(seed ^ 0xA701_0000), 9)
+/// Small random initial avoidance values 0..=9: the table of robot `robot` in a session of
+/// root seed `root` (stream [`Stream::InitialAvoid`]).
+pub fn initial_avoid(root: u64, robot: usize) -> AvoidTable {
+    let seed = seed32_for(root, Stream::InitialAvoid, robot as u64);
+    QTable::randomized(&mut XorShift32::new(seed), 9)
 }
 
 /// One robot's reward record: cumulative reward against time.
@@ -32,16 +35,16 @@ pub struct AvoidanceRun {
     pub contacts: Vec<u32>,
 }
 
-/// Let the robots at `learners` (indices) learn avoidance from small random tables for
-/// `seconds` of simulated time.
+/// Let the robots at `learners` (indices) learn avoidance from small random tables (of the
+/// world's seed, [`initial_avoid`]) for `seconds` of simulated time.
 pub fn train_avoidance(
     world: &mut World,
     learners: &[usize],
     seconds: f64,
-    seed: u32,
 ) -> Result<AvoidanceRun, SimError> {
-    for (k, &i) in learners.iter().enumerate() {
-        world.set_tables(i, initial_avoid(seed.wrapping_add(k as u32)), None)?;
+    let root = world.scenario().seed;
+    for &i in learners {
+        world.set_tables(i, initial_avoid(root, i), None)?;
         world.set_mode(
             i,
             Mode {
@@ -111,19 +114,20 @@ pub struct AvoidResult {
     pub tables: Vec<Vec<[u8; 3]>>,
 }
 
-/// Learn avoidance in `open` with the first `robots` robots, then test for `test_s`.
+/// Learn avoidance in `open` with the first `robots` robots, then test for `test_s`; `seed` is
+/// the session's root seed.
 pub fn avoidance(
     open: &Scenario,
     robots: usize,
     learn_s: f64,
     test_s: f64,
-    seed: u32,
+    seed: u64,
 ) -> Result<(AvoidResult, World), SimError> {
     let mut s = with_seed(open, seed);
     s.robots.truncate(robots);
     let mut w = World::new(&s)?;
     let learners: Vec<usize> = (0..s.robots.len()).collect();
-    let run = train_avoidance(&mut w, &learners, learn_s, seed)?;
+    let run = train_avoidance(&mut w, &learners, learn_s)?;
     let per_min = |c: u32, secs: f64| f64::from(c) * 60.0 / secs.max(1e-9);
     let learning_collisions_per_min = run.contacts.iter().map(|&c| per_min(c, learn_s)).collect();
     // Test: a fresh start from the same poses, tables learned, nothing learning.

@@ -7,8 +7,10 @@
 //! * [`crate::ablations`]: E5, each fix of the paper switched off;
 //! * [`crate::settings`]: the knobs of a run.
 //!
-//! Every random stream is derived from the run's seed and the experiment, teacher, seed index
-//! or trial index, so any piece can be re-run alone and shards can be merged exactly. The
+//! Every random stream is derived from the run's seed by the one seed scheme
+//! ([`teachbots_sim::rng::seed_for`]): each part of a run ([`Part`]: the experiment, the
+//! teacher, the E5 seed index) has its own root, and trials are streams of their part's root,
+//! so any piece can be re-run alone and shards can be merged exactly. The
 //! names below are re-exported here so that `teachbots_lab::experiments::…` keeps naming them.
 
 pub use crate::ablations::{Ablation, CARELESS_ERROR_RATE, ablations, stop_test};
@@ -16,4 +18,4 @@ pub use crate::avoidance::{AvoidResult, avoidance};
 pub use crate::expert::{ExpertChaser, expert_command};
 pub use crate::follow::{Arm, FollowTest, TeachResult, TeacherKind, follow_test, teach};
 pub use crate::multi_target::{Chasers, E4Summary, Trial, capture_run, multi_target, summarize_e4};
-pub use crate::settings::{Settings, follow_training_tones, follow_training_tones_text};
+pub use crate::settings::{Part, Settings, follow_training_tones, follow_training_tones_text};

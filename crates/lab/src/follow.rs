@@ -38,12 +38,12 @@ impl TeacherKind {
         }
     }
 
-    /// The lab's teacher of this kind (a person is the page's or the terminal's: in the lab
-    /// it is a remote that nobody presses).
-    pub fn make(self, human: HumanParams, seed: u32) -> Box<dyn Teacher> {
+    /// The lab's teacher of this kind in a session of root seed `root` (a person is the
+    /// page's or the terminal's: in the lab it is a remote that nobody presses).
+    pub fn make(self, human: HumanParams, root: u64) -> Box<dyn Teacher> {
         match self {
             Self::Scripted => Box::new(Scripted),
-            Self::SimulatedHuman => Box::new(SimulatedHuman::new(human, seed)),
+            Self::SimulatedHuman => Box::new(SimulatedHuman::new(human, root)),
             Self::None => Box::new(Nobody),
             Self::Person => Box::new(crate::teacher::Remote::new()),
         }
@@ -166,11 +166,13 @@ pub struct Arm<'a> {
     pub config: Option<teachbots_brain::Config>,
 }
 
-/// Teach one chaser (and test it for `test_s` if given).
+/// Teach one chaser (and test it for `test_s` if given) in a session of root seed `seed`: the
+/// scenario's seed, and the root of the chaser's starting table, the teacher and the training
+/// target (the one seed scheme, [`teachbots_sim::rng`]).
 pub fn teach(
     arm: &Arm<'_>,
     human: HumanParams,
-    seed: u32,
+    seed: u64,
     test_s: Option<f64>,
 ) -> Result<(TeachResult, Option<World>), SimError> {
     let s = with_seed(arm.scenario, seed);
@@ -180,9 +182,10 @@ pub fn teach(
     }
     let mut teacher = arm.teacher.make(human, seed);
     let trainer = arm.training.map(|d| Trainer::new(d, seed));
-    let mut lesson = Lesson::new(SimPupil::new(w, Some(initial_follow(seed)), trainer)?);
+    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+    let table = initial_follow(seed, chaser);
+    let mut lesson = Lesson::new(SimPupil::new(w, Some(table), trainer)?);
     lesson.run(teacher.as_mut(), arm.teach_s, arm.stop_at_criterion)?;
-    let chaser = lesson.pupil().chaser();
     let step_ms = lesson.pupil().world().step_ms();
     let t = lesson.pupil().table().unwrap_or_else(FollowTable::zeroed);
     let mut result = TeachResult::of(arm.teacher, arm.teach_s, lesson.tally(), &t, step_ms);

@@ -25,10 +25,11 @@
 use teachbots_brain::{
     Behaviour, FollowAction, FollowState, FollowTable, Lights, Mode, Output, QTable, XorShift32,
 };
-use teachbots_sim::{Kind, SimError, StepHooks, World};
+use teachbots_sim::rng::{Stream, seed32_for};
+use teachbots_sim::{Kind, Scenario, SimError, StepHooks, World};
 
 use crate::teacher::Teacher;
-use crate::trainer::Trainer;
+use crate::trainer::{Trainer, TrainingTarget};
 
 /// Whether the greedy follow policy is the expert's in all 9 states (the follow criterion).
 pub fn meets_criterion(t: &FollowTable) -> bool {
@@ -43,9 +44,11 @@ pub fn states_like_expert(t: &FollowTable) -> usize {
         .count()
 }
 
-/// Small random initial values 0..=9, as the compact method starts (seeded).
-pub fn initial_follow(seed: u32) -> FollowTable {
-    QTable::randomized(&mut XorShift32::new(seed ^ 0xF011_0000), 9)
+/// Small random initial values 0..=9, as the compact method starts: the follow table of robot
+/// `robot` in a session of root seed `root` (stream [`Stream::InitialFollow`]).
+pub fn initial_follow(root: u64, robot: usize) -> FollowTable {
+    let seed = seed32_for(root, Stream::InitialFollow, robot as u64);
+    QTable::randomized(&mut XorShift32::new(seed), 9)
 }
 
 /// The index of the first robot of `kind`.
@@ -338,6 +341,27 @@ impl SimPupil {
             target,
             trainer: target.and(trainer),
         })
+    }
+
+    /// The pupil of a person's teaching session in a world of `scenario`, as the teaching page
+    /// starts it (and a recorded page session replays): the scenario's first chaser, learning,
+    /// from its small random starting table ([`initial_follow`] of the scenario's seed, the
+    /// session's root); the first target moved by `training` (for a person:
+    /// [`TrainingTarget::for_a_person`](crate::trainer::TrainingTarget::for_a_person)), its
+    /// generator of the same root. Nothing else is drawn: the same scenario and seed give the
+    /// same session, step for step, in the page, the lab and `teachbots report`.
+    pub fn taught_by_a_person(
+        scenario: &Scenario,
+        training: TrainingTarget,
+    ) -> Result<Self, SimError> {
+        let world = World::new(scenario)?;
+        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        let table = initial_follow(scenario.seed, chaser);
+        Self::new(
+            world,
+            Some(table),
+            Some(Trainer::new(training, scenario.seed)),
+        )
     }
 
     /// The world.

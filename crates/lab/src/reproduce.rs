@@ -21,6 +21,7 @@ use crate::experiments::{
 };
 use crate::plot::{self, Series};
 use crate::progress::Progress;
+use crate::settings::{Part, with_seed};
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
@@ -155,7 +156,8 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         &out.join("scenarios/follow-training-tones.toml"),
         &experiments::follow_training_tones_text(),
     )?;
-    let seed = |a: u32| experiments_seed(set.seed, a);
+    // Every part's root seed, by the one seed scheme (`settings::Part`).
+    let seed = |part: Part| part.seed(set.seed);
     let say = |m: &str| {
         if !opts.quiet {
             eprintln!("{m}");
@@ -163,7 +165,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     };
 
     say("E1: avoidance, 1 robot");
-    let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(1))?;
+    let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(Part::E1))?;
     write_png_bytes(
         &out.join("figures/e1_track.png"),
         &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
@@ -178,7 +180,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     )?;
 
     say("E2: avoidance, 4 robots");
-    let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(2))?;
+    let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(Part::E2))?;
     write_png_bytes(
         &out.join("figures/e2_tracks.png"),
         &render::png(&e2_track, 900).map_err(|e| file_err(out, e))?,
@@ -215,7 +217,8 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
             training: Some(set.training),
             config: None,
         };
-        let (r, track) = experiments::teach(&arm, set.human, seed(30 + k as u32), Some(120.0))?;
+        let (r, track) =
+            experiments::teach(&arm, set.human, seed(Part::E3(k as u32)), Some(120.0))?;
         if let Some(t) = track {
             write_png_bytes(
                 &out.join(format!("figures/e3_track_{}.png", teacher.name())),
@@ -255,7 +258,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         training: Some(set.training),
         config: None,
     };
-    let (e3_tones, track) = experiments::teach(&arm, set.human, seed(35), Some(120.0))?;
+    let (e3_tones, track) = experiments::teach(&arm, set.human, seed(Part::E3Tones), Some(120.0))?;
     if let Some(t) = track {
         write_png_bytes(
             &out.join("figures/e3_track_tones.png"),
@@ -279,6 +282,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let indices: Vec<u32> = (0..set.trials).filter(|i| i % n == k).collect();
     say(&format!("E4: multi-target, {} trials", indices.len()));
     let progress = Progress::new("E4 trials", indices.len() as u64, opts.quiet);
+    let mt = with_seed(&mt, seed(Part::E4));
     let e4 = experiments::multi_target(&mt, &e1_avoid, &follow, &indices, set.limit_s, &progress)?;
     progress.finish();
 
@@ -307,14 +311,6 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     } else {
         Ok(out.join("shard.json"))
     }
-}
-
-fn experiments_seed(seed: u64, a: u32) -> u32 {
-    let mut x = seed.wrapping_add(u64::from(a).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    x ^= x >> 31;
-    x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x ^= x >> 29;
-    (x as u32) | 1
 }
 
 fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {

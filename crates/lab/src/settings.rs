@@ -1,8 +1,10 @@
 //! The knobs of a run ([`Settings`]), the tone-detector variant of `follow-training`, and the
-//! seeds of the pieces of a run.
+//! seeds of the parts of a run ([`Part`], by the one seed scheme of
+//! [`teachbots_sim::rng::seed_for`]).
 
 use serde::{Deserialize, Serialize};
 use teachbots_sim::Scenario;
+use teachbots_sim::rng::{Stream, seed_for};
 
 use crate::sections::LabSections;
 use crate::teacher::HumanParams;
@@ -113,16 +115,48 @@ pub fn follow_training_tones_text() -> String {
         )
 }
 
-pub(crate) fn sub_seed(seed: u64, a: u32, b: u32) -> u32 {
-    let mut x = seed ^ (u64::from(a) << 32) ^ u64::from(b).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    x ^= x >> 33;
-    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
-    x ^= x >> 33;
-    (x as u32) | 1
+/// A part of a `reproduce` run: each is a session (or a set of trials) of its own, with its own
+/// root seed `seed_for(run seed, Stream::Session, part.index())`. That root is the scenario
+/// seed of its world (placement, noise, brains) and the root of its initial tables, teacher
+/// and training target (see [`teachbots_sim::rng`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// E1: avoidance, one robot.
+    E1,
+    /// E2: avoidance, four robots.
+    E2,
+    /// E3: following, taught by the teacher of this index in [`crate::follow::TeacherKind::ALL`].
+    E3(u32),
+    /// E3b: the tone-detector robot.
+    E3Tones,
+    /// E4: multi-target trials (the trials are streams of this one root: trial number).
+    E4,
+    /// E5: its seed number `k` (the same seeds for every arm, with and without each fix).
+    E5(u32),
 }
 
-pub(crate) fn with_seed(s: &Scenario, seed: u32) -> Scenario {
+impl Part {
+    /// The stream index of this part: 1, 2, 30 + teacher, 35, 4, and 5·2³² + k.
+    pub fn index(self) -> u64 {
+        match self {
+            Self::E1 => 1,
+            Self::E2 => 2,
+            Self::E3(k) => 30 + u64::from(k),
+            Self::E3Tones => 35,
+            Self::E4 => 4,
+            Self::E5(k) => 5 << 32 | u64::from(k),
+        }
+    }
+
+    /// The root seed of this part of a run with seed `run_seed`.
+    pub fn seed(self, run_seed: u64) -> u64 {
+        seed_for(run_seed, Stream::Session, self.index())
+    }
+}
+
+/// `s` with root seed `seed`.
+pub(crate) fn with_seed(s: &Scenario, seed: u64) -> Scenario {
     let mut s = s.clone();
-    s.seed = u64::from(seed);
+    s.seed = seed;
     s
 }

@@ -2,11 +2,12 @@
 //!
 //! Capture times are skewed (a long tail of slow trials), so the 95 % interval of the mean is
 //! the **percentile bootstrap** (2,000 resamples) rather than a normal approximation. The
-//! resampling RNG is seeded from the data's length, so the same data give the same interval,
-//! bit for bit.
+//! resampling RNG is seeded from the data's length (stream `Bootstrap` of the one seed scheme,
+//! [`teachbots_sim::rng`]), so the same data give the same interval, bit for bit.
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::XorShift32;
+use teachbots_sim::rng::{Stream, seed32_for};
 
 /// Number of bootstrap resamples.
 pub const RESAMPLES: usize = 2000;
@@ -63,7 +64,7 @@ pub fn bootstrap_ci(data: &[f64], level: f64) -> [f64; 2] {
         let v = data.first().copied().unwrap_or(f64::NAN);
         return [v, v];
     }
-    let mut rng = XorShift32::new(0x5EED_0000 ^ n as u32);
+    let mut rng = XorShift32::new(seed32_for(n as u64, Stream::Bootstrap, 0));
     let mut means: Vec<f64> = (0..RESAMPLES)
         .map(|_| {
             let mut sum = 0.0;

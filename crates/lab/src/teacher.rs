@@ -14,6 +14,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 use teachbots_brain::{FollowAction, FollowState, Level, Lights, XorShift32};
+use teachbots_sim::rng::{Stream, seed32_for};
 
 /// Anything that can hold the remote.
 pub trait Teacher {
@@ -113,11 +114,12 @@ pub struct SimulatedHuman {
 }
 
 impl SimulatedHuman {
-    /// A person with these habits and a seed.
-    pub fn new(p: HumanParams, seed: u32) -> Self {
+    /// A person with these habits, teaching in a session of root seed `root` (its choices draw
+    /// from stream [`Stream::Teacher`]).
+    pub fn new(p: HumanParams, root: u64) -> Self {
         Self {
             p,
-            rng: XorShift32::new(seed),
+            rng: XorShift32::new(seed32_for(root, Stream::Teacher, 0)),
             history: VecDeque::new(),
             perceived: Lights(0),
             answered: None,

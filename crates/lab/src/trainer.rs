@@ -3,10 +3,11 @@
 //! training environment, as the target's behaviour rather than walls.
 
 use teachbots_brain::XorShift32;
+use teachbots_sim::rng::{Stream, seed32_for};
 use teachbots_sim::{Pose, SimError, World};
 
 /// How the training target moves while a chaser is taught (`[training]` of a scenario; the
-/// lab's `TrainingTargetr` runs it, the simulator itself does not). The "special training
+/// lab's [`Trainer`] runs it, the simulator itself does not). The "special training
 /// environment" of the paper, as the target's behaviour rather than walls: it alternates
 /// drives, stops and turns on the spot — too close when it stops, left and right when it turns
 /// and drives off — and is set down anew in front of the chaser every few seconds, in one of
@@ -98,11 +99,12 @@ pub struct Trainer {
 }
 
 impl Trainer {
-    /// A driver with a seed.
-    pub fn new(p: TrainingTarget, seed: u32) -> Self {
+    /// The training target `p` in a session of root seed `root` (its phases and relocations
+    /// draw from stream [`Stream::TrainingTarget`]).
+    pub fn new(p: TrainingTarget, root: u64) -> Self {
         Self {
             p,
-            rng: XorShift32::new(seed ^ 0x7A26_0000),
+            rng: XorShift32::new(seed32_for(root, Stream::TrainingTarget, 0)),
             phase_end: 0,
             relocate_at: None,
             class: None,

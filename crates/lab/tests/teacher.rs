@@ -89,6 +89,8 @@ fn human_mistakes_and_lapses_at_their_rates() {
     };
     let mut h = SimulatedHuman::new(p, 3);
     let mut stale = 0;
+    // Over about an hour (some 320 lapses): a few minutes hold too few lapses for a rate.
+    let n = 100_000;
     for i in 0..n {
         let s = if (i / 10) % 2 == 0 { a } else { b };
         if h.advise(i * 32, lights(s)) != Some(s.expert_action()) {

@@ -6,12 +6,10 @@
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 use teachbots_brain::{Behaviour, FollowAction, FollowState, FollowTable, Lights};
-use teachbots_lab::lesson::{
-    Lesson, Pupil, SimPupil, Tally, initial_follow, meets_criterion, states_like_expert,
-};
+use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, Tally, meets_criterion, states_like_expert};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Teacher;
-use teachbots_lab::trainer::{Trainer, TrainingTarget};
+use teachbots_lab::trainer::TrainingTarget;
 use teachbots_sim::{Kind, Scenario, Shape, World};
 use teachbots_tables::Tables;
 
@@ -32,7 +30,6 @@ impl Teacher for Held {
 /// The deterministic teaching state behind the page.
 pub struct PageLesson {
     scenario: Scenario,
-    seed: u32,
     /// The training target, as a person teaching gets it (set down every 5 to 10 s).
     training: TrainingTarget,
     lesson: Lesson<SimPupil>,
@@ -45,33 +42,26 @@ impl PageLesson {
     /// the compact method does, and the target moves as the lab's training target (set down
     /// only every 5 to 10 s, for a person).
     pub fn new(scenario: Scenario) -> Result<Self> {
-        let seed = scenario.seed as u32;
         let training = LabSections::of(&scenario)?.training.for_a_person();
-        let lesson = Self::lesson(&scenario, seed, training)?;
+        let lesson = Self::lesson(&scenario, training)?;
         Ok(Self {
             scenario,
-            seed,
             training,
             lesson,
             lines: 0,
         })
     }
 
-    fn lesson(
-        scenario: &Scenario,
-        seed: u32,
-        training: TrainingTarget,
-    ) -> Result<Lesson<SimPupil>> {
-        let world = World::new(scenario)?;
-        if !world.robots().iter().any(|r| r.kind() == Kind::Chaser) {
+    /// The session's root seed is the scenario's: the world, the chaser's starting table and
+    /// the training target all come from it by the one seed scheme (`teachbots_sim::rng`), as
+    /// in the lab's E3 with the same seed.
+    fn lesson(scenario: &Scenario, training: TrainingTarget) -> Result<Lesson<SimPupil>> {
+        if !scenario.robots.iter().any(|r| r.kind == Kind::Chaser) {
             bail!("the scenario has no chaser");
         }
-        let pupil = SimPupil::new(
-            world,
-            Some(initial_follow(seed)),
-            Some(Trainer::new(training, seed)),
-        )?;
-        Ok(Lesson::new(pupil))
+        Ok(Lesson::new(SimPupil::taught_by_a_person(
+            scenario, training,
+        )?))
     }
 
     /// The scenario.
@@ -81,7 +71,7 @@ impl PageLesson {
 
     /// Start over: fresh world and table (one log line).
     pub fn reset(&mut self) -> Result<Line> {
-        self.lesson = Self::lesson(&self.scenario, self.seed, self.training)?;
+        self.lesson = Self::lesson(&self.scenario, self.training)?;
         self.lines += 1;
         Ok(Line::Event(session::EventLine {
             ev: session::Event::Reset,

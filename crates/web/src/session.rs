@@ -35,8 +35,10 @@ pub const CHECKPOINT_EVERY: Duration = Duration::from_millis(500);
 
 /// Format name of `session.json`.
 pub const FORMAT: &str = "teachbots-teach-session";
-/// Version of the session folder layout.
-pub const VERSION: u32 = 1;
+/// Version of the session folder: 2 since the one seed scheme (`teachbots_sim::rng::seed_for`)
+/// gave the chaser's starting table and the training target other seeds than version 1 did, so
+/// a version-1 log no longer replays to what it recorded.
+pub const VERSION: u32 = 2;
 
 /// `session.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -215,6 +217,12 @@ pub fn read_header(p: &Paths) -> Result<Header> {
     })?;
     let h: Header =
         serde_json::from_str(&text).with_context(|| format!("{}", p.header().display()))?;
+    if h.format == FORMAT && h.version == 1 {
+        bail!(
+            "{}: a session of version 1, recorded before the one seed scheme: this teachbots starts the chaser's table and the training target from other seeds, so its log cannot be replayed here (its taught tables stay readable in learned.json and checkpoint.json)",
+            p.header().display()
+        );
+    }
     if h.format != FORMAT || h.version != VERSION {
         bail!(
             "{}: format {:?} version {}, expected {FORMAT:?} version {VERSION}",

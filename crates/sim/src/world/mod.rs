@@ -25,7 +25,7 @@ use teachbots_brain::{
 use crate::geom::{self, Shape, Vec2};
 use crate::grid::Grid;
 use crate::pen::Trail;
-use crate::rng::{Noise, derive};
+use crate::rng::{Noise, Stream, at, seed_for, seed32_for};
 use crate::scenario::{Kind, Scenario};
 use crate::sensing::{Found, Scratch};
 
@@ -77,10 +77,6 @@ pub enum SimError {
 /// is bit-for-bit the serial one. Smaller worlds stay serial: there the thread hand-offs would
 /// cost more than they save.
 pub const PARALLEL_MIN_ROBOTS: usize = 128;
-
-pub(crate) const PURPOSE_PLACE: u32 = 1;
-pub(crate) const PURPOSE_NOISE: u32 = 2;
-pub(crate) const PURPOSE_BRAIN: u32 = 3;
 
 /// The simulated world.
 #[derive(Clone, Debug)]
@@ -218,14 +214,14 @@ impl World {
 
     /// Start trial `trial`: new placement (random, or the scenario's poses), brains' episodes
     /// reset (tables and modes kept), time, contacts, trails and captures cleared. Every random
-    /// stream is derived from `(seed, trial, robot index)`, so a trial can be re-run alone.
+    /// stream is derived from `(seed, trial, robot index)` by [`seed_for`], so a trial can be re-run alone.
     pub fn reset_trial(&mut self, trial: u32) -> Result<(), SimError> {
         self.trial = trial;
         self.steps = 0;
         self.captures.clear();
         let seed = self.scenario.seed;
         self.noise = (0..self.robots.len())
-            .map(|i| Noise::new(derive(seed, trial, i as u32, PURPOSE_NOISE)))
+            .map(|i| Noise::new(seed_for(seed, Stream::SensorNoise, at(trial, i as u32))))
             .collect();
         let poses = self.placement(trial)?;
         for (i, (r, pose)) in self.robots.iter_mut().zip(poses).enumerate() {
@@ -233,7 +229,7 @@ impl World {
             r.dir = geom::unit(pose.heading);
             r.wheels = [Wheel::default(); 2];
             r.slip = [1.0; 2];
-            r.rng = XorShift32::new(derive(seed, trial, i as u32, PURPOSE_BRAIN) as u32);
+            r.rng = XorShift32::new(seed32_for(seed, Stream::Brain, at(trial, i as u32)));
             r.command = MotorCommand::default();
             r.output = None;
             r.raw = Raw::default();

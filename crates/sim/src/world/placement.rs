@@ -2,11 +2,11 @@
 //! robot somewhere by hand.
 
 use crate::geom::{self, Vec2};
-use crate::rng::{Noise, derive};
+use crate::rng::{Noise, Stream, at, seed_for};
 
 use super::robot::{Pose, Wheel};
 use super::statics::inside;
-use super::{PURPOSE_PLACE, SimError, World};
+use super::{SimError, World};
 
 impl World {
     pub(super) fn placement(&self, trial: u32) -> Result<Vec<Pose>, SimError> {
@@ -28,7 +28,7 @@ impl World {
                 })
                 .collect());
         }
-        let mut rng = Noise::new(derive(s.seed, trial, 0, PURPOSE_PLACE));
+        let mut rng = Noise::new(seed_for(s.seed, Stream::Placement, at(trial, 0)));
         let m = self.p.margin;
         let mut placed: Vec<Pose> = Vec::new();
         const TRIES: u32 = 100_000;
