@@ -1,4 +1,9 @@
 //! `teachbots robot`: talk to a robot (or `teachbots emulate`) over a serial port.
+//! `robot teach` is a teaching session with the robot as its pupil ([`pupil::LinkPupil`]).
+
+mod pupil;
+
+use pupil::LinkPupil;
 
 use std::io::{Read as _, Write as _};
 use std::path::PathBuf;
@@ -7,6 +12,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, bail};
 use teachbots_brain::{Behaviour, FollowAction, FollowState, Lights, Mode};
+use teachbots_lab::lesson::{Lesson, Pupil, Tally, states_like_expert};
+use teachbots_lab::teacher::Remote;
 use teachbots_link::client::Client;
 use teachbots_link::serial;
 use teachbots_link::wire::{StateReport, TableImage};
@@ -328,13 +335,19 @@ fn keys(bytes: &[u8]) -> Vec<Key> {
     out
 }
 
+/// The terminal remote: the keys are the remote's buttons, the robot is the pupil of the
+/// lab's teaching session ([`Lesson`] over a [`LinkPupil`]), so the figures it prints are the
+/// page's and the lab's, by the same rules.
 fn teach(c: &mut Port, port: &str) -> anyhow::Result<()> {
-    let info = c.hello()?;
+    let pupil = LinkPupil::connect(c)?;
     println!(
         "teaching robot {} on {port}: arrows or w/a/s/d (space = stop) advise, n withdraws;",
-        info.robot_id
+        pupil.robot_id()
     );
     println!("L = learning mode, T = test mode, q quits.");
+    let mut lesson = Lesson::new(pupil);
+    let remote = Remote::new();
+    let mut teacher = remote.clone();
     let raw = RawTerminal::new();
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
@@ -354,41 +367,93 @@ fn teach(c: &mut Port, port: &str) -> anyhow::Result<()> {
             }
         }
     });
-    let mut advice = None;
     let mut out = std::io::stdout();
-    let mut last_poll = Instant::now() - Duration::from_secs(1);
+    let mut last_draw = Instant::now() - Duration::from_secs(1);
+    let mut shown = Shown::default();
     let result = (|| -> anyhow::Result<()> {
         loop {
-            let wait = Duration::from_millis(100).saturating_sub(last_poll.elapsed());
-            if let Ok(bytes) = rx.recv_timeout(wait) {
+            while let Ok(bytes) = rx.try_recv() {
                 for k in keys(&bytes) {
                     match k {
                         Key::Quit => return Ok(()),
-                        Key::Advise(a) => {
-                            c.advise(a, 0)?;
-                            advice = a;
-                        }
-                        Key::Mode(m) => {
-                            c.set_mode(m)?;
-                        }
+                        Key::Advise(a) => remote.press(a),
+                        Key::Mode(m) => lesson.pupil_mut().set_learning(m.learn_follow)?,
                     }
                 }
             }
-            if last_poll.elapsed() >= Duration::from_millis(100) {
-                last_poll = Instant::now();
-                let s = c.state()?;
+            lesson.step(&mut teacher)?;
+            if let Some(line) = shown.news(lesson.tally(), lesson.pupil()) {
+                write!(out, "\r\x1b[K{line}\n")?;
+                last_draw = Instant::now() - Duration::from_secs(1);
+            }
+            if last_draw.elapsed() >= Duration::from_millis(100) {
+                last_draw = Instant::now();
                 write!(
                     out,
                     "\r\x1b[K{} | advice {}",
-                    describe(&s),
-                    action_name(advice)
+                    describe(lesson.pupil().report()),
+                    action_name(remote.held())
                 )?;
                 out.flush()?;
             }
         }
     })();
-    let _ = c.advise(None, 0);
+    let released = lesson.pupil_mut().release();
     drop(raw);
     println!();
-    result
+    println!("{}", session_line(lesson.tally(), lesson.pupil()));
+    result.and(released)
+}
+
+/// The session's figures in one line (the page's: time taught, states met, states like the
+/// expert, the criterion, the rewards).
+fn session_line<T: std::io::Read + std::io::Write>(t: &Tally, p: &LinkPupil<'_, T>) -> String {
+    let like = p
+        .table()
+        .map_or("?".to_string(), |t| states_like_expert(&t).to_string());
+    let criterion = t.criterion_ms.map_or("not reached".to_string(), |ms| {
+        format!("reached at {:.3} s", ms as f64 / 1000.0)
+    });
+    let unseen = match p.unseen_steps() {
+        0 => String::new(),
+        n => format!(" | {n} steps unseen (their rewards not counted)"),
+    };
+    format!(
+        "session: taught {:.1} s | states met {}/9 | like expert {like}/9 | criterion {criterion} | rewards {} (sum {:+}){unseen}",
+        t.taught_ms as f64 / 1000.0,
+        t.met_count(),
+        t.rewards,
+        t.reward_sum,
+    )
+}
+
+/// What the session lines said last: a new line when a state is met, the criterion is
+/// reached, the mode changes or another 10 s were taught.
+#[derive(Default)]
+struct Shown {
+    met: usize,
+    criterion: bool,
+    learning: Option<bool>,
+    taught_10s: u64,
+}
+
+impl Shown {
+    fn news<T: std::io::Read + std::io::Write>(
+        &mut self,
+        t: &Tally,
+        p: &LinkPupil<'_, T>,
+    ) -> Option<String> {
+        let now = Self {
+            met: t.met_count(),
+            criterion: t.criterion_ms.is_some(),
+            learning: Some(p.learning()),
+            taught_10s: t.taught_ms / 10_000,
+        };
+        let changed = now.met != self.met
+            || now.criterion != self.criterion
+            || now.learning != self.learning
+            || now.taught_10s != self.taught_10s;
+        *self = now;
+        changed.then(|| session_line(t, p))
+    }
 }
