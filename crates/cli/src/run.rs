@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use serde_json::json;
+use teachbots_lab::sections::LabSections;
 use teachbots_sim::{Kind, Pacer, Scenario, World, render};
 
 #[derive(clap::Args, Debug)]
@@ -42,6 +43,10 @@ fn validate(a: Args) -> anyhow::Result<Checked> {
     if let Some(s) = a.seed {
         scenario.seed = s;
     }
+    // `[teacher]` and `[training]` are the lab's (the simulator passes them through unread):
+    // a run does not use them, but a mistake in them is this file's mistake, so it is refused
+    // here as the lab would refuse it (file, line and field), not found later by `teach`.
+    LabSections::of(&scenario)?;
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 1e7) {
         anyhow::bail!("--seconds must be a positive number of seconds");
     }

@@ -4,6 +4,8 @@
 mod export;
 // `teachbots report`: a recorded session replayed to the page's criterion time.
 mod report;
+// `teachbots run` refuses a bad lab section of its scenario.
+mod run;
 // `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.
