@@ -38,32 +38,23 @@ pub struct Args {
     #[arg(long, conflicts_with = "scenario")]
     stand_in: bool,
     /// Pace: real time × S (0.1..=100).
-    #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::num::float(0.1, 100.0))]
     speed: f64,
     /// The session's root seed [default: the scenario's; 1 with --stand-in]: the world's
     /// placement and noise, the brain's random generator (the one the world's own brain would
     /// get), the training target and, with --stand-in, the starting tables (values 0..9; a
     /// world's chaser starts with the world's tables), by the one seed scheme.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::num::int(0, u64::MAX))]
     seed: Option<u64>,
     /// Start from the tables of this Q-table file (a table it lacks stays as it was).
     #[arg(long)]
     tables: Option<PathBuf>,
     /// The robot's ID (= IR carrier), 0..=3 (stand-in body only: a world's chaser keeps its ID).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=3))]
+    #[arg(long, default_value_t = 0, value_parser = crate::num::int(0_u8, 3))]
     id: u8,
     /// Stop after this many control steps (default: run until interrupted).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
-}
-
-fn parse_speed(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    if (0.1..=100.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{v} is outside 0.1..=100"))
-    }
 }
 
 /// The emulated firmware in a world robot's controller slot.

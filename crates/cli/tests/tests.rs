@@ -1,12 +1,17 @@
 //! End-to-end tests of the `teachbots` binary (one binary, as ripgrep does).
 
+// `teachbots bench sim`: one-core and pool figures side by side, whatever --threads says.
+mod bench;
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
 // `teachbots report`: a recorded session replayed to the page's criterion time.
 mod report;
+// Numbers on the command line: limits said, no panics, long values not echoed.
+mod numbers;
 // `teachbots run` refuses a bad lab section of its scenario.
 mod run;
-// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty.
+// `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty;
+// the terminal remote (`robot teach`) driven in tmux.
 mod robot_link;
 // `teachbots teach`: flags, a real start, Ctrl-C/SIGTERM saves a table `export` reads.
 mod teach;

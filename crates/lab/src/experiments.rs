@@ -18,4 +18,6 @@ pub use crate::avoidance::{AvoidResult, avoidance};
 pub use crate::expert::{ExpertChaser, expert_command};
 pub use crate::follow::{Arm, FollowTest, TeachResult, TeacherKind, follow_test, teach};
 pub use crate::multi_target::{Chasers, E4Summary, Trial, capture_run, multi_target, summarize_e4};
-pub use crate::settings::{Part, Settings, follow_training_tones, follow_training_tones_text};
+pub use crate::settings::{
+    MAX_TRIALS, Part, Settings, follow_training_tones, follow_training_tones_text,
+};

@@ -49,6 +49,19 @@ pub enum LabError {
     /// Shards that do not belong together.
     #[error("merge: {0}")]
     Merge(String),
+    /// A shard file that cannot be right (edited, or from another version).
+    #[error("{path}: {field}: {message}")]
+    Shard {
+        /// The shard file.
+        path: PathBuf,
+        /// The field, e.g. `e4[3].index`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Settings a run cannot take.
+    #[error("settings: {0}")]
+    Settings(String),
 }
 
 /// The paper's Table I (seconds to capture all four targets, six iterations).
@@ -89,6 +102,9 @@ pub struct Shard {
     pub e3_tones: Option<TeachResult>,
     /// E4 trials of this shard.
     pub e4: Vec<Trial>,
+    /// E1's and E2's yardstick: the hand-written avoidance table beside the learned ones.
+    #[serde(default)]
+    pub yardstick: Option<crate::yardstick::Yardsticks>,
     /// E5.
     pub e5: Vec<Ablation>,
 }
@@ -137,6 +153,13 @@ fn avoid_labels() -> Vec<String> {
 /// Run E1–E5 (or one shard of E4) and write the folder; returns the report path.
 pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     let t0 = Instant::now();
+    if opts.settings.trials > experiments::MAX_TRIALS {
+        return Err(LabError::Settings(format!(
+            "{} E4 trials, at most {}",
+            opts.settings.trials,
+            experiments::MAX_TRIALS
+        )));
+    }
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
     let open = Scenario::builtin("open")?;
@@ -204,6 +227,10 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         "cumulative reward",
         &series,
     )?;
+
+    say("E1, E2 yardstick: the hand-written avoidance table, same seeds and poses");
+    let yardstick = crate::yardstick::run(&open, &e1, &e2, (seed(Part::E1), seed(Part::E2)))?;
+    crate::yardstick::figures(&yardstick, &out.join("figures"))?;
 
     say("E3: follow, taught");
     let mut e3 = Vec::new();
@@ -299,6 +326,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         e3_tones: Some(e3_tones),
         e4,
         e5,
+        yardstick: Some(yardstick),
     };
     let text = serde_json::to_string_pretty(&shard).map_err(|e| file_err(out, e))?;
     write(&out.join("shard.json"), &text)?;
@@ -331,39 +359,15 @@ fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
 
 /// Combine shard folders into one report in `out`.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
-    let mut shards = Vec::new();
+    let mut files = Vec::new();
     for d in dirs {
         let p = d.join("shard.json");
         let text = std::fs::read_to_string(&p).map_err(|e| file_err(&p, e))?;
         let s: Shard = serde_json::from_str(&text).map_err(|e| file_err(&p, e))?;
-        shards.push(s);
+        files.push((p, s));
     }
-    let Some(first) = shards.first() else {
-        return Err(LabError::Merge("no shard folders given".into()));
-    };
-    let n = first.shard.1;
-    let mut seen = vec![false; n as usize];
-    for (s, d) in shards.iter().zip(dirs) {
-        if s.settings != first.settings || s.shard.1 != n {
-            return Err(LabError::Merge(format!(
-                "{} was run with other settings or shard count",
-                d.display()
-            )));
-        }
-        let k = s.shard.0 as usize;
-        if k >= seen.len() || seen[k] {
-            return Err(LabError::Merge(format!(
-                "{}: shard {}/{} twice or out of range",
-                d.display(),
-                s.shard.0,
-                n
-            )));
-        }
-        seen[k] = true;
-    }
-    if let Some(k) = seen.iter().position(|s| !s) {
-        return Err(LabError::Merge(format!("shard {k}/{n} is missing")));
-    }
+    crate::shard_check::check(&files)?;
+    let shards: Vec<Shard> = files.into_iter().map(|(_, s)| s).collect();
     std::fs::create_dir_all(out).map_err(|e| file_err(out, e))?;
     report(&shards, dirs, out)
 }
@@ -450,6 +454,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         ("e3", serde_json::to_value(&first.e3)),
         ("e3_tones", serde_json::to_value(&first.e3_tones)),
         ("e5", serde_json::to_value(&first.e5)),
+        ("yardstick", serde_json::to_value(&first.yardstick)),
     ] {
         let v = v.map_err(|e| file_err(out, e))?;
         write(
@@ -512,6 +517,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
             "first_six_s": trials.iter().take(6).map(|t| t.learned_s).collect::<Vec<_>>(),
             "paper_table_i_s": PAPER_TABLE_I,
         })),
+        "avoid_yardstick": first.yardstick.as_ref().map(crate::yardstick::summary),
         "e5": first.e5.iter().map(|a| json!({
             "fix": a.fix, "measure": a.measure,
             "with_fix": a.with_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
@@ -559,16 +565,15 @@ pub(crate) fn opt_s(v: Option<f64>) -> String {
 
 fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
     let set = &first.settings;
-    let cmd = format!(
-        "teachbots reproduce{} --seed {}",
-        if first.quick { " --quick" } else { "" },
-        set.seed
-    );
+    let rerun = match crate::rerun::command(set, first.quick) {
+        Some(cmd) => format!("Rerun exactly: `{cmd}`."),
+        None => "These settings are not those of a `teachbots reproduce` command line; they are in `summary.json` (`settings`).".into(),
+    };
     let mut m = String::new();
     let _ = writeln!(m, "# teachbots: the paper's experiments, re-run\n");
     let _ = writeln!(
         m,
-        "Seed {}, {} run. Rerun exactly: `{cmd}`. Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
+        "Seed {}, {} run. {rerun} Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
         set.seed,
         if first.quick { "quick" } else { "full" }
     );
@@ -606,6 +611,9 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
         m,
         "![E2 rewards](figures/e2_rewards.png)\n\n![E2 tracks](figures/e2_tracks.png)\n"
     );
+    if let Some(y) = &first.yardstick {
+        m.push_str(&crate::yardstick::markdown(y));
+    }
 
     let _ = writeln!(m, "## E3 — following, taught (paper Fig. 13)\n");
     let _ = writeln!(
