@@ -4,6 +4,8 @@
 mod teacher;
 // The lab's sections of a scenario file ([teacher], [training]): defaults and errors.
 mod sections;
+// A session recorded by the teaching page, replayed by the lab to the page's criterion time.
+mod page_session;
 // Summary statistics and intervals.
 mod stats;
 // Figures are drawn and are real PNGs.

@@ -10,5 +10,7 @@ mod server;
 mod engine;
 // The session: log and checkpoint, exact resume, SIGKILL loses at most a second.
 mod session;
+// The recorded page session the lab replays (tests/fixtures/page-session) is the page's.
+mod fixture;
 // The page in real headless Chromium (CDP): keys, movement, table, test mode, screenshot.
 mod browser;
