@@ -9,7 +9,7 @@
 
 use teachbots_brain::Mode;
 
-use crate::rng::{Noise, Stream, seed_for};
+use crate::rng::Noise;
 use crate::scenario::{BoxSpec, CylinderSpec, Kind, RobotSpec, Scenario, ScenarioError};
 use crate::tables;
 
@@ -24,7 +24,7 @@ pub fn scaled(n: usize) -> Result<Scenario, ScenarioError> {
     s.world.height = side;
     s.world.boxes.clear();
     s.world.cylinder.clear();
-    let mut rng = Noise::new(seed_for(n as u64, Stream::Layout, 0));
+    let mut rng = Noise::new(0x5CA1_ED00 ^ n as u64);
     for k in 0..n / 2 {
         let x = 20.0 + rng.uniform() * (side - 40.0);
         let y = 20.0 + rng.uniform() * (side - 40.0);

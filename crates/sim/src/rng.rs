@@ -13,7 +13,7 @@
 //! bit of each input reaches every bit of the result, streams of different names or indices
 //! are unrelated however close their inputs, and adding a stream never shifts another. There
 //! is no other way to seed a generator: a generator seeded with a constant or a salted copy of
-//! another's seed is a bug.
+//! another's seed is a bug (one fixed layout aside: the benchmark's worlds, below).
 //!
 //! The tree of seeds:
 //!
@@ -31,9 +31,14 @@
 //!   ├─ Teacher         seed_for(root, Teacher,       0)      the simulated person
 //!   └─ TrainingTarget  seed_for(root, TrainingTarget, 0)     the training target's phases
 //! outside a session
-//!   ├─ Bootstrap       seed_for(sample size, Bootstrap, 0)   a confidence interval's resampling
-//!   └─ Layout          seed_for(robots, Layout, 0)           a benchmark world's obstacles
+//!   └─ Bootstrap       seed_for(sample size, Bootstrap, 0)   a confidence interval's resampling
 //! ```
+//!
+//! The benchmark's scaled worlds (`crate::bench::scaled`) are not sessions: where their
+//! obstacles stand is part of the benchmark's definition, laid from a fixed number per size as
+//! before the scheme, so that `bench sim` figures stay comparable across versions (laid by a
+//! stream of the scheme, scaled-64 cost 12 % more instructions per robot-step only because its
+//! obstacles stood elsewhere).
 //!
 //! The three world streams are what `derive(seed, trial, index, purpose)` gave before the
 //! scheme had a name (the same numbers: golden trajectory hashes did not move).
@@ -112,8 +117,6 @@ pub enum Stream {
     /// The resampling of a bootstrap interval (root: the sample size, index 0: the same data
     /// give the same interval).
     Bootstrap = 9,
-    /// Where the benchmark's scaled worlds put their obstacles (root: the robot count, index 0).
-    Layout = 10,
 }
 
 /// The index of a per-trial, per-robot stream.

@@ -105,11 +105,8 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
         ser.pose_hash()
     );
     // The serial simulator's hash (renewed with the brain's defaults: gentle follow turns,
-    // the wide centre band, 1 s holds; renewed again when the scaled worlds' obstacles came
-    // to be laid by the one seed scheme's `Layout` stream: another layout, the same robots'
-    // streams). To renew on purpose: run this test with `-- --nocapture` and paste the
-    // "serial hash" it prints.
-    assert_eq!(ser.pose_hash(), 0x0834_ce0f_db32_dda1);
+    // the wide centre band, 1 s holds).
+    assert_eq!(ser.pose_hash(), 0xe008_8645_379e_ac7a);
     assert_eq!(par.pose_hash(), ser.pose_hash());
     assert_eq!(par.captures(), ser.captures());
     for (a, b) in par.robots().iter().zip(ser.robots()) {
