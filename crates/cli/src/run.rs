@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use serde_json::json;
+use teachbots_lab::sections::LabSections;
 use teachbots_sim::pace::{MAX_SPEED, MIN_SPEED};
 use teachbots_sim::{Kind, Pacer, Scenario, World, render};
 
@@ -49,6 +50,10 @@ fn validate(a: Args) -> anyhow::Result<Checked> {
     if let Some(s) = a.seed {
         scenario.seed = s;
     }
+    // `[teacher]` and `[training]` are the lab's (the simulator passes them through unread):
+    // a run does not use them, but a mistake in them is this file's mistake, so it is refused
+    // here as the lab would refuse it (file, line and field), not found later by `teach`.
+    LabSections::of(&scenario)?;
     let step_ms = f64::from(scenario.physics.control_step_ms);
     let steps = (a.seconds * 1000.0 / step_ms).ceil() as u64;
     Ok(Checked {

@@ -8,7 +8,7 @@ use teachbots_sim::Scenario;
 #[test]
 fn the_yardstick_replays_the_learning_and_tests_both_tables_alike() {
     let open = Scenario::builtin("open").unwrap();
-    for (robots, seed) in [(1, 11_u32), (4, 12)] {
+    for (robots, seed) in [(1, 11_u64), (4, 12)] {
         let (learned, _) = avoidance(&open, robots, 90.0, 30.0, seed).unwrap();
         let y = yardstick::avoidance(&open, &learned, seed, 3).unwrap();
         // The same run: the same tables, the brain's rewards replayed exactly.

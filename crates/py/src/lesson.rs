@@ -21,7 +21,7 @@ use teachbots_lab::lesson::{self as lab, Pupil, SimPupil, Tally, initial_follow}
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::{Nobody, Scripted, SimulatedHuman, Teacher};
 use teachbots_lab::trainer::Trainer;
-use teachbots_sim::Scenario;
+use teachbots_sim::{Kind, Scenario};
 
 use crate::arrays;
 use crate::errors::{self, guard};
@@ -139,11 +139,11 @@ impl Lesson {
     fn new(
         teacher: &Bound<'_, PyAny>,
         scenario: PathBuf,
-        seed: u32,
+        seed: u64,
         training: bool,
         table: Option<PyReadonlyArrayDyn<'_, u8>>,
     ) -> PyResult<Self> {
-        let s = self::scenario(&scenario, Some(u64::from(seed)))?;
+        let s = self::scenario(&scenario, Some(seed))?;
         let lab = LabSections::of(&s).map_err(errors::scenario)?;
         let (who, name) = if let Ok(k) = teacher.cast::<PyString>() {
             let k = k.to_cow()?;
@@ -174,12 +174,15 @@ impl Lesson {
                 .unwrap_or_else(|_| "python".into());
             (Who::Python(f.unbind()), name)
         };
-        let t: FollowTable = match &table {
-            Some(a) => self::table(a, "follow")?,
-            None => initial_follow(seed),
+        let given: Option<FollowTable> = match &table {
+            Some(a) => Some(self::table(a, "follow")?),
+            None => None,
         };
         guard(|| {
             let w = teachbots_sim::World::new(&s).map_err(errors::sim)?;
+            // The lab's start: the first chaser's small random table of the session's root.
+            let chaser = lab::first_of(&w, Kind::Chaser).unwrap_or(0);
+            let t = given.unwrap_or_else(|| initial_follow(seed, chaser));
             let trainer = training.then(|| Trainer::new(lab.training, seed));
             let pupil = SimPupil::new(w, Some(t), trainer).map_err(errors::sim)?;
             let start_ms = pupil.now_ms();
@@ -383,7 +386,7 @@ pub fn teach<'py>(
     py: Python<'py>,
     teacher: &str,
     seconds: f64,
-    seed: u32,
+    seed: u64,
     scenario: PathBuf,
     test_s: Option<f64>,
     stop_at_criterion: bool,
