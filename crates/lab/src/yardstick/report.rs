@@ -140,6 +140,20 @@ fn as_often(ratio: f64) -> &'static str {
     }
 }
 
+/// What the greedy tests of the learned tables earn, from their rewards per minute: the
+/// report says how many are positive, never more than the data holds.
+fn how_tested(learned: &[f64]) -> String {
+    let positive = learned.iter().filter(|r| **r > 0.0).count();
+    match (positive, learned.len()) {
+        (p, n) if p == n => format!("all {n} tables earn a positive reward"),
+        (0, n) => format!("none of the {n} tables earns a positive reward"),
+        (p, n) => format!(
+            "{p} of the {n} tables earn a positive reward, {} not",
+            n - p
+        ),
+    }
+}
+
 fn pct(part: u32, whole: u32) -> f64 {
     f64::from(part) * 100.0 / f64::from(whole.max(1))
 }
@@ -206,8 +220,15 @@ pub fn markdown(y: &Yardsticks) -> String {
             .collect();
         mean(&rows)
     };
+    let learned = &y.e2.learned_reward_per_min;
+    let tested = how_tested(learned);
+    let per_robot = learned
+        .iter()
+        .map(|r| format!("{r:+.1}"))
+        .collect::<Vec<_>>()
+        .join(", ");
     m.push_str(&format!(
-        "**Why E2's cumulative reward keeps falling.** The learning was run again with the same seed (the same run: {}, the same tables at the end; the brain's rewards replayed with {} differences) and every punishment (−2) sorted by its cause (`data/yardstick.json`). Of the {} punishments of the four robots, {} ({:.0} %) came with a wall or obstacle in front, {} ({:.0} %) with another robot in front — {} of those right after driving forward into clear space: a neighbour the robot could not see came into its front, and it was punished for the right action — and {} ({:.0} %) for turning in the open. Being hit by a neighbour is punished, but it is a small part: E1's robot, alone in the arena, loses reward as well ({e1_sum} over its learning, {} punishments, none from a robot). The larger part is how the tables learn the states with a front sensor on: {} of the front punishments ended a turn that had not yet cleared the front and {} a forward segment from a front already blocked, so every action there is punished at first, a value at 0 stays at 0, and the rows of those states stay tied (at the end of learning {} of the 12 front states per robot). While learning, the roulette wheel picks among tied actions at random: {} of the {} punishments ({:.0} %; E1: {} of {}) were such picks, and {} more an action valued below the best. A greedy test takes the first of tied actions (turn right) and turns until the front is clear, so the same tables, tested, earn a positive reward: {:.1} per minute and robot in the tests (the hand-written table {:.1}), against {:.1} per minute in the first three minutes of learning and {:.1} in the last five ({final_sum} in all).\n\n",
+        "**Why E2's cumulative reward keeps falling.** The learning was run again with the same seed (the same run: {}, the same tables at the end; the brain's rewards replayed with {} differences) and every punishment (−2) sorted by its cause (`data/yardstick.json`). Of the {} punishments of the four robots, {} ({:.0} %) came with a wall or obstacle in front, {} ({:.0} %) with another robot in front — {} of those right after driving forward into clear space: a neighbour the robot could not see came into its front, and it was punished for the right action — and {} ({:.0} %) for turning in the open. Being hit by a neighbour is punished, but it is a small part: E1's robot, alone in the arena, loses reward as well ({e1_sum} over its learning, {} punishments, none from a robot). The larger part is how the tables learn the states with a front sensor on: {} of the front punishments ended a turn that had not yet cleared the front and {} a forward segment from a front already blocked, so every action there is punished at first, a value at 0 stays at 0, and the rows of those states stay tied (at the end of learning {} of the 12 front states per robot). While learning, the roulette wheel picks among tied actions at random: {} of the {} punishments ({:.0} %; E1: {} of {}) were such picks, and {} more an action valued below the best. A greedy test takes the first of tied actions (turn right) and turns until the front is clear; tested so, {tested} (reward per minute of each robot's test: {per_robot}; the mean {:.1}, the hand-written table's {:.1}), against {:.1} per minute in the first three minutes of learning and {:.1} in the last five ({final_sum} in all).\n\n",
         if y.e2.same_run { "yes" } else { "NO" },
         y.e2.replica_mismatches,
         punished,
@@ -240,4 +261,25 @@ pub fn markdown(y: &Yardsticks) -> String {
     ));
     m.push_str("The reward per minute shows the learning better than the cumulative sum: it rises from the first minutes, as turning in the open is unlearned, and then stays below zero for the reasons above.\n\n![E2 reward per minute](figures/e2_reward_per_min.png)\n\n![E2 punishments by cause](figures/e2_punishments.png)\n\n");
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::how_tested;
+
+    #[test]
+    fn the_tests_sentence_counts_the_positive_tables() {
+        assert_eq!(
+            how_tested(&[17.6, 18.8, -268.0, 18.0]),
+            "3 of the 4 tables earn a positive reward, 1 not"
+        );
+        assert_eq!(
+            how_tested(&[1.0, 2.0]),
+            "all 2 tables earn a positive reward"
+        );
+        assert_eq!(
+            how_tested(&[-1.0, 0.0]),
+            "none of the 2 tables earns a positive reward"
+        );
+    }
 }
