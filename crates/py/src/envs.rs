@@ -20,6 +20,7 @@ use teachbots_brain::state::follow_reward;
 use teachbots_brain::{FollowAction, FollowReward, FollowState, MotorCommand};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::trainer::{Trainer, TrainingTarget};
+use teachbots_sim::rng::{Stream, seed_for};
 use teachbots_sim::{Kind, Scenario, SimError, StepHooks, World};
 
 use crate::arrays::{self, Seen, level, seen};
@@ -42,12 +43,10 @@ pub fn reward(s: FollowState) -> i8 {
     follow_reward(FollowReward::StateWeight, s)
 }
 
-/// A 32-bit seed from a run's seed and a trial (splitmix64's finaliser).
-pub fn mix(seed: u64, trial: u32) -> u32 {
-    let mut x = seed ^ (u64::from(trial) << 32) ^ 0x7EAC_4B07_5EED_0000;
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    ((x ^ (x >> 31)) as u32) | 1
+/// The root seed of episode `trial` of a run of seed `seed` (its training target's
+/// generator), in the project's one seed scheme: the episode is a session of the run.
+fn episode_root(seed: u64, trial: u32) -> u64 {
+    seed_for(seed, Stream::Session, u64::from(trial))
 }
 
 /// The wheel command of `a` if the chaser's brain has just decided to follow, else None.
@@ -249,7 +248,7 @@ impl FollowCore {
             self.world = build(&s, self.trial)?;
             self.trainer = self
                 .training
-                .map(|t| Trainer::new(t, mix(self.seed, self.trial)));
+                .map(|t| Trainer::new(t, episode_root(self.seed, self.trial)));
             self.action = None;
             self.state = None;
             // The brain perceives in the first step (its command before it is a stop); then

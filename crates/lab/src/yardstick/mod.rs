@@ -401,22 +401,22 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
     })
 }
 
-/// The yardstick of an avoidance experiment run in `open` with `seed` (E1: `robots = 1`, E2:
-/// 4), given its result.
+/// The yardstick of an avoidance experiment run in `open` with root seed `seed` (E1:
+/// `robots = 1`, E2: 4), given its result.
 pub fn avoidance(
     open: &Scenario,
     learned: &AvoidResult,
-    seed: u32,
+    seed: u64,
     trials: u32,
 ) -> Result<AvoidYardstick, SimError> {
     let mut s = open.clone();
-    s.seed = u64::from(seed);
+    s.seed = seed;
     s.robots.truncate(learned.robots);
     let learners: Vec<usize> = (0..s.robots.len()).collect();
     let mut tally = Tally::new(&s, learners.len());
     let mut w = World::new(&s)?;
     let again =
-        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, seed, &mut |w| {
+        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, &mut |w| {
             tally.observe(w)
         })?;
     let same_run = again.tables.len() == learned.tables.len()
@@ -470,7 +470,7 @@ pub fn run(
     open: &Scenario,
     e1: &AvoidResult,
     e2: &AvoidResult,
-    seeds: (u32, u32),
+    seeds: (u64, u64),
 ) -> Result<Yardsticks, SimError> {
     Ok(Yardsticks {
         e1: avoidance(open, e1, seeds.0, TRIALS)?,
