@@ -38,3 +38,4 @@ def test_the_benchmark_prints_its_keys():
         assert r["robots"] == 8 and r["steps_per_s"] > 0
         assert abs(r["robot_steps_per_s"] - r["steps_per_s"] * 8 * r["worlds"]) < 1.0 * r["worlds"] * 8
     assert out["results"][1]["worlds"] == 8 and "load_avg_1_5_15_before" in out["machine"]
+    assert out["results"][1]["steps_per_call"] == 1  # the figure is for step(), one step per call

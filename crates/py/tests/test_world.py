@@ -44,6 +44,21 @@ def test_same_seed_same_trajectory_other_seed_other():
     assert a.pose_hash() != c.pose_hash()
 
 
+def test_vec_world_runs_of_worlds_step_as_the_single_worlds():
+    # 20 worlds on 2 threads: runs of 3 consecutive worlds, each prefetching the next one;
+    # step() one step at a time and step(k) land on the same trajectories as single worlds.
+    v = VecWorld(20, "multi-target", seed=5, threads=2)
+    caps = np.zeros(20, dtype=np.uint64)
+    for _ in range(30):
+        caps += v.step()
+    caps += v.step(10)
+    for k in range(20):
+        w = World("multi-target", seed=5, trial=k)
+        c = w.step(40)
+        assert v.pose_hashes()[k] == w.pose_hash(), f"world {k}"
+        assert caps[k] == c, f"world {k}"
+
+
 def test_vec_world_is_the_single_worlds_step_for_step():
     v = VecWorld(5, "multi-target", seed=11, trial=3, threads=2)
     singles = [World("multi-target", seed=11, trial=3 + k) for k in range(5)]

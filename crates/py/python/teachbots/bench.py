@@ -16,7 +16,8 @@ Each figure is the median of ``--runs`` timed runs of ``--seconds`` each (after 
 Keys per result: ``name``, ``robots`` (per world), ``worlds``, ``steps_per_s`` (calls of
 ``step``: each advances every world by one control step), ``robot_steps_per_s`` (robots ×
 worlds × steps per second), ``realtime_factor`` (simulated seconds per wall-clock second,
-summed over the worlds). ``machine`` gives the cores and the load average before and after.
+summed over the worlds); the VecWorld result also has ``threads`` and ``steps_per_call`` (1:
+the figure is for ``step()``, one control step of every world per call). ``machine`` gives the cores and the load average before and after.
 """
 
 from __future__ import annotations
@@ -117,6 +118,10 @@ def bench_vec(runs: int, seconds: float, n: int, threads: int | None) -> dict:
         rates.append(k / dt)
     r = _result(f"teachbots VecWorld({n}).step()", v.n_robots, n, rates)
     r["threads"] = v.threads
+    # step() is step(1): every call advances every world by one control step (each world
+    # stepped once before the next is, so its data is cold; step(k) would step a world k
+    # times in a row, which is faster and not what this figure is).
+    r["steps_per_call"] = 1
     return r
 
 
