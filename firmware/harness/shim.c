@@ -32,6 +32,9 @@ typedef struct tb_sim {
 	uint32_t profile_words;
 	int profiling;
 	uint8_t ext_mask[8], ext_value[8]; // pins driven from outside, ports 'A'..'H'
+	// A 74HC595 shift register on three pins of one port (processor in the loop).
+	uint8_t sr_data, sr_latch, sr_clock, sr_port_last, sr_shift, sr_out;
+	int sr_on;
 } tb_sim;
 
 static void no_sleep(avr_t *avr, avr_cycle_count_t how_long) { (void)avr; (void)how_long; }
@@ -239,6 +242,27 @@ void tb_pin(tb_sim *s, char port, uint8_t bit, uint8_t level) {
 	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ(port), bit);
 	if (irq) avr_raise_irq(irq, level);
 }
+
+// The 74HC595: a rising clock shifts the data pin in (Q0 moves up, the first bit sent ends
+// in Q7), a rising latch copies the shift register to the outputs.
+static void sr_port(struct avr_irq_t *irq, uint32_t value, void *param) {
+	(void)irq;
+	tb_sim *s = param;
+	uint8_t v = (uint8_t)value, was = s->sr_port_last;
+	uint8_t clock = 1 << s->sr_clock, latch = 1 << s->sr_latch;
+	if ((v & clock) && !(was & clock)) s->sr_shift = (uint8_t)(s->sr_shift << 1) | ((v >> s->sr_data) & 1);
+	if ((v & latch) && !(was & latch)) s->sr_out = s->sr_shift;
+	s->sr_port_last = v;
+}
+// Watch a 74HC595 wired to `port`'s pins `data`, `latch`, `clock`.
+void tb_watch_595(tb_sim *s, char port, uint8_t data, uint8_t latch, uint8_t clock) {
+	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ(port), IOPORT_IRQ_PIN_ALL);
+	if (!irq || s->sr_on) return;
+	s->sr_data = data; s->sr_latch = latch; s->sr_clock = clock; s->sr_on = 1;
+	avr_irq_register_notify(irq, sr_port, s);
+}
+// The 74HC595's outputs (Q0 = bit 0).
+uint8_t tb_595(tb_sim *s) { return s->sr_out; }
 
 // Read or write the EEPROM.
 int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len) {

@@ -16,5 +16,6 @@ pub mod cal;
 pub mod inputs;
 pub mod ir;
 pub mod probe;
+pub mod report;
 pub mod robot;
 pub mod store;

@@ -49,6 +49,7 @@ const fn idle_output(id: u8) -> Output {
 }
 
 /// The whole robot's state (what lives in SRAM besides the link buffers).
+#[derive(Clone, Debug)]
 pub struct Robot<B> {
     brain: B,
     rng: XorShift32,
@@ -203,6 +204,18 @@ impl<B: Brain> Robot<B> {
             lights: self.last.lights,
             motor: self.last.motor,
         }
+    }
+
+    /// The step report mailbox of the latest step ([`crate::report`]).
+    pub fn report_mailbox(&self) -> [u8; crate::report::LEN] {
+        // Addresses are what the data space sees (16 bits on the AVR; the host's are cut).
+        let at = |p: *const u8| p as usize as u16;
+        crate::report::encode(
+            self.brain.mode(),
+            &self.last.report,
+            at(self.brain.avoid_rows().as_ptr().cast()),
+            at(self.brain.follow_rows().as_ptr().cast()),
+        )
     }
 
     /// Obey one request; the reply (its tables, for read-tables, borrowed from the brain: no

@@ -7,19 +7,31 @@ use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 use teachbots_brain::Payload;
-use teachbots_firmware::ir;
+use teachbots_firmware::{ir, report};
 
 /// Timer ticks (32 ms each) since reset, mod 256: written by the timer interrupt.
 static TICKS: AtomicU8 = AtomicU8::new(0);
 
-/// The latest control step (for a simulator or debugger to read).
+/// The latest control step (for a simulator or debugger to read); `u32::MAX` until the first
+/// step has run.
 #[unsafe(no_mangle)]
-static mut TEACHBOTS_STEP: u32 = 0;
+static mut TEACHBOTS_STEP: u32 = u32::MAX;
 
 /// The IR payload mailbox (`teachbots_firmware::ir`: what to transmit, what was heard), for
 /// a transmitter driver, a receiver driver or a simulator to read and write.
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_IR: [u8; ir::LEN] = ir::mailbox(teachbots_brain::NO_ID);
+
+/// The step report mailbox (`teachbots_firmware::report`: mode, report, where the tables
+/// are), for a debugger or a simulator to read.
+#[unsafe(no_mangle)]
+static mut TEACHBOTS_REPORT: [u8; report::LEN] = [0; report::LEN];
+
+/// Publish the latest step's report.
+pub fn publish_report(bytes: [u8; report::LEN]) {
+    // SAFETY: written by the main loop only; read from outside the program.
+    unsafe { write_volatile(addr_of_mut!(TEACHBOTS_REPORT), bytes) }
+}
 
 /// Take the payload heard since the last control step, if any (interrupts off while the
 /// three bytes are read and the flag cleared).

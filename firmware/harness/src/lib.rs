@@ -7,6 +7,7 @@
 //! binutils. The `firmware-report` binary builds on both.
 
 pub mod elf;
+pub mod pil;
 
 use std::ffi::{CString, c_char};
 use std::path::Path;
@@ -40,6 +41,8 @@ unsafe extern "C" {
     fn tb_time(s: *mut TbSim, pc: u32);
     fn tb_timed(s: *mut TbSim, n: *mut u64, sum: *mut u64, max: *mut u64);
     fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
+    fn tb_watch_595(s: *mut TbSim, port: c_char, data: u8, latch: u8, clock: u8);
+    fn tb_595(s: *mut TbSim) -> u8;
 }
 
 /// Why a run stopped early.
@@ -54,6 +57,17 @@ pub enum Stop {
 /// One simulated AVR.
 pub struct Sim {
     raw: *mut TbSim,
+}
+
+// SAFETY: a simavr instance belongs to no thread (no thread-local state, no callbacks into
+// other threads); `&Sim` only reads its memory, and anything that runs it takes `&mut`.
+unsafe impl Send for Sim {}
+unsafe impl Sync for Sim {}
+
+impl std::fmt::Debug for Sim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Sim {{ cycle: {}, pc: {:#x} }}", self.cycle(), self.pc())
+    }
 }
 
 impl Sim {
@@ -165,7 +179,7 @@ impl Sim {
     }
 
     /// Read the EEPROM.
-    pub fn eeprom(&mut self, offset: u16, len: u32) -> Vec<u8> {
+    pub fn eeprom(&self, offset: u16, len: u32) -> Vec<u8> {
         let mut v = vec![0; len as usize];
         unsafe { tb_eeprom(self.raw, 0, offset, v.as_mut_ptr(), len) };
         v
@@ -207,6 +221,17 @@ impl Sim {
         let n = unsafe { tb_profile_take(self.raw, v.as_mut_ptr(), v.len() as u32) };
         v.truncate(n as usize);
         v
+    }
+
+    /// Emulate a 74HC595 shift register on `port`'s pins `data`, `latch` and `clock`
+    /// (rising clock shifts, rising latch copies to the outputs).
+    pub fn watch_595(&mut self, port: char, data: u8, latch: u8, clock: u8) {
+        unsafe { tb_watch_595(self.raw, port as c_char, data, latch, clock) }
+    }
+
+    /// The 74HC595's latched outputs (Q0 = bit 0).
+    pub fn shift_register(&self) -> u8 {
+        unsafe { tb_595(self.raw) }
     }
 
     /// Reset the core (SRAM and EEPROM keep their contents).

@@ -239,7 +239,7 @@ fn pattern() -> TableImage {
 
 /// ADC millivolts of a 10-bit reading (AVCC = AREF = 5 V).
 fn mv(counts: u32) -> u32 {
-    (counts * 5000).div_ceil(1024)
+    teachbots_simavr::pil::millivolts(counts.min(1023) as u16)
 }
 
 /// The chaser's program end to end.

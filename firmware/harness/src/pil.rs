@@ -1,0 +1,771 @@
+//! Processor in the loop: a robot program's ELF on simavr in a simulated world's controller
+//! slot (`teachbots_sim::ExternalController`), and the same robot program compiled for the
+//! host fed the same readings (the reference the chip must match bit for bit).
+//!
+//! Each control step of the world:
+//!
+//! * **readings as the pins and the ADC see them** ([`Quantiser`]): the four distance
+//!   readings (8 bits) as ADC millivolts on ADC0–3; the target as the chip's receivers hear
+//!   it — only [`cal::TARGET_CARRIER`], the receiver pair's strengths scaled from the world's
+//!   `K / L²` to the chip's 10-bit ADC counts (`cal::PAIR.k`), saturating at 1023; the tone
+//!   model's detectors as digital decisions and their average as one ADC magnitude; the
+//!   payload heard on that carrier written into the IR mailbox (`TEACHBOTS_IR`, as a receiver
+//!   driver would); the teacher's advice as the remote's action button held, and a mode
+//!   change as the learn or test button pressed for two steps (the firmware debounces);
+//! * the chip runs until its next control step is done (its own 32 ms timer);
+//! * **what it does, from its pins**: the wheels from the PWM compare registers and the
+//!   direction pins, the lights from their port (ATmega328P: from the 74HC595 the program
+//!   shifts them into), the IR payload from the mailbox; what no pin shows — behaviour,
+//!   state, action, reward — and where the tables are from the report mailbox
+//!   (`TEACHBOTS_REPORT`, `teachbots_firmware::report`).
+//!
+//! The world runs no brain of its own for that robot. The chip keeps its own configuration
+//! (`cal::CONFIG`), random generator and clock; `interrupt` and `reset_episode` reach it
+//! not at all (a real robot is not told that its target was carried elsewhere). Loading
+//! tables writes them into the EEPROM as the firmware's own record and resets the chip.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, bail};
+use teachbots_brain::{
+    AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Lights, Mode, MotorCommand, Output,
+    Payload, QTable, Raw, SensorModel,
+};
+use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::robot::Robot;
+use teachbots_firmware::store::{self, Eeprom};
+use teachbots_firmware::{cal, ir, report};
+use teachbots_link::wire::TableImage;
+use teachbots_sim::{ControlInput, ExternalController};
+
+use crate::{Sim, elf};
+
+/// The boards a robot program is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Board {
+    /// ATmega16 at 8 MHz (the ATmega8535's successor).
+    Atmega16,
+    /// ATmega328P at 16 MHz (Arduino Uno, Nano).
+    Atmega328p,
+}
+
+impl Board {
+    /// The board of an image built by `scripts/firmware build`, from its file name
+    /// (`atmega16*.elf`, `atmega328p*.elf`).
+    pub fn of_elf(path: &Path) -> anyhow::Result<Self> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if name.starts_with("atmega328p") {
+            Ok(Self::Atmega328p)
+        } else if name.starts_with("atmega16") {
+            Ok(Self::Atmega16)
+        } else {
+            bail!(
+                "{}: cannot tell the board from the file name (scripts/firmware build names the images atmega16*.elf and atmega328p*.elf)",
+                path.display()
+            )
+        }
+    }
+
+    /// Its name (= simavr's core).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Atmega16 => "atmega16",
+            Self::Atmega328p => "atmega328p",
+        }
+    }
+
+    /// CPU clock, Hz.
+    pub fn freq(self) -> u32 {
+        match self {
+            Self::Atmega16 => 8_000_000,
+            Self::Atmega328p => 16_000_000,
+        }
+    }
+
+    /// Data addresses of OCR1AL (left wheel) and OCR1BL (right wheel).
+    fn ocr1(self) -> (u16, u16) {
+        match self {
+            Self::Atmega16 => (0x4A, 0x48),
+            Self::Atmega328p => (0x88, 0x8A),
+        }
+    }
+
+    /// The input pins (port, bit) of the remote's buttons, in [`button`]'s bit order
+    /// (right, left, forward, stop, learn, test); all active low.
+    fn buttons(self) -> [(char, u8); 6] {
+        match self {
+            Self::Atmega16 => [('D', 2), ('D', 3), ('A', 6), ('A', 7), ('C', 6), ('C', 7)],
+            Self::Atmega328p => [('D', 2), ('D', 3), ('D', 4), ('D', 5), ('D', 7), ('B', 0)],
+        }
+    }
+}
+
+/// ADC millivolts that read as the 10-bit code `c` (AVCC = AREF = 5 V; simavr converts
+/// `mV · 1023 / 5000`, truncating, checked by the `adc_codes_round_trip` test): the smallest
+/// voltage of the code.
+pub fn millivolts(c: u16) -> u32 {
+    (u32::from(c.min(1023)) * 5000).div_ceil(1023)
+}
+
+/// How the chip's sensors read the world: the world's sensor model and scales.
+#[derive(Clone, Copy, Debug)]
+pub struct Quantiser {
+    /// The world's `K` of the receiver pair (`S = K / L²`).
+    world_k: u32,
+    /// The tone model: the world's detector threshold and too-close magnitude.
+    tones: Option<(u32, u32)>,
+}
+
+impl Quantiser {
+    /// For a world running `cfg` (its sensor model is the one the chip must carry).
+    pub fn for_world(cfg: &Config) -> Self {
+        match cfg.sense.model {
+            SensorModel::Pair(p) => Self {
+                world_k: p.k.max(1),
+                tones: None,
+            },
+            SensorModel::Tones(t) => Self {
+                world_k: 1,
+                tones: Some((t.detect.enter.max(1) as u32, t.close.enter.max(1) as u32)),
+            },
+        }
+    }
+
+    /// Whether the world senses with tone detectors.
+    pub fn tones(&self) -> bool {
+        self.tones.is_some()
+    }
+
+    /// The board's readings of the world's `raw` (no buttons) and the payload heard.
+    ///
+    /// Receiver pair: a strength `s` reads `round(s · cal::PAIR.k / K)` ADC counts, at most
+    /// 1023. Tone model: a detector fires when its strength reaches the world's `detect`
+    /// level (the detector's own decision, no hysteresis), and the averaged magnitude reads
+    /// so that the world's too-close level is the chip's (`cal::TONES.close`).
+    pub fn readings(&self, raw: &Raw) -> (Readings, Option<Payload>) {
+        let mut r = Readings {
+            distance: raw.distance,
+            ..Readings::default()
+        };
+        let ch = raw
+            .ir
+            .channels()
+            .iter()
+            .find(|c| c.carrier == cal::TARGET_CARRIER);
+        let Some(ch) = ch else {
+            return (r, None);
+        };
+        let adc = |v: u64| v.min(1023) as u16;
+        match self.tones {
+            None => {
+                let k = u64::from(self.world_k);
+                let scale = |s: u32| adc((u64::from(s) * u64::from(cal::PAIR.k) + k / 2) / k);
+                r.magnitude = [scale(ch.strength[0]), scale(ch.strength[1])];
+            }
+            Some((detect, close)) => {
+                for (i, &s) in ch.strength.iter().enumerate() {
+                    if s >= detect {
+                        r.tones |= 1 << i;
+                    }
+                }
+                let avg = ch.strength.iter().map(|&s| u64::from(s)).sum::<u64>() / 3;
+                let chip_close = cal::TONES.close.enter.max(1) as u64;
+                r.magnitude[0] = adc((avg * chip_close + u64::from(close) / 2) / u64::from(close));
+            }
+        }
+        (r, ch.payload)
+    }
+}
+
+/// The remote's button of an advice.
+pub fn advice_button(a: Option<FollowAction>) -> u8 {
+    match a {
+        Some(FollowAction::TurnRight) => button::RIGHT,
+        Some(FollowAction::TurnLeft) => button::LEFT,
+        Some(FollowAction::Forward) => button::FORWARD,
+        Some(FollowAction::Stop) => button::STOP,
+        None => 0,
+    }
+}
+
+/// A wheel's speed (−100..=100 %) from its PWM compare value and direction pin: the inverse
+/// of the firmware's `duty = |v| · PWM_FULL / 100` (one duty per speed, so it is exact).
+pub fn wheel_speed(duty: u8, backwards: bool) -> i8 {
+    let v = (u32::from(duty) * 100)
+        .div_ceil(u32::from(cal::PWM_FULL))
+        .min(100) as i8;
+    if backwards { -v } else { v }
+}
+
+/// An EEPROM image in memory (the firmware's record written on the host).
+#[derive(Clone, Debug)]
+pub struct MemEeprom(pub Vec<u8>);
+
+impl MemEeprom {
+    /// Erased (all `0xFF`, as a new chip).
+    pub fn erased() -> Self {
+        Self(vec![0xFF; usize::from(store::EEPROM_BYTES)])
+    }
+
+    /// Erased, then the firmware's record of `img` written (as the robot saves it).
+    pub fn with_tables(img: &TableImage) -> Self {
+        let mut e = Self::erased();
+        let mut s = store::Saver::new(None);
+        s.start();
+        while !s.work(&mut e, |i| store::image_byte(img, i)) {}
+        e
+    }
+}
+
+impl Eeprom for MemEeprom {
+    fn read(&mut self, addr: u16) -> u8 {
+        self.0.get(usize::from(addr)).copied().unwrap_or(0xFF)
+    }
+    fn ready(&mut self) -> bool {
+        true
+    }
+    fn write(&mut self, addr: u16, value: u8) {
+        if let Some(b) = self.0.get_mut(usize::from(addr)) {
+            *b = value;
+        }
+    }
+}
+
+/// A robot program's chip: one control step at a time.
+pub trait Chip: Send + Sync + std::fmt::Debug {
+    /// One control step on these readings (buttons included) and the payload heard.
+    fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output>;
+    /// The report mailbox of the latest step.
+    fn mailbox(&self) -> Option<report::Decoded>;
+    /// The tables as the brain has them now.
+    fn tables(&self) -> TableImage;
+    /// Write the tables into the EEPROM (the firmware's record) and reset the chip.
+    fn load(&mut self, img: &TableImage) -> anyhow::Result<()>;
+    /// One line: what runs.
+    fn describe(&self) -> String;
+    /// A fresh chip of the same kind with the same EEPROM, reset.
+    fn fresh(&self) -> anyhow::Result<Box<dyn Chip>>;
+}
+
+/// The chaser's robot program compiled for the host: the reference the AVR image must
+/// match (the differential test says its decisions are the chip's).
+#[derive(Clone, Debug)]
+pub struct HostChip {
+    robot: Box<Robot<ChaserBrain>>,
+    eeprom: MemEeprom,
+}
+
+impl HostChip {
+    /// Power-on with this EEPROM.
+    pub fn new(eeprom: MemEeprom) -> Self {
+        let mut c = Self {
+            robot: Box::new(Robot::new()),
+            eeprom,
+        };
+        c.robot.restore(&mut c.eeprom);
+        c
+    }
+
+    /// The robot program.
+    pub fn robot(&self) -> &Robot<ChaserBrain> {
+        &self.robot
+    }
+}
+
+impl Chip for HostChip {
+    fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
+        let out = *self.robot.control_step(r, heard);
+        // One byte of a pending save per step, as the program does.
+        self.robot.eeprom_work(&mut self.eeprom);
+        Ok(out)
+    }
+    fn mailbox(&self) -> Option<report::Decoded> {
+        report::decode(&self.robot.report_mailbox())
+    }
+    fn tables(&self) -> TableImage {
+        let b = self.robot.brain();
+        TableImage::of(b.avoid_table(), b.follow_table())
+    }
+    fn load(&mut self, img: &TableImage) -> anyhow::Result<()> {
+        self.eeprom = MemEeprom::with_tables(img);
+        *self = Self::new(self.eeprom.clone());
+        Ok(())
+    }
+    fn describe(&self) -> String {
+        "the chaser's robot program compiled for the host (the chip's reference)".into()
+    }
+    fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
+        Ok(Box::new(Self::new(self.eeprom.clone())))
+    }
+}
+
+/// A robot program's ELF on simavr.
+#[derive(Debug)]
+pub struct AvrChip {
+    sim: Sim,
+    board: Board,
+    elf: PathBuf,
+    step_at: u16,
+    ir_at: u16,
+    report_at: u16,
+    /// The next control step the chip will run.
+    next: u32,
+    /// Cycles of two control steps: no step within them is a fault.
+    patience: u64,
+    /// Bytes the program sent on its UART, not taken yet.
+    sent: Vec<u8>,
+}
+
+impl AvrChip {
+    /// Load `elf` on simavr for its board, with this EEPROM (None: erased, a new chip), and
+    /// run it to its first control step.
+    pub fn load(elf_path: &Path, eeprom: Option<&MemEeprom>) -> anyhow::Result<Self> {
+        let board = Board::of_elf(elf_path)?;
+        let syms = elf::symbols(elf_path)?;
+        let sim = Sim::load(board.name(), elf_path, board.freq())?;
+        let at = |name: &str| {
+            elf::address(&syms, name).with_context(|| {
+                format!(
+                    "{}: not a teachbots robot program (no {name})",
+                    elf_path.display()
+                )
+            })
+        };
+        let mut c = Self {
+            sim,
+            board,
+            elf: elf_path.to_path_buf(),
+            step_at: at("TEACHBOTS_STEP")?,
+            ir_at: at("TEACHBOTS_IR")?,
+            report_at: at("TEACHBOTS_REPORT")?,
+            next: 0,
+            patience: u64::from(board.freq()) * 64 / 1000,
+            sent: Vec::new(),
+        };
+        if let Some(e) = eeprom {
+            c.sim.set_eeprom(0, &e.0);
+        }
+        if board == Board::Atmega328p {
+            // Lights and direction pins through a 74HC595 on D11 (data), D12 (latch), D13
+            // (clock) = PB3, PB4, PB5.
+            c.sim.watch_595('B', 3, 4, 5);
+        }
+        c.drive(&Readings::default());
+        c.boot()?;
+        Ok(c)
+    }
+
+    /// Run the start-up code: it sets the step marker to "no step yet" (`u32::MAX`).
+    fn boot(&mut self) -> anyhow::Result<()> {
+        self.sim.poke(self.step_at, &[0; 4]);
+        self.sim
+            .run_until(self.step_at, 0xFF, self.patience)
+            .map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
+        self.next = 0;
+        Ok(())
+    }
+
+    /// The board.
+    pub fn board(&self) -> Board {
+        self.board
+    }
+
+    /// The simulator.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The simulator, mutably.
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
+    /// Queue bytes for the program's UART (delivered at its line rate while it runs).
+    pub fn uart_send(&mut self, bytes: &[u8]) {
+        self.sim.uart_send(bytes);
+    }
+
+    /// The bytes the program sent on its UART since the last call.
+    pub fn uart_take(&mut self) -> Vec<u8> {
+        let mut v = std::mem::take(&mut self.sent);
+        v.extend(self.sim.uart_take());
+        v
+    }
+
+    /// Reset the chip (SRAM and EEPROM keep their contents): it boots again.
+    pub fn reset(&mut self) -> anyhow::Result<()> {
+        self.sent.extend(self.sim.uart_take());
+        self.sim.reset();
+        self.boot()
+    }
+
+    /// The latest control step's number (`u32::MAX` before the first).
+    pub fn step_number(&self) -> u32 {
+        u32::from_le_bytes(
+            self.sim
+                .peek(self.step_at, 4)
+                .try_into()
+                .unwrap_or([0xFF; 4]),
+        )
+    }
+
+    /// Set the pins and the ADC to these readings.
+    fn drive(&mut self, r: &Readings) {
+        for (ch, &d) in (0_u8..).zip(r.distance.iter()) {
+            // The program reads the top 8 bits of the 10-bit conversion.
+            self.sim.adc(ch, millivolts(u16::from(d) << 2));
+        }
+        self.sim.adc(4, millivolts(r.magnitude[0]));
+        let fired = |i: u8| r.tones & (1 << i) != 0;
+        match self.board {
+            Board::Atmega16 => {
+                self.sim.adc(5, millivolts(r.magnitude[1]));
+                for i in 0..3 {
+                    // Active-low detector outputs on PB0–PB2.
+                    self.sim.pin('B', i, !fired(i));
+                }
+            }
+            Board::Atmega328p => {
+                // Active-low detector outputs on A5–A7, read through the ADC; in the tone
+                // model A5 is the left detector, else the right receiver.
+                let detector = |on: bool| if on { 0 } else { 5000 };
+                if self.tones_image() {
+                    self.sim.adc(5, detector(fired(0)));
+                } else {
+                    self.sim.adc(5, millivolts(r.magnitude[1]));
+                }
+                self.sim.adc(6, detector(fired(1)));
+                self.sim.adc(7, detector(fired(2)));
+            }
+        }
+        for (i, (port, bit)) in self.board.buttons().into_iter().enumerate() {
+            self.sim.pin(port, bit, r.buttons & (1 << i) == 0);
+        }
+    }
+
+    fn tones_image(&self) -> bool {
+        self.mailbox().is_some_and(|m| m.tones)
+    }
+
+    /// The wheels and lights as the pins show them.
+    fn pins(&self) -> (MotorCommand, Lights) {
+        let (a, b) = self.board.ocr1();
+        let (left, right) = (self.sim.peek(a, 1)[0], self.sim.peek(b, 1)[0]);
+        let (lights, lb, rb) = match self.board {
+            Board::Atmega16 => {
+                let c = self.sim.peek(0x35, 1)[0];
+                let d = self.sim.peek(0x32, 1)[0];
+                (c & 0x3F, d & 0x40 != 0, d & 0x80 != 0)
+            }
+            Board::Atmega328p => {
+                let q = self.sim.shift_register();
+                (q & 0x3F, q & 0x40 != 0, q & 0x80 != 0)
+            }
+        };
+        (
+            MotorCommand {
+                left: wheel_speed(left, lb),
+                right: wheel_speed(right, rb),
+            },
+            Lights(lights),
+        )
+    }
+}
+
+impl Chip for AvrChip {
+    fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
+        self.drive(r);
+        if let Some(p) = heard {
+            // As a receiver driver: sender and captive first, then the flag.
+            self.sim
+                .poke(self.ir_at + ir::RX_FROM as u16, &[p.from, p.captive]);
+            self.sim.poke(self.ir_at + ir::RX_FLAG as u16, &[1]);
+        }
+        let want = self.next;
+        let low = (want & 0xFF) as u8;
+        match self.sim.run_until(self.step_at, low, self.patience) {
+            Ok(()) => {}
+            Err(crate::Stop::Timeout) => bail!(
+                "{}: the program ran no control step {want} within {} ms (pc {:#x})",
+                self.elf.display(),
+                self.patience * 1000 / u64::from(self.board.freq()),
+                self.sim.pc()
+            ),
+            Err(crate::Stop::Crashed(pc)) => {
+                bail!("{}: the core stopped at pc {pc:#x}", self.elf.display())
+            }
+        }
+        self.sent.extend(self.sim.uart_take());
+        self.next = want.wrapping_add(1);
+        let (motor, lights) = self.pins();
+        let tx = self.sim.peek(self.ir_at, ir::LEN as u16);
+        let m = self.mailbox().with_context(|| {
+            format!("{}: the report mailbox does not decode", self.elf.display())
+        })?;
+        Ok(Output {
+            motor,
+            lights,
+            payload: Payload {
+                from: tx[ir::TX_FROM],
+                captive: tx[ir::TX_CAPTIVE],
+            },
+            report: m.report,
+        })
+    }
+
+    fn mailbox(&self) -> Option<report::Decoded> {
+        let b = self.sim.peek(self.report_at, report::LEN as u16);
+        report::decode(&b.try_into().ok()?)
+    }
+
+    fn tables(&self) -> TableImage {
+        let mut img = TableImage::EMPTY;
+        if let Some(m) = self.mailbox() {
+            let a = self.sim.peek(m.avoid_at, 48);
+            let f = self.sim.peek(m.follow_at, 36);
+            img.avoid.as_flattened_mut().copy_from_slice(&a);
+            img.follow.as_flattened_mut().copy_from_slice(&f);
+        }
+        img
+    }
+
+    fn load(&mut self, img: &TableImage) -> anyhow::Result<()> {
+        let e = MemEeprom::with_tables(img);
+        self.sim.set_eeprom(0, &e.0);
+        self.reset()
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{} on simavr ({} at {} MHz)",
+            self.elf.display(),
+            self.board.name(),
+            self.board.freq() / 1_000_000
+        )
+    }
+
+    fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
+        let e = self.sim.eeprom(0, u32::from(store::EEPROM_BYTES));
+        Ok(Box::new(Self::load(&self.elf, Some(&MemEeprom(e)))?))
+    }
+}
+
+/// A chip in a world robot's controller slot: the world's readings in (through a
+/// [`Quantiser`] and the remote's buttons), what the chip's pins and mailboxes say out.
+#[derive(Debug)]
+pub struct ChipController {
+    chip: Box<dyn Chip>,
+    q: Quantiser,
+    /// A mode button held for the next steps: (button, steps left).
+    press: Option<(u8, u8)>,
+    /// The mode asked for while its button is still being pressed.
+    wanted: Option<Mode>,
+    mode: Mode,
+    avoid: AvoidTable,
+    follow: FollowTable,
+    fault: Option<String>,
+    steps: u64,
+}
+
+impl ChipController {
+    /// `chip` in a world that runs `cfg`.
+    pub fn new(chip: Box<dyn Chip>, cfg: &Config) -> Self {
+        let mut c = Self {
+            chip,
+            q: Quantiser::for_world(cfg),
+            press: None,
+            wanted: None,
+            mode: Mode::TEST,
+            avoid: QTable::zeroed(),
+            follow: QTable::zeroed(),
+            fault: None,
+            steps: 0,
+        };
+        c.refresh();
+        c
+    }
+
+    fn refresh(&mut self) {
+        let t = self.chip.tables();
+        self.avoid = QTable::from_rows(t.avoid);
+        self.follow = QTable::from_rows(t.follow);
+        if let Some(m) = self.chip.mailbox() {
+            self.mode = m.mode;
+        }
+    }
+
+    /// The chip.
+    pub fn chip(&self) -> &dyn Chip {
+        self.chip.as_ref()
+    }
+
+    /// The chip, mutably (an [`AvrChip`]'s UART, for a pty bridge).
+    pub fn chip_mut(&mut self) -> &mut dyn Chip {
+        self.chip.as_mut()
+    }
+
+    /// The first fault of the chip (it then stands still), if any.
+    pub fn fault(&self) -> Option<&str> {
+        self.fault.as_deref()
+    }
+
+    /// Control steps run.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The chip's readings of `raw` with the buttons held this step.
+    fn readings(&mut self, raw: &Raw, advice: Option<FollowAction>) -> (Readings, Option<Payload>) {
+        let (mut r, heard) = self.q.readings(raw);
+        r.buttons = advice_button(advice);
+        if let Some((b, n)) = self.press {
+            r.buttons |= b;
+            self.press = (n > 1).then_some((b, n - 1));
+        }
+        (r, heard)
+    }
+}
+
+impl Clone for ChipController {
+    /// A fresh chip of the same kind with the same EEPROM (a simulated chip's state cannot be
+    /// copied mid-run; the copy boots with the tables last saved). A chip that cannot be
+    /// copied leaves a copy that stands still and says why ([`ChipController::fault`]).
+    fn clone(&self) -> Self {
+        let (chip, fault): (Box<dyn Chip>, _) = match self.chip.fresh() {
+            Ok(c) => (c, self.fault.clone()),
+            Err(e) => (
+                Box::new(HostChip::new(MemEeprom::erased())),
+                Some(format!("the chip could not be copied: {e:#}")),
+            ),
+        };
+        let mut c = Self {
+            chip,
+            q: self.q,
+            press: None,
+            wanted: None,
+            mode: Mode::TEST,
+            avoid: self.avoid,
+            follow: self.follow,
+            fault,
+            steps: 0,
+        };
+        c.refresh();
+        c
+    }
+}
+
+impl ExternalController for ChipController {
+    fn control_step(&mut self, input: ControlInput<'_>) -> Output {
+        let (r, heard) = self.readings(input.raw, input.advice);
+        self.steps += 1;
+        if self.fault.is_some() {
+            return idle();
+        }
+        match self.chip.step(&r, heard) {
+            Ok(out) => {
+                self.refresh();
+                if self.press.is_none() {
+                    self.wanted = None;
+                }
+                out
+            }
+            Err(e) => {
+                self.fault = Some(format!("{e:#}"));
+                idle()
+            }
+        }
+    }
+    fn reset_episode(&mut self) {}
+    fn mode(&self) -> Mode {
+        self.wanted.unwrap_or(self.mode)
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        if mode == self.mode() {
+            return;
+        }
+        let b = if mode.learn_avoid || mode.learn_follow {
+            button::LEARN
+        } else {
+            button::TEST
+        };
+        self.press = Some((b, 2));
+        self.wanted = Some(mode);
+    }
+    fn avoid_table(&self) -> &AvoidTable {
+        &self.avoid
+    }
+    fn follow_table(&self) -> Option<&FollowTable> {
+        Some(&self.follow)
+    }
+    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>) {
+        let f = follow.unwrap_or(self.follow);
+        let img = TableImage::of(&avoid, &f);
+        let mode = self.mode();
+        if let Err(e) = self.chip.load(&img) {
+            self.fault = Some(format!("{e:#}"));
+        }
+        self.avoid = avoid;
+        self.follow = f;
+        // A reset chip starts in test mode: press the button again for the mode it had.
+        self.mode = Mode::TEST;
+        self.wanted = None;
+        self.press = None;
+        if mode != Mode::TEST {
+            self.set_mode(mode);
+        }
+    }
+    fn describe(&self) -> String {
+        self.chip.describe()
+    }
+}
+
+fn idle() -> Output {
+    Output {
+        motor: MotorCommand { left: 0, right: 0 },
+        lights: Lights(0),
+        payload: Payload::plain(cal::CHASER_ID),
+        report: teachbots_brain::Report {
+            behaviour: teachbots_brain::Behaviour::Avoid,
+            state: 0,
+            action: 0,
+            advised: false,
+            reward: None,
+            captured: None,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wheel_speeds_invert_the_firmwares_duty() {
+        for v in -100_i8..=100 {
+            let duty = (u16::from(v.unsigned_abs()) * cal::PWM_FULL / 100) as u8;
+            assert_eq!(wheel_speed(duty, v < 0), v, "{v}");
+        }
+    }
+
+    #[test]
+    fn pair_strengths_scale_to_adc_counts() {
+        let q = Quantiser {
+            world_k: 1 << 26,
+            tones: None,
+        };
+        let mut raw = Raw::default();
+        let s = (1_u32 << 26) / 36; // 6 cm
+        raw.ir
+            .push(teachbots_brain::IrChannel {
+                carrier: cal::TARGET_CARRIER,
+                strength: [s, s / 4, 0],
+                payload: None,
+            })
+            .unwrap();
+        let (r, _) = q.readings(&raw);
+        assert_eq!(r.magnitude, [900, 225]);
+    }
+}
