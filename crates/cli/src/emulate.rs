@@ -53,7 +53,22 @@ pub struct Args {
     /// Stop after this many control steps (default: run until interrupted).
     #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
+    /// Run this robot program's ELF (firmware/target/<board>.elf, built by `scripts/firmware
+    /// build`) on a simulated AVR (simavr) in the world's chaser instead of the emulated
+    /// firmware: processor in the loop, its UART on the pty. Needs a teachbots built with
+    /// `--features avr`.
+    #[arg(long, conflicts_with = "stand_in")]
+    firmware: Option<PathBuf>,
+    /// With --firmware: keep the simulated chip's EEPROM in this file (read at start if it
+    /// exists, written whenever the program saves), so taught tables survive a restart as on
+    /// a robot switched off and on. A new file starts with the world's (or --tables') tables.
+    #[arg(long, requires = "firmware")]
+    eeprom: Option<PathBuf>,
 }
+
+/// What `--firmware` says on a teachbots built without the simavr harness.
+#[cfg(not(feature = "avr"))]
+pub const NO_AVR: &str = "this teachbots was built without the AVR simulator. Install Debian's simavr, libsimavr-dev, gcc-avr and avr-libc (`sudo apt-get install simavr libsimavr-dev gcc-avr avr-libc`; scripts/test does it) and build with `cargo build --release --features avr`; the images come from `scripts/firmware build`";
 
 /// The emulated firmware in a world robot's controller slot.
 #[derive(Clone, Debug)]
@@ -136,6 +151,7 @@ fn serve(
     id: u8,
     scenario: &str,
     body: &str,
+    stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let mut pty = Pty::open().context("cannot open a pseudo-terminal")?;
     let mut out = std::io::stdout().lock();
@@ -152,8 +168,7 @@ fn serve(
     )?;
     out.flush()?;
     drop(out);
-    let stop = AtomicBool::new(false);
-    link_serve(robot, &mut pty.master, a.speed, &stop, a.steps)
+    link_serve(robot, &mut pty.master, a.speed, stop, a.steps)
         .with_context(|| format!("emulated robot on {}", pty.path))
 }
 
@@ -173,7 +188,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let brain = ChaserBrain::new(a.id, avoid, follow);
         let mut emu = Emulator::new(brain, DEFAULT_CONFIG, a.seed, StandIn::new());
         let body = emu.body().describe();
-        return serve(&mut emu, &a, a.id, "stand-in", &body);
+        let stop = AtomicBool::new(false);
+        return serve(&mut emu, &a, a.id, "stand-in", &body, &stop);
     }
     let scenario = Scenario::resolve(&a.scenario)?;
     let world = World::new(&scenario)?;
@@ -200,17 +216,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         follow = t.follow.unwrap_or(follow);
     }
     let id = robot.id();
+    if let Some(elf) = &a.firmware {
+        return on_chip(&a, &scenario, world, index, elf, avoid, follow);
+    }
     let brain = ChaserBrain::new(id, avoid, follow);
     let cfg = *world.config();
     let mut world = world;
     let fw = Firmware(Emulator::in_world(brain, cfg, a.seed));
     world.set_controller(index, Controller::External(Box::new(fw)))?;
-    let training = LabSections::of(&scenario)?.training.for_a_person();
-    let trainer = Trainer::new(training, scenario.seed as u32);
-    let pupil = SimPupil::new(world, None, Some(trainer))?;
     // The firmware starts in test mode, as a robot switched on does: `robot mode learn`.
-    let mut pupil = pupil;
-    pupil.set_learning(false)?;
+    let pupil = session(&scenario, world)?;
     let mut host = SimHost {
         lesson: Lesson::new(pupil),
         index,
@@ -218,5 +233,65 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // One step at once, so that there is always a report (as on the stand-in body).
     Served::control_step(&mut host);
     let body = host.describe();
-    serve(&mut host, &a, id, &a.scenario, &body)
+    let stop = AtomicBool::new(false);
+    serve(&mut host, &a, id, &a.scenario, &body, &stop)
+}
+
+/// The teaching session's world, stepped with the trainer as for a person, the firmware in
+/// its chaser's slot starting in test mode (as a robot switched on).
+fn session(scenario: &Scenario, world: World) -> anyhow::Result<SimPupil> {
+    let training = LabSections::of(scenario)?.training.for_a_person();
+    let trainer = Trainer::new(training, scenario.seed as u32);
+    let mut pupil = SimPupil::new(world, None, Some(trainer))?;
+    pupil.set_learning(false)?;
+    Ok(pupil)
+}
+
+/// `--firmware ELF`: the robot program on a simulated AVR in the chaser's slot.
+#[cfg(feature = "avr")]
+fn on_chip(
+    a: &Args,
+    scenario: &Scenario,
+    mut world: World,
+    index: usize,
+    elf: &std::path::Path,
+    avoid: AvoidTable,
+    follow: FollowTable,
+) -> anyhow::Result<()> {
+    use std::sync::Arc;
+    let id = world.robot(index)?.id();
+    if id != teachbots_simavr::pil::CHASER_ID {
+        bail!(
+            "scenario `{}`: its first chaser has ID {id}, the robot program's is {} (firmware/src/cal.rs)",
+            a.scenario,
+            teachbots_simavr::pil::CHASER_ID
+        );
+    }
+    let what = crate::avr::put_chip(&mut world, index, elf, &avoid, &follow, a.eeprom.as_deref())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut host = crate::avr::AvrHost {
+        lesson: Lesson::new(session(scenario, world)?),
+        index,
+        eeprom: a.eeprom.clone().map(|p| (p, Vec::new())),
+        stop: stop.clone(),
+    };
+    let body = format!(
+        "simulated world `{}`, robot #{index}: {what} in its controller slot (processor in the loop)",
+        scenario.name
+    );
+    serve(&mut host, a, id, &a.scenario, &body, &stop)?;
+    host.check()
+}
+
+#[cfg(not(feature = "avr"))]
+fn on_chip(
+    _: &Args,
+    _: &Scenario,
+    _: World,
+    _: usize,
+    elf: &std::path::Path,
+    _: AvoidTable,
+    _: FollowTable,
+) -> anyhow::Result<()> {
+    bail!("--firmware {}: {NO_AVR}", elf.display())
 }

@@ -2,6 +2,8 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
+#[cfg(feature = "avr")]
+mod avr;
 mod bench;
 mod bench_brain;
 mod bench_lab;

@@ -309,3 +309,17 @@ fn the_terminal_remote_teaches_the_emulated_robot() {
         "{state}"
     );
 }
+
+/// Built without the `avr` feature (the main build: no AVR packages needed), `--firmware`
+/// says what to install and how to build.
+#[cfg(not(feature = "avr"))]
+#[test]
+fn emulate_firmware_without_the_avr_feature_says_how_to_get_it() {
+    let out = Command::new(BIN)
+        .args(["emulate", "--firmware", "firmware/target/atmega328p.elf"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("libsimavr-dev") && err.contains("--features avr"), "{err}");
+}

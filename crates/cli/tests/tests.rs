@@ -1,5 +1,8 @@
 //! End-to-end tests of the `teachbots` binary (one binary, as ripgrep does).
 
+// The robot program's AVR image on simavr behind a pty (`--features avr`).
+#[cfg(feature = "avr")]
+mod avr_link;
 // `teachbots bench sim`: one-core and pool figures side by side, whatever --threads says.
 mod bench;
 // `teachbots export`: formats, refusals, exit codes.

@@ -115,6 +115,9 @@ pub trait Served {
     fn control_step(&mut self);
     /// Feed received bytes; the replies to send, encoded, are appended to `out`.
     fn receive(&mut self, rx: &mut Receiver, bytes: &[u8], out: &mut Vec<u8>);
+    /// Bytes the robot sent by itself since the last call (a simulated chip's UART sends
+    /// while it runs its control step), appended to `out`.
+    fn sent(&mut self, _out: &mut Vec<u8>) {}
 }
 
 impl<B> Emulator<B> {
@@ -319,6 +322,11 @@ pub fn serve(
         let now = Instant::now();
         if now >= next {
             robot.control_step();
+            robot.sent(&mut out);
+            if !out.is_empty() {
+                port.write_all(&out)?;
+                out.clear();
+            }
             run = run.saturating_add(1);
             next += period;
             // Fell far behind (suspended, overloaded): skip, do not race to catch up.

@@ -40,6 +40,12 @@ use teachbots_sim::{ControlInput, ExternalController};
 
 use crate::{Sim, elf};
 
+/// Bytes of the robot program's EEPROM image (its two table records).
+pub const EEPROM_BYTES: u16 = store::EEPROM_BYTES;
+
+/// The chaser program's robot ID (its IR carrier), `firmware/src/cal.rs`.
+pub const CHASER_ID: u8 = cal::CHASER_ID;
+
 /// The boards a robot program is built for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Board {
@@ -82,6 +88,14 @@ impl Board {
         match self {
             Self::Atmega16 => 8_000_000,
             Self::Atmega328p => 16_000_000,
+        }
+    }
+
+    /// Data address of UCSRB / UCSR0B (the UART's enables).
+    fn ucsrb(self) -> u16 {
+        match self {
+            Self::Atmega16 => 0x2A,
+            Self::Atmega328p => 0xC1,
         }
     }
 
@@ -248,6 +262,14 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
     fn describe(&self) -> String;
     /// A fresh chip of the same kind with the same EEPROM, reset.
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>>;
+    /// The EEPROM's bytes (the firmware's records, `store::EEPROM_BYTES`).
+    fn eeprom(&self) -> Vec<u8>;
+    /// Queue bytes for the program's UART (a chip with no UART drops them).
+    fn uart_send(&mut self, _bytes: &[u8]) {}
+    /// The bytes the program sent on its UART since the last call.
+    fn uart_take(&mut self) -> Vec<u8> {
+        Vec::new()
+    }
 }
 
 /// The chaser's robot program compiled for the host: the reference the AVR image must
@@ -299,6 +321,9 @@ impl Chip for HostChip {
     }
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
         Ok(Box::new(Self::new(self.eeprom.clone())))
+    }
+    fn eeprom(&self) -> Vec<u8> {
+        self.eeprom.0.clone()
     }
 }
 
@@ -358,12 +383,18 @@ impl AvrChip {
         Ok(c)
     }
 
-    /// Run the start-up code: it sets the step marker to "no step yet" (`u32::MAX`).
+    /// Run the start-up code (it sets the step marker to "no step yet", `u32::MAX`) and the
+    /// program's set-up, until its UART receives (bytes sent before that are lost, as on a
+    /// robot being switched on).
     fn boot(&mut self) -> anyhow::Result<()> {
         self.sim.poke(self.step_at, &[0; 4]);
-        self.sim
+        let ucsrb = self.board.ucsrb();
+        self.sim.poke(ucsrb, &[0]);
+        let started = self
+            .sim
             .run_until(self.step_at, 0xFF, self.patience)
-            .map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
+            .and_then(|()| self.sim.run_until(ucsrb, 0x98, self.patience));
+        started.map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
         self.next = 0;
         Ok(())
     }
@@ -381,18 +412,6 @@ impl AvrChip {
     /// The simulator, mutably.
     pub fn sim_mut(&mut self) -> &mut Sim {
         &mut self.sim
-    }
-
-    /// Queue bytes for the program's UART (delivered at its line rate while it runs).
-    pub fn uart_send(&mut self, bytes: &[u8]) {
-        self.sim.uart_send(bytes);
-    }
-
-    /// The bytes the program sent on its UART since the last call.
-    pub fn uart_take(&mut self) -> Vec<u8> {
-        let mut v = std::mem::take(&mut self.sent);
-        v.extend(self.sim.uart_take());
-        v
     }
 
     /// Reset the chip (SRAM and EEPROM keep their contents): it boots again.
@@ -551,6 +570,21 @@ impl Chip for AvrChip {
         let e = self.sim.eeprom(0, u32::from(store::EEPROM_BYTES));
         Ok(Box::new(Self::load(&self.elf, Some(&MemEeprom(e)))?))
     }
+
+    fn eeprom(&self) -> Vec<u8> {
+        self.sim.eeprom(0, u32::from(store::EEPROM_BYTES))
+    }
+
+    /// Delivered at the program's line rate while it runs.
+    fn uart_send(&mut self, bytes: &[u8]) {
+        self.sim.uart_send(bytes);
+    }
+
+    fn uart_take(&mut self) -> Vec<u8> {
+        let mut v = std::mem::take(&mut self.sent);
+        v.extend(self.sim.uart_take());
+        v
+    }
 }
 
 /// A chip in a world robot's controller slot: the world's readings in (through a
@@ -683,7 +717,13 @@ impl ExternalController for ChipController {
         self.wanted.unwrap_or(self.mode)
     }
     fn set_mode(&mut self, mode: Mode) {
-        if mode == self.mode() {
+        if mode == self.mode {
+            // What the chip has already: a press for another mode not yet taken is dropped.
+            self.press = None;
+            self.wanted = None;
+            return;
+        }
+        if self.wanted == Some(mode) {
             return;
         }
         let b = if mode.learn_avoid || mode.learn_follow {

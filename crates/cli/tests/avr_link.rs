@@ -1,0 +1,269 @@
+//! The robot program's AVR image on the wire (`--features avr`): `teachbots emulate
+//! --firmware firmware/target/atmega328p.elf` runs it on simavr in the simulated world's
+//! chaser, its UART on a pty; `teachbots robot --port PTY` and the link's client talk to it
+//! over that pty, as to a robot on a USB-serial adapter. Needs `scripts/firmware build`.
+
+use std::io::{BufRead, BufReader, Read as _, Write as _};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use teachbots_brain::{FollowAction, Mode, QTable, XorShift32};
+use teachbots_link::client::Client;
+use teachbots_link::serial;
+use teachbots_link::wire::{ErrorCode, Frame, Message, Receiver, RobotInfo, TableSource};
+use teachbots_tables::Tables;
+
+const BIN: &str = env!("CARGO_BIN_EXE_teachbots");
+
+fn image(name: &str) -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../firmware/target")
+        .join(name);
+    assert!(
+        p.exists(),
+        "{} is missing: run scripts/firmware build",
+        p.display()
+    );
+    p
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("teachbots-avr-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// `teachbots emulate --firmware …` running; killed when dropped.
+struct Chip {
+    child: Child,
+    port: String,
+    /// Its standard output, kept open (a closed pipe would stop it at its next line).
+    _out: BufReader<std::process::ChildStdout>,
+}
+
+impl Chip {
+    fn start(args: &[&str]) -> Self {
+        let elf = image("atmega328p.elf");
+        let mut child = Command::new(BIN)
+            .args(["emulate", "--firmware", elf.to_str().unwrap()])
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start teachbots emulate --firmware");
+        let mut first = String::new();
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        out.read_line(&mut first).unwrap();
+        let port = first
+            .trim()
+            .strip_prefix("teachbots emulate: robot on ")
+            .unwrap_or_else(|| panic!("first line names the pty: {first:?}"))
+            .to_string();
+        let mut second = String::new();
+        out.read_line(&mut second).unwrap();
+        assert!(second.contains("on simavr"), "{second}");
+        Self {
+            child,
+            port,
+            _out: out,
+        }
+    }
+
+    fn robot(&self, args: &[&str]) -> Output {
+        // A table image takes about 100 ms of the chip's 9600 baud each way.
+        Command::new(BIN)
+            .args(["robot", "--port", &self.port, "--timeout-ms", "1500"])
+            .args(args)
+            .output()
+            .expect("run teachbots robot")
+    }
+
+    fn ok(&self, args: &[&str]) -> String {
+        let out = self.robot(args);
+        assert!(
+            out.status.success(),
+            "teachbots robot {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    }
+
+    fn client(&self) -> Client<Box<dyn serialport::SerialPort>> {
+        let mut c = Client::new(serial::open(&self.port, 9600).expect("open the pty"));
+        c.timeout = Duration::from_millis(1500);
+        c
+    }
+}
+
+impl Drop for Chip {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn tables(seed: u32) -> Tables {
+    let mut rng = XorShift32::new(seed);
+    Tables::both(
+        QTable::randomized(&mut rng, 200),
+        QTable::randomized(&mut rng, 200),
+        format!("test tables {seed}"),
+    )
+}
+
+/// hello, mode, advise, state, dump, load over the pty; dump → load → dump is a
+/// byte-identical round trip; a table loaded survives a reset of the chip (its EEPROM kept
+/// in a file, the program started again on it).
+#[test]
+fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
+    let eeprom = temp("chip.eeprom");
+    let _ = std::fs::remove_file(&eeprom);
+    let chip = Chip::start(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
+    let hello = chip.ok(&["hello"]);
+    assert!(hello.starts_with("robot 0 on /dev/"), "{hello}");
+    assert!(hello.contains("test mode"), "{hello}");
+
+    let d1 = temp("d1.json");
+    let d2 = temp("d2.json");
+    chip.ok(&["dump", "--out", d1.to_str().unwrap()]);
+    let said = chip.ok(&["load", d1.to_str().unwrap()]);
+    assert!(said.contains("read it back"), "{said}");
+    chip.ok(&["dump", "--out", d2.to_str().unwrap()]);
+    assert_eq!(std::fs::read(&d1).unwrap(), std::fs::read(&d2).unwrap());
+
+    // Other tables in, the same out.
+    let other = temp("other.json");
+    teachbots_tables::save(&other, &tables(7)).unwrap();
+    chip.ok(&["load", other.to_str().unwrap()]);
+    let back = temp("back.json");
+    chip.ok(&["dump", "--out", back.to_str().unwrap()]);
+    let got = teachbots_tables::load(&back).unwrap();
+    assert_eq!((got.avoid, got.follow), (tables(7).avoid, tables(7).follow));
+
+    assert!(chip.ok(&["mode", "learn"]).contains("learning mode"));
+    assert!(chip.ok(&["advise", "right"]).contains("acts from step"));
+    let state = chip.ok(&["state"]);
+    assert!(state.contains("learning mode (follow)"), "{state}");
+    chip.ok(&["advise", "none"]);
+    // Leaving learning mode saves the tables (as they are after learning): wait until the
+    // EEPROM file holds them (one byte per control step).
+    chip.ok(&["mode", "test"]);
+    let before = temp("before.json");
+    chip.ok(&["dump", "--out", before.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_secs(3));
+    drop(chip);
+    let want = teachbots_tables::load(&before).unwrap();
+
+    let chip = Chip::start(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
+    let hello = chip.ok(&["hello"]);
+    assert!(hello.contains("restored"), "after the reset: {hello}");
+    let again = temp("again.json");
+    chip.ok(&["dump", "--out", again.to_str().unwrap()]);
+    let got = teachbots_tables::load(&again).unwrap();
+    assert_eq!(
+        (got.avoid, got.follow),
+        (want.avoid, want.follow),
+        "the tables before the reset"
+    );
+    // Only the follow table learned from the advice: the avoidance table is the one loaded.
+    assert_eq!(got.avoid, tables(7).avoid);
+}
+
+/// An advice acknowledged at step k drives the chip's step k + 1 (the state report of that
+/// step, or of any later one while the advice holds, says the action was the teacher's).
+#[test]
+fn an_advise_acts_in_the_next_control_step() {
+    let chip = Chip::start(&["--speed", "1"]);
+    let mut c = chip.client();
+    c.set_mode(Mode {
+        learn_avoid: false,
+        learn_follow: true,
+    })
+    .unwrap();
+    let mut checked = 0;
+    for action in [
+        FollowAction::TurnLeft,
+        FollowAction::Stop,
+        FollowAction::TurnRight,
+    ] {
+        let k = c.advise(Some(action), 0).unwrap();
+        let s = c.state().unwrap();
+        assert!(s.step > k, "state of step {} after the ack of {k}", s.step);
+        if s.behaviour == teachbots_brain::Behaviour::Follow {
+            assert!(s.advised, "step {} after advice at {k}: {s:?}", s.step);
+            assert_eq!(s.action, action.index() as u8, "step {}", s.step);
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "the chaser never followed while advised");
+    c.advise(None, 0).unwrap();
+}
+
+/// A frame the robot cannot take is refused: an intact frame of a reply type gets an error
+/// reply; a corrupt one (a flipped byte, line noise) is dropped; and the next good request is
+/// answered (the link resynchronises on the frame delimiter).
+#[test]
+fn a_malformed_frame_is_refused_and_the_link_resynchronises() {
+    let chip = Chip::start(&["--speed", "4"]);
+    let mut port = serial::open(&chip.port, 9600).unwrap();
+    let mut rx = Receiver::new();
+    let mut reply = |port: &mut Box<dyn serialport::SerialPort>, bytes: &[u8], ms: u64| {
+        port.write_all(bytes).unwrap();
+        let end = Instant::now() + Duration::from_millis(ms);
+        let mut buf = [0_u8; 64];
+        while Instant::now() < end {
+            if let Ok(n) = port.read(&mut buf) {
+                for &b in &buf[..n] {
+                    if let Some(r) = rx.push(b) {
+                        return Some(r);
+                    }
+                }
+            }
+        }
+        None
+    };
+    // Intact, but a reply type: refused with an error naming it.
+    let info = RobotInfo {
+        version: 1,
+        robot_id: 3,
+        mode: Mode::TEST,
+        tables: TableSource::Blank,
+    };
+    let refused = Frame::new(5, Message::HelloReply(info)).encode();
+    match reply(&mut port, refused.as_bytes(), 1500) {
+        Some(Ok(f)) => {
+            assert_eq!(f.seq, 5);
+            assert!(
+                matches!(f.msg, Message::Error { code, .. } if code == ErrorCode::NotARequest),
+                "{f:?}"
+            );
+        }
+        r => panic!("a reply type must be refused with an error, got {r:?}"),
+    }
+    // Corrupt: a flipped byte in a hello (its CRC fails), then noise with no delimiter.
+    let mut bad = Frame::new(6, Message::Hello { version: 1 })
+        .encode()
+        .as_bytes()
+        .to_vec();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x40;
+    bad.extend([0x13, 0x77, 0xFE, 0x01]);
+    assert_eq!(
+        reply(&mut port, &bad, 600),
+        None,
+        "a corrupt frame gets no reply"
+    );
+    // The next good request is answered.
+    let good = Frame::new(7, Message::Hello { version: 1 }).encode();
+    match reply(&mut port, good.as_bytes(), 1500) {
+        Some(Ok(f)) => {
+            assert_eq!(f.seq, 7);
+            assert!(
+                matches!(f.msg, Message::HelloReply(i) if i.robot_id == 0),
+                "{f:?}"
+            );
+        }
+        r => panic!("resynchronised hello: {r:?}"),
+    }
+}
