@@ -28,13 +28,50 @@ pub struct Args {
     /// server print a token that every request must carry.
     #[arg(long, default_value = "127.0.0.1")]
     bind: IpAddr,
+    /// Teach the robot program's ELF on a simulated AVR (simavr) in the chaser's controller
+    /// slot instead of the simulator's brain (processor in the loop;
+    /// firmware/target/<board>-teach.elf: captures off). Needs `--features avr`.
+    #[arg(long)]
+    firmware: Option<PathBuf>,
+}
+
+#[cfg(feature = "avr")]
+fn slot(elf: Option<PathBuf>) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
+    let Some(elf) = elf else { return Ok(None) };
+    anyhow::ensure!(
+        elf.exists(),
+        "--firmware {}: no such file (scripts/firmware build makes it)",
+        elf.display()
+    );
+    Ok(Some(teachbots_web::lesson::ChaserSlot(
+        std::sync::Arc::new(move |w: &mut teachbots_sim::World, i: usize| {
+            let r = w.robot(i)?;
+            let (avoid, follow) = (
+                *r.avoid_table(),
+                r.follow_table()
+                    .copied()
+                    .unwrap_or_else(teachbots_brain::QTable::zeroed),
+            );
+            crate::avr::put_chip(w, i, &elf, &avoid, &follow, None)
+        }),
+    )))
+}
+
+#[cfg(not(feature = "avr"))]
+fn slot(elf: Option<PathBuf>) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
+    match elf {
+        Some(e) => anyhow::bail!("--firmware {}: {}", e.display(), crate::emulate::NO_AVR),
+        None => Ok(None),
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let session = a
         .session
         .unwrap_or_else(|| PathBuf::from(format!("teach-session-{}", crate::stamp())));
+    let firmware = a.firmware.clone();
     let opts = teachbots_web::Options {
+        slot: slot(a.firmware)?,
         scenario: a.scenario,
         bind: a.bind,
         port: a.port,
@@ -43,6 +80,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         resume: a.resume,
     };
     let open = a.open;
+    if let Some(elf) = &firmware {
+        println!(
+            "the chaser is {} on a simulated AVR (processor in the loop)",
+            elf.display()
+        );
+    }
     teachbots_web::run(opts, |r| {
         if let Some(res) = &r.resumed {
             println!(

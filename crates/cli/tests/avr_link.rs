@@ -267,3 +267,47 @@ fn a_malformed_frame_is_refused_and_the_link_resynchronises() {
         r => panic!("resynchronised hello: {r:?}"),
     }
 }
+
+/// `teachbots teach --firmware`: the teaching page's chaser is the AVR image; the engine
+/// steps it (the session log grows) and SIGTERM saves the chip's tables.
+#[test]
+fn teach_with_the_firmware_in_the_loop() {
+    let session = temp("page-session");
+    let _ = std::fs::remove_dir_all(&session);
+    let elf = image("atmega328p-teach.elf");
+    let mut child = Command::new(BIN)
+        .args(["teach", "--port", "0", "--firmware", elf.to_str().unwrap()])
+        .args(["--session", session.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut said = String::new();
+    loop {
+        let mut l = String::new();
+        if out.read_line(&mut l).unwrap() == 0 {
+            let _ = child.kill();
+            panic!("teach ended before printing its URL: {said}");
+        }
+        said.push_str(&l);
+        if l.starts_with("teach at ") {
+            break;
+        }
+    }
+    assert!(said.contains("on a simulated AVR"), "{said}");
+    std::thread::sleep(Duration::from_millis(2500));
+    let st = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(child.wait().unwrap().success());
+    let log = std::fs::read_to_string(session.join("log.jsonl")).unwrap();
+    assert!(
+        log.lines().count() > 10,
+        "{} log lines",
+        log.lines().count()
+    );
+    assert!(teachbots_tables::load(&session.join("learned.json")).is_ok());
+}

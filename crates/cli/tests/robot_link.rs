@@ -321,5 +321,8 @@ fn emulate_firmware_without_the_avr_feature_says_how_to_get_it() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("libsimavr-dev") && err.contains("--features avr"), "{err}");
+    assert!(
+        err.contains("libsimavr-dev") && err.contains("--features avr"),
+        "{err}"
+    );
 }

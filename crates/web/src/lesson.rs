@@ -29,9 +29,26 @@ impl Teacher for Held {
     }
 }
 
+/// Who drives the chaser: a controller the caller puts in its slot (`teachbots teach
+/// --firmware`: the robot program on a simulated chip), given the world and the chaser's
+/// index; it says in one line what it put there. Without one, the chaser's own brain.
+#[derive(Clone)]
+pub struct ChaserSlot(pub std::sync::Arc<PutController>);
+
+/// What a [`ChaserSlot`] calls: put a controller in robot `index`'s slot of the world.
+pub type PutController = dyn Fn(&mut World, usize) -> Result<String> + Send + Sync;
+
+impl std::fmt::Debug for ChaserSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ChaserSlot(..)")
+    }
+}
+
 /// The deterministic teaching state behind the page.
 pub struct PageLesson {
     scenario: Scenario,
+    /// Who drives the chaser (None: its own brain).
+    slot: Option<ChaserSlot>,
     seed: u32,
     /// The training target, as a person teaching gets it (set down every 5 to 10 s).
     training: TrainingTarget,
@@ -45,11 +62,17 @@ impl PageLesson {
     /// the compact method does, and the target moves as the lab's training target (set down
     /// only every 5 to 10 s, for a person).
     pub fn new(scenario: Scenario) -> Result<Self> {
+        Self::with_slot(scenario, None)
+    }
+
+    /// As [`new`](Self::new), the chaser driven by what `slot` puts in its controller slot.
+    pub fn with_slot(scenario: Scenario, slot: Option<ChaserSlot>) -> Result<Self> {
         let seed = scenario.seed as u32;
         let training = LabSections::of(&scenario)?.training.for_a_person();
-        let lesson = Self::lesson(&scenario, seed, training)?;
+        let lesson = Self::lesson(&scenario, seed, training, slot.as_ref())?;
         Ok(Self {
             scenario,
+            slot,
             seed,
             training,
             lesson,
@@ -61,10 +84,14 @@ impl PageLesson {
         scenario: &Scenario,
         seed: u32,
         training: TrainingTarget,
+        slot: Option<&ChaserSlot>,
     ) -> Result<Lesson<SimPupil>> {
-        let world = World::new(scenario)?;
-        if !world.robots().iter().any(|r| r.kind() == Kind::Chaser) {
+        let mut world = World::new(scenario)?;
+        let Some(chaser) = world.robots().iter().position(|r| r.kind() == Kind::Chaser) else {
             bail!("the scenario has no chaser");
+        };
+        if let Some(s) = slot {
+            (s.0)(&mut world, chaser)?;
         }
         let pupil = SimPupil::new(
             world,
@@ -81,7 +108,7 @@ impl PageLesson {
 
     /// Start over: fresh world and table (one log line).
     pub fn reset(&mut self) -> Result<Line> {
-        self.lesson = Self::lesson(&self.scenario, self.seed, self.training)?;
+        self.lesson = Self::lesson(&self.scenario, self.seed, self.training, self.slot.as_ref())?;
         self.lines += 1;
         Ok(Line::Event(session::EventLine {
             ev: session::Event::Reset,

@@ -52,6 +52,9 @@ pub struct Options {
     pub session: PathBuf,
     /// Continue the session in the folder.
     pub resume: bool,
+    /// Who drives the chaser (None: its own brain; `teachbots teach --firmware`: a
+    /// simulated chip).
+    pub slot: Option<lesson::ChaserSlot>,
 }
 
 impl Default for Options {
@@ -63,6 +66,7 @@ impl Default for Options {
             speed: 1.0,
             session: PathBuf::from("teach-session"),
             resume: false,
+            slot: None,
         }
     }
 }
@@ -94,7 +98,7 @@ pub fn open_session(opts: &Options) -> Result<(PageLesson, Paths, u64, Option<Re
         let label = paths.scenario().display().to_string();
         let dir = h.scenario_dir.as_deref().map(Path::new);
         let scenario = Scenario::from_toml(&text, &label, dir)?;
-        let mut core = PageLesson::new(scenario)?;
+        let mut core = PageLesson::with_slot(scenario, opts.slot.clone())?;
         let (lines, good) = session::read_log(&paths.log())?;
         let size = std::fs::metadata(paths.log())?.len();
         let cp = match teachbots_tables::load(&paths.checkpoint()) {
@@ -145,7 +149,7 @@ pub fn open_session(opts: &Options) -> Result<(PageLesson, Paths, u64, Option<Re
         };
         // Parse before creating anything, so a bad scenario leaves no folder behind.
         let scenario = Scenario::resolve(&opts.scenario)?;
-        let core = PageLesson::new(scenario.clone())?;
+        let core = PageLesson::with_slot(scenario.clone(), opts.slot.clone())?;
         session::create(&paths, &scenario.name, dir.as_deref(), &text)?;
         Ok((core, paths, 0, None))
     }

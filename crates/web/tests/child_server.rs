@@ -36,6 +36,7 @@ fn main() {
             speed,
             session: dir.into(),
             resume: false,
+            slot: None,
         };
         match teachbots_web::start(o).await {
             Ok(r) => {

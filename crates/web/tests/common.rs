@@ -24,6 +24,7 @@ pub fn opts(name: &str, speed: f64) -> Options {
         speed,
         session: temp_dir(name),
         resume: false,
+        slot: None,
     }
 }
 
