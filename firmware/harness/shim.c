@@ -270,5 +270,21 @@ int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len)
 	return avr_ioctl(s->avr, write ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
 }
 
-// Reset the core (SRAM and EEPROM are kept, as on a real reset).
-void tb_reset(tb_sim *s) { avr_reset(s->avr); }
+// Reset the core (SRAM and EEPROM are kept, as on a real reset). The pins driven from
+// outside stay driven: the reset clears the ports' pin registers, and simavr passes an IRQ on
+// only when its value changes, so each driven pin is raised through the other level.
+void tb_reset(tb_sim *s) {
+	avr_reset(s->avr);
+	for (int i = 0; i < 8; i++) {
+		if (!s->ext_mask[i]) continue;
+		char port = (char)('A' + i);
+		avr_ioport_external_t e = { .name = port, .mask = s->ext_mask[i], .value = s->ext_value[i] };
+		avr_ioctl(s->avr, AVR_IOCTL_IOPORT_SET_EXTERNAL(port), &e);
+		for (uint8_t bit = 0; bit < 8; bit++) {
+			if (!(s->ext_mask[i] & (1 << bit))) continue;
+			avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ(port), bit);
+			uint8_t level = (s->ext_value[i] >> bit) & 1;
+			if (irq) { avr_raise_irq(irq, !level); avr_raise_irq(irq, level); }
+		}
+	}
+}

@@ -95,6 +95,48 @@ impl Brain for ChaserBrain {
     }
 }
 
+/// The chaser for teaching: a [`ChaserBrain`] stepped with [`cal::TEACH_CONFIG`] (captures
+/// off), the program of `<board>-teach.elf`.
+#[derive(Clone, Debug)]
+pub struct TeachChaser(pub ChaserBrain);
+
+impl Brain for TeachChaser {
+    const NEW: Self = TeachChaser(ChaserBrain::NEW);
+    const ID: u8 = cal::CHASER_ID;
+    const LEARN: Mode = FOLLOW_LEARNS;
+
+    fn sense(r: &Readings) -> Option<IrChannel> {
+        ChaserBrain::sense(r)
+    }
+    fn mode(&self) -> Mode {
+        self.0.mode
+    }
+    fn set_mode(&mut self, m: Mode) {
+        self.0.mode = m;
+    }
+    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+        self.0.avoid_table().rows()
+    }
+    fn follow_rows(&self) -> &[[u8; 4]; 9] {
+        self.0.follow_table().rows()
+    }
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+        self.0.load_tables_with(value);
+    }
+    #[inline(never)]
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        advice: Option<FollowAction>,
+    ) -> Output {
+        self.0
+            .step_from(now_ms, distance, heard, advice, &cal::TEACH_CONFIG, rng)
+    }
+}
+
 /// A target has no follow table: the rows it reports.
 static NO_FOLLOW: [[u8; 4]; 9] = [[0; 4]; 9];
 

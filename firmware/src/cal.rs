@@ -64,22 +64,21 @@ pub const MODEL: SensorModel = if cfg!(feature = "tones") {
     SensorModel::Pair(PAIR)
 };
 
-/// How long a chaser holds the goal state before it captures its target, ms: the brain's
-/// default (2 s), or 0 (never) in the image for teaching (the `teach` cargo feature,
-/// `<board>-teach.elf`): a chaser taught with one target would capture it, know it taken
-/// and stop following it, as `follow-training` turns captures off for the same reason.
-pub const CAPTURE_HOLD_MS: u16 = if cfg!(feature = "teach") {
-    0
-} else {
-    DEFAULT_CONFIG.capture_hold_ms
-};
-
 /// The brain's configuration on the robot.
 pub const CONFIG: Config = {
     let mut c = DEFAULT_CONFIG;
     c.sense.proximity = PROXIMITY;
     c.sense.model = MODEL;
-    c.capture_hold_ms = CAPTURE_HOLD_MS;
+    c
+};
+
+/// The configuration of the chaser for teaching (`<board>-teach.elf`, the `teach` cargo
+/// feature, `brains::TeachChaser`): captures off (`capture_hold_ms` 0). A chaser taught with
+/// one target would capture it, know it taken and stop following it, as `follow-training`
+/// turns captures off for the same reason.
+pub const TEACH_CONFIG: Config = {
+    let mut c = CONFIG;
+    c.capture_hold_ms = 0;
     c
 };
 

@@ -14,6 +14,7 @@ mod board;
 mod program;
 mod shared;
 
+#[cfg(not(feature = "teach"))]
 use teachbots_brain::ChaserBrain;
 use teachbots_firmware::robot::Robot;
 use teachbots_link::wire::Receiver;
@@ -30,7 +31,11 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 
 /// The robot: brain, advice, buttons, save state (static, built at compile time: no
 /// robot-sized value on the stack).
+#[cfg(not(feature = "teach"))]
 static mut ROBOT: Robot<ChaserBrain> = Robot::new();
+/// The image for teaching (`--features teach`): captures off.
+#[cfg(feature = "teach")]
+static mut ROBOT: Robot<teachbots_firmware::brains::TeachChaser> = Robot::new();
 /// The link's receiver: each request is read in its buffer, and the reply encoded and sent
 /// from there.
 static mut RECEIVER: Receiver = Receiver::new();

@@ -6,6 +6,7 @@
 mod avr;
 mod bench;
 mod bench_brain;
+mod bench_firmware;
 mod bench_lab;
 mod emulate;
 mod export;
@@ -93,6 +94,9 @@ enum BenchTarget {
     Brain(bench_brain::Args),
     /// The lab's numbers to reach: follow criterion times, E4 wall time, reproduce --quick.
     Lab(bench_lab::Args),
+    /// Processor in the loop: real-time factor and simulated MHz of the AVR images in the
+    /// teaching world (`--features avr`).
+    Firmware(bench_firmware::Args),
     #[command(flatten)]
     Sim(bench::Command),
 }
@@ -118,6 +122,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Report(a) => report::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
+        Command::Bench(BenchTarget::Firmware(a)) => bench_firmware::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),
         Command::Robot(a) => robot::run(a),

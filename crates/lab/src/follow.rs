@@ -166,6 +166,10 @@ pub struct Arm<'a> {
     pub config: Option<teachbots_brain::Config>,
 }
 
+/// Puts a controller in robot `index`'s slot of a new world (processor in the loop: a
+/// simulated chip), before the teaching or the test starts.
+pub type PutController<'a, E> = &'a dyn Fn(&mut World, usize) -> Result<(), E>;
+
 /// Teach one chaser (and test it for `test_s` if given).
 pub fn teach(
     arm: &Arm<'_>,
@@ -173,10 +177,26 @@ pub fn teach(
     seed: u32,
     test_s: Option<f64>,
 ) -> Result<(TeachResult, Option<World>), SimError> {
+    teach_with(arm, human, seed, test_s, None)
+}
+
+/// [`teach`], the chaser driven by what `put` puts in its controller slot (in the teaching
+/// world and in the test's): no brain of the world's own runs for it.
+pub fn teach_with<E: From<SimError>>(
+    arm: &Arm<'_>,
+    human: HumanParams,
+    seed: u32,
+    test_s: Option<f64>,
+    put: Option<PutController<'_, E>>,
+) -> Result<(TeachResult, Option<World>), E> {
     let s = with_seed(arm.scenario, seed);
     let mut w = World::new(&s)?;
     if let Some(cfg) = arm.config {
         w.set_config(cfg);
+    }
+    if let Some(p) = put {
+        let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        p(&mut w, chaser)?;
     }
     let mut teacher = arm.teacher.make(human, seed);
     let trainer = arm.training.map(|d| Trainer::new(d, seed));
@@ -192,7 +212,7 @@ pub fn teach(
             if let Some(cfg) = arm.config {
                 tested.brain = cfg;
             }
-            let (test, world) = follow_test(&tested, chaser, &t, secs)?;
+            let (test, world) = follow_test_with(&tested, chaser, &t, secs, put)?;
             result.test = Some(test);
             Some(world)
         }
@@ -209,7 +229,21 @@ pub fn follow_test(
     table: &FollowTable,
     secs: f64,
 ) -> Result<(FollowTest, World), SimError> {
+    follow_test_with(s, chaser, table, secs, None)
+}
+
+/// [`follow_test`], the chaser driven by what `put` puts in its slot.
+pub fn follow_test_with<E: From<SimError>>(
+    s: &Scenario,
+    chaser: usize,
+    table: &FollowTable,
+    secs: f64,
+    put: Option<PutController<'_, E>>,
+) -> Result<(FollowTest, World), E> {
     let mut w = World::new(s)?;
+    if let Some(p) = put {
+        p(&mut w, chaser)?;
+    }
     let avoid = *w.robots()[chaser].avoid_table();
     w.set_tables(chaser, avoid, Some(*table))?;
     let steps = (secs * 1000.0 / f64::from(w.step_ms())).round() as u64;

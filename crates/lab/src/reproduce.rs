@@ -337,7 +337,8 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     }
 }
 
-fn experiments_seed(seed: u64, a: u32) -> u32 {
+/// The seed of experiment arm `a` in a run with `seed` (E3's simulated human is arm 31).
+pub fn experiments_seed(seed: u64, a: u32) -> u32 {
     let mut x = seed.wrapping_add(u64::from(a).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     x ^= x >> 31;
     x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);

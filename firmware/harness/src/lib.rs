@@ -6,6 +6,7 @@
 //! reset, and the cycle counter. [`elf`] reads symbols and section sizes with the AVR
 //! binutils. The `firmware-report` binary builds on both.
 
+pub mod arm;
 pub mod elf;
 pub mod pil;
 

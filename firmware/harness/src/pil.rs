@@ -31,6 +31,7 @@ use teachbots_brain::{
     AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Lights, Mode, MotorCommand, Output,
     Payload, QTable, Raw, SensorModel,
 };
+use teachbots_firmware::brains::Brain;
 use teachbots_firmware::inputs::{Readings, button};
 use teachbots_firmware::robot::Robot;
 use teachbots_firmware::store::{self, Eeprom};
@@ -234,6 +235,25 @@ impl MemEeprom {
     }
 }
 
+impl MemEeprom {
+    /// The tables a robot program restores from this EEPROM at power-on (the newer intact
+    /// record; all zero when there is none), as `Robot::restore` finds them.
+    pub fn restored_tables(&self) -> TableImage {
+        let mut e = self.clone();
+        let mut img = TableImage::EMPTY;
+        if let (_, Some((base, _))) = store::find(&mut e) {
+            let n = img.avoid.as_flattened().len();
+            for (i, b) in img.avoid.as_flattened_mut().iter_mut().enumerate() {
+                *b = store::stored_byte(&mut e, base, i);
+            }
+            for (i, b) in img.follow.as_flattened_mut().iter_mut().enumerate() {
+                *b = store::stored_byte(&mut e, base, n + i);
+            }
+        }
+        img
+    }
+}
+
 impl Eeprom for MemEeprom {
     fn read(&mut self, addr: u16) -> u8 {
         self.0.get(usize::from(addr)).copied().unwrap_or(0xFF)
@@ -264,6 +284,10 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>>;
     /// The EEPROM's bytes (the firmware's records, `store::EEPROM_BYTES`).
     fn eeprom(&self) -> Vec<u8>;
+    /// Clock cycles run since power-on (0 for a chip that has no clock).
+    fn cycles(&self) -> u64 {
+        0
+    }
     /// Queue bytes for the program's UART (a chip with no UART drops them).
     fn uart_send(&mut self, _bytes: &[u8]) {}
     /// The bytes the program sent on its UART since the last call.
@@ -273,14 +297,15 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
 }
 
 /// The chaser's robot program compiled for the host: the reference the AVR image must
-/// match (the differential test says its decisions are the chip's).
+/// match (the differential test says its decisions are the chip's). `B` is the program's
+/// brain: [`ChaserBrain`] for `<board>.elf`, [`TeachChaser`](teachbots_firmware::brains::TeachChaser) for `<board>-teach.elf`.
 #[derive(Clone, Debug)]
-pub struct HostChip {
-    robot: Box<Robot<ChaserBrain>>,
+pub struct HostChip<B = ChaserBrain> {
+    robot: Box<Robot<B>>,
     eeprom: MemEeprom,
 }
 
-impl HostChip {
+impl<B: Brain> HostChip<B> {
     /// Power-on with this EEPROM.
     pub fn new(eeprom: MemEeprom) -> Self {
         let mut c = Self {
@@ -292,12 +317,12 @@ impl HostChip {
     }
 
     /// The robot program.
-    pub fn robot(&self) -> &Robot<ChaserBrain> {
+    pub fn robot(&self) -> &Robot<B> {
         &self.robot
     }
 }
 
-impl Chip for HostChip {
+impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostChip<B> {
     fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
         let out = *self.robot.control_step(r, heard);
         // One byte of a pending save per step, as the program does.
@@ -309,7 +334,10 @@ impl Chip for HostChip {
     }
     fn tables(&self) -> TableImage {
         let b = self.robot.brain();
-        TableImage::of(b.avoid_table(), b.follow_table())
+        TableImage {
+            avoid: *b.avoid_rows(),
+            follow: *b.follow_rows(),
+        }
     }
     fn load(&mut self, img: &TableImage) -> anyhow::Result<()> {
         self.eeprom = MemEeprom::with_tables(img);
@@ -317,7 +345,10 @@ impl Chip for HostChip {
         Ok(())
     }
     fn describe(&self) -> String {
-        "the chaser's robot program compiled for the host (the chip's reference)".into()
+        format!(
+            "the chaser's robot program compiled for the host ({}; the chip's reference)",
+            std::any::type_name::<B>()
+        )
     }
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
         Ok(Box::new(Self::new(self.eeprom.clone())))
@@ -541,6 +572,10 @@ impl Chip for AvrChip {
     }
 
     fn tables(&self) -> TableImage {
+        if self.step_number() == u32::MAX {
+            // No step yet, so no report mailbox: the tables it restores at power-on.
+            return MemEeprom(self.eeprom()).restored_tables();
+        }
         let mut img = TableImage::EMPTY;
         if let Some(m) = self.mailbox() {
             let a = self.sim.peek(m.avoid_at, 48);
@@ -573,6 +608,10 @@ impl Chip for AvrChip {
 
     fn eeprom(&self) -> Vec<u8> {
         self.sim.eeprom(0, u32::from(store::EEPROM_BYTES))
+    }
+
+    fn cycles(&self) -> u64 {
+        self.sim.cycle()
     }
 
     /// Delivered at the program's line rate while it runs.
@@ -671,7 +710,7 @@ impl Clone for ChipController {
         let (chip, fault): (Box<dyn Chip>, _) = match self.chip.fresh() {
             Ok(c) => (c, self.fault.clone()),
             Err(e) => (
-                Box::new(HostChip::new(MemEeprom::erased())),
+                Box::new(HostChip::<ChaserBrain>::new(MemEeprom::erased())),
                 Some(format!("the chip could not be copied: {e:#}")),
             ),
         };

@@ -48,7 +48,9 @@ fn the_avr_chaser_in_the_slot_is_the_host_program_bit_for_bit() {
         let cfg = s.brain;
         let (mut wa, i) = world_with(ChipController::new(Box::new(avr), &cfg));
         let (mut wh, _) = world_with(ChipController::new(
-            Box::new(HostChip::new(MemEeprom::erased())),
+            Box::new(HostChip::<teachbots_firmware::brains::TeachChaser>::new(
+                MemEeprom::erased(),
+            )),
             &cfg,
         ));
         for w in [&mut wa, &mut wh] {

@@ -1,0 +1,80 @@
+//! The lab arm of processor in the loop: E3 (the simulated human teaches the chaser in
+//! `follow-training`, then a 2-minute test with the taught table) with the chaser's robot
+//! program in its controller slot — on simavr ([`AvrChip`]), or compiled for the host and fed
+//! the same readings ([`HostChip`]) — beside E3's own arm (the simulator's brain on the float
+//! sensor model). Same scenario, seed, teacher, training target and durations as `reproduce`'s
+//! E3 (`seed` is reproduce's `--seed`).
+
+use std::path::Path;
+
+use teachbots_lab::follow::{Arm, PutController, TeachResult, TeacherKind, teach_with};
+use teachbots_lab::reproduce::experiments_seed;
+use teachbots_lab::sections::LabSections;
+use teachbots_link::wire::TableImage;
+use teachbots_sim::{Controller, Scenario, World};
+
+use teachbots_firmware::brains::TeachChaser;
+
+use crate::pil::{AvrChip, Chip, ChipController, HostChip, MemEeprom};
+
+/// Which chaser E3 teaches.
+#[derive(Clone, Copy, Debug)]
+pub enum Pupil<'a> {
+    /// The simulator's own brain (E3 as `reproduce` runs it).
+    Simulator,
+    /// The robot program for teaching (`TeachChaser`) compiled for the host, on the chip's
+    /// readings.
+    HostChip,
+    /// The robot program's ELF on simavr (an image for teaching, `<board>-teach.elf`).
+    Avr(&'a Path),
+}
+
+/// The arm's index among reproduce's seeds (E3's simulated human).
+pub const E3_HUMAN_ARM: u32 = 31;
+
+/// E3 with the simulated human teaching `pupil` for `teach_s`, then a `test_s` test.
+pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Result<TeachResult> {
+    let ft = Scenario::builtin("follow-training")?;
+    let lab = LabSections::of(&ft)?;
+    let arm = Arm {
+        scenario: &ft,
+        teacher: TeacherKind::SimulatedHuman,
+        teach_s,
+        stop_at_criterion: false,
+        training: Some(lab.training),
+        config: None,
+    };
+    let s = experiments_seed(seed, E3_HUMAN_ARM);
+    let put = |w: &mut World, i: usize| -> anyhow::Result<()> {
+        let r = w.robot(i)?;
+        let follow = r
+            .follow_table()
+            .copied()
+            .unwrap_or_else(teachbots_brain::QTable::zeroed);
+        // The EEPROM holds the world's starting tables, as if saved on the robot; the lesson
+        // then loads its starting follow table as it does into any chaser.
+        let e = MemEeprom::with_tables(&TableImage::of(r.avoid_table(), &follow));
+        let chip: Box<dyn Chip> = match pupil {
+            Pupil::Avr(elf) => Box::new(AvrChip::load(elf, Some(&e))?),
+            _ => Box::new(HostChip::<TeachChaser>::new(e)),
+        };
+        let c = ChipController::new(chip, w.config());
+        w.set_controller(i, Controller::External(Box::new(c)))?;
+        Ok(())
+    };
+    let put: Option<PutController<'_, anyhow::Error>> = match pupil {
+        Pupil::Simulator => None,
+        _ => Some(&put),
+    };
+    let (r, world) = teach_with(&arm, lab.teacher, s, Some(test_s), put)?;
+    if let Some(w) = &world {
+        let i = teachbots_lab::lesson::first_of(w, teachbots_sim::Kind::Chaser);
+        if let Some(f) = i
+            .and_then(|i| w.external::<ChipController>(i))
+            .and_then(|c| c.fault())
+        {
+            anyhow::bail!("the chip stopped: {f}");
+        }
+    }
+    Ok(r)
+}

@@ -1,0 +1,45 @@
+//! E3 taught to the AVR chaser (the lab arm of processor in the loop): the same criterion
+//! time, tables and test as the host build of the same robot program fed the same quantised
+//! readings, bit for bit. Needs `scripts/firmware build`.
+
+use std::path::PathBuf;
+
+use teachbots_simavr::arm::{Pupil, e3};
+
+#[test]
+fn e3_on_the_avr_is_e3_on_the_host_build_of_the_program_bit_for_bit() {
+    let elf = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/atmega16-teach.elf");
+    assert!(
+        elf.exists(),
+        "{} is missing: run scripts/firmware build",
+        elf.display()
+    );
+    let host = e3(Pupil::HostChip, 1, 300.0, 120.0).unwrap();
+    let avr = e3(Pupil::Avr(&elf), 1, 300.0, 120.0).unwrap();
+    let float = e3(Pupil::Simulator, 1, 300.0, 120.0).unwrap();
+    // What the chip changes against the simulator's float sensor model (printed with
+    // --nocapture; the README's table).
+    for (name, r) in [
+        ("simulator brain, float sensors", &float),
+        ("host build of the program, chip readings", &host),
+        ("AVR image on simavr", &avr),
+    ] {
+        let t = r.test.as_ref().unwrap();
+        eprintln!(
+            "E3 simulated human, seed 1, 300 s: {name}: criterion {:?} s, states met {}, like expert {}, test goal {:.1} %, in view {:.1} %, mean gap {:.1} cm",
+            r.criterion_s, r.states_met, r.like_expert, t.goal_pct, t.in_view_pct, t.mean_gap_cm
+        );
+    }
+    let json = |r| serde_json::to_string(r).unwrap();
+    assert_eq!(
+        json(&avr),
+        json(&host),
+        "every figure of the arm, bit for bit"
+    );
+    assert!(
+        host.states_met > 0,
+        "the teaching met follow states: {host:?}"
+    );
+    let test = host.test.as_ref().unwrap();
+    assert!(test.in_view_pct > 0.0, "{test:?}");
+}
