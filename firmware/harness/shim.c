@@ -275,6 +275,7 @@ int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len)
 // only when its value changes, so each driven pin is raised through the other level.
 void tb_reset(tb_sim *s) {
 	avr_reset(s->avr);
+	s->avr->sleep = no_sleep; // the reset puts simavr's own sleep (a real usleep) back
 	for (int i = 0; i < 8; i++) {
 		if (!s->ext_mask[i]) continue;
 		char port = (char)('A' + i);
