@@ -47,7 +47,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let ft = Scenario::builtin("follow-training")?;
     let lab = LabSections::of(&ft)?;
-    let seed = ft.seed as u32;
+    let seed = ft.seed;
     let mut rows = Vec::new();
     for elf in &elfs {
         anyhow::ensure!(
@@ -68,7 +68,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             crate::avr::put_chip(&mut w, i, elf, &avoid, &follow, None)?;
             let pupil = SimPupil::new(
                 w,
-                Some(initial_follow(seed)),
+                Some(initial_follow(seed, i)),
                 Some(Trainer::new(lab.training, seed)),
             )?;
             let mut lesson = Lesson::new(pupil);

@@ -11,6 +11,8 @@ mod export;
 mod report;
 // Numbers on the command line: limits said, no panics, long values not echoed.
 mod numbers;
+// `teachbots run` refuses a bad lab section of its scenario.
+mod run;
 // `teachbots emulate` on the simulated world and `teachbots robot` talking to it over its pty;
 // the terminal remote (`robot teach`) driven in tmux.
 mod robot_link;

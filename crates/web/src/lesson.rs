@@ -6,12 +6,10 @@
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 use teachbots_brain::{Behaviour, FollowAction, FollowState, FollowTable, Lights};
-use teachbots_lab::lesson::{
-    Lesson, Pupil, SimPupil, Tally, initial_follow, meets_criterion, states_like_expert,
-};
+use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, Tally, meets_criterion, states_like_expert};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Teacher;
-use teachbots_lab::trainer::{Trainer, TrainingTarget};
+use teachbots_lab::trainer::TrainingTarget;
 use teachbots_sim::{Kind, Scenario, Shape, World};
 use teachbots_tables::Tables;
 
@@ -49,7 +47,6 @@ pub struct PageLesson {
     scenario: Scenario,
     /// Who drives the chaser (None: its own brain).
     slot: Option<ChaserSlot>,
-    seed: u32,
     /// The training target, as a person teaching gets it (set down every 5 to 10 s).
     training: TrainingTarget,
     lesson: Lesson<SimPupil>,
@@ -67,38 +64,46 @@ impl PageLesson {
 
     /// As [`new`](Self::new), the chaser driven by what `slot` puts in its controller slot.
     pub fn with_slot(scenario: Scenario, slot: Option<ChaserSlot>) -> Result<Self> {
-        let seed = scenario.seed as u32;
         let training = LabSections::of(&scenario)?.training.for_a_person();
-        let lesson = Self::lesson(&scenario, seed, training, slot.as_ref())?;
+        let lesson = Self::lesson(&scenario, training, slot.as_ref())?;
         Ok(Self {
             scenario,
             slot,
-            seed,
             training,
             lesson,
             lines: 0,
         })
     }
 
+    /// The session's root seed is the scenario's: the world, the chaser's starting table and
+    /// the training target all come from it by the one seed scheme (`teachbots_sim::rng`), as
+    /// in the lab's E3 with the same seed.
     fn lesson(
         scenario: &Scenario,
-        seed: u32,
         training: TrainingTarget,
         slot: Option<&ChaserSlot>,
     ) -> Result<Lesson<SimPupil>> {
-        let mut world = World::new(scenario)?;
-        let Some(chaser) = world.robots().iter().position(|r| r.kind() == Kind::Chaser) else {
+        if !scenario.robots.iter().any(|r| r.kind == Kind::Chaser) {
             bail!("the scenario has no chaser");
-        };
-        if let Some(s) = slot {
-            (s.0)(&mut world, chaser)?;
         }
-        let pupil = SimPupil::new(
+        let Some(slot) = slot else {
+            return Ok(Lesson::new(SimPupil::taught_by_a_person(
+                scenario, training,
+            )?));
+        };
+        // As `SimPupil::taught_by_a_person`, with the controller put in the chaser's slot
+        // before the starting table is loaded into it.
+        let mut world = World::new(scenario)?;
+        let chaser = teachbots_lab::lesson::first_of(&world, Kind::Chaser)
+            .ok_or_else(|| anyhow::anyhow!("the scenario has no chaser"))?;
+        (slot.0)(&mut world, chaser)?;
+        let table = teachbots_lab::lesson::initial_follow(scenario.seed, chaser);
+        let trainer = teachbots_lab::trainer::Trainer::new(training, scenario.seed);
+        Ok(Lesson::new(SimPupil::new(
             world,
-            Some(initial_follow(seed)),
-            Some(Trainer::new(training, seed)),
-        )?;
-        Ok(Lesson::new(pupil))
+            Some(table),
+            Some(trainer),
+        )?))
     }
 
     /// The scenario.
@@ -108,7 +113,7 @@ impl PageLesson {
 
     /// Start over: fresh world and table (one log line).
     pub fn reset(&mut self) -> Result<Line> {
-        self.lesson = Self::lesson(&self.scenario, self.seed, self.training, self.slot.as_ref())?;
+        self.lesson = Self::lesson(&self.scenario, self.training, self.slot.as_ref())?;
         self.lines += 1;
         Ok(Line::Event(session::EventLine {
             ev: session::Event::Reset,

@@ -8,8 +8,8 @@
 use std::path::Path;
 
 use teachbots_lab::follow::{Arm, PutController, TeachResult, TeacherKind, teach_with};
-use teachbots_lab::reproduce::experiments_seed;
 use teachbots_lab::sections::LabSections;
+use teachbots_lab::settings::Part;
 use teachbots_link::wire::TableImage;
 use teachbots_sim::{Controller, Scenario, World};
 
@@ -29,8 +29,8 @@ pub enum Pupil<'a> {
     Avr(&'a Path),
 }
 
-/// The arm's index among reproduce's seeds (E3's simulated human).
-pub const E3_HUMAN_ARM: u32 = 31;
+/// The simulated human's index among E3's teachers (`TeacherKind::ALL`).
+pub const E3_HUMAN: u32 = 1;
 
 /// E3 with the simulated human teaching `pupil` for `teach_s`, then a `test_s` test.
 pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Result<TeachResult> {
@@ -44,7 +44,7 @@ pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Res
         training: Some(lab.training),
         config: None,
     };
-    let s = experiments_seed(seed, E3_HUMAN_ARM);
+    let s = Part::E3(E3_HUMAN).seed(seed);
     let put = |w: &mut World, i: usize| -> anyhow::Result<()> {
         let r = w.robot(i)?;
         let follow = r
