@@ -72,6 +72,16 @@ pub const CONFIG: Config = {
     c
 };
 
+/// The configuration of the chaser for teaching (`<board>-teach.elf`, the `teach` cargo
+/// feature, `brains::TeachChaser`): captures off (`capture_hold_ms` 0). A chaser taught with
+/// one target would capture it, know it taken and stop following it, as `follow-training`
+/// turns captures off for the same reason.
+pub const TEACH_CONFIG: Config = {
+    let mut c = CONFIG;
+    c.capture_hold_ms = 0;
+    c
+};
+
 /// Wheel drive: the PWM compare value (0..=255) of 100 % speed.
 pub const PWM_FULL: u16 = 255;
 

@@ -55,7 +55,22 @@ pub struct Args {
     /// Stop after this many control steps (default: run until interrupted).
     #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
+    /// Run this robot program's ELF (firmware/target/<board>.elf, built by `scripts/firmware
+    /// build`) on a simulated AVR (simavr) in the world's chaser instead of the emulated
+    /// firmware: processor in the loop, its UART on the pty. Needs a teachbots built with
+    /// `--features avr`.
+    #[arg(long, conflicts_with = "stand_in")]
+    firmware: Option<PathBuf>,
+    /// With --firmware: keep the simulated chip's EEPROM in this file (read at start if it
+    /// exists, written whenever the program saves), so taught tables survive a restart as on
+    /// a robot switched off and on. A new file starts with the world's (or --tables') tables.
+    #[arg(long, requires = "firmware")]
+    eeprom: Option<PathBuf>,
 }
+
+/// What `--firmware` says on a teachbots built without the simavr harness.
+#[cfg(not(feature = "avr"))]
+pub const NO_AVR: &str = "this teachbots was built without the AVR simulator. Install Debian's simavr, libsimavr-dev, gcc-avr and avr-libc (`sudo apt-get install simavr libsimavr-dev gcc-avr avr-libc`; scripts/test does it) and build with `cargo build --release --features avr`; the images come from `scripts/firmware build`";
 
 /// The emulated firmware in a world robot's controller slot.
 #[derive(Clone, Debug)]
@@ -138,6 +153,7 @@ fn serve(
     id: u8,
     scenario: &str,
     body: &str,
+    stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let mut pty = Pty::open().context("cannot open a pseudo-terminal")?;
     let mut out = std::io::stdout().lock();
@@ -154,8 +170,7 @@ fn serve(
     )?;
     out.flush()?;
     drop(out);
-    let stop = AtomicBool::new(false);
-    link_serve(robot, &mut pty.master, a.speed, &stop, a.steps)
+    link_serve(robot, &mut pty.master, a.speed, stop, a.steps)
         .with_context(|| format!("emulated robot on {}", pty.path))
 }
 
@@ -181,16 +196,99 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let seed = brain_seed(root, 0);
         let mut emu = Emulator::new(brain, DEFAULT_CONFIG, seed, StandIn::new());
         let body = emu.body().describe();
-        return serve(&mut emu, &a, a.id, "stand-in", &body);
+        return serve(
+            &mut emu,
+            &a,
+            a.id,
+            "stand-in",
+            &body,
+            &AtomicBool::new(false),
+        );
     }
     let mut scenario = Scenario::resolve(&a.scenario)?;
     if let Some(seed) = a.seed {
         scenario.seed = seed;
     }
+    if let Some(elf) = &a.firmware {
+        return on_chip(&a, &scenario, from_file.as_ref(), elf);
+    }
     let mut host = world_host(&scenario, from_file.as_ref())?;
     let id = host.lesson.pupil().world().robots()[host.index].id();
     let body = host.describe();
-    serve(&mut host, &a, id, &a.scenario, &body)
+    serve(
+        &mut host,
+        &a,
+        id,
+        &a.scenario,
+        &body,
+        &AtomicBool::new(false),
+    )
+}
+
+/// `--firmware ELF`: the robot program on a simulated AVR in the first chaser's slot of a
+/// world of `scenario`, its EEPROM holding the world's tables (or those of `tables`, or the
+/// --eeprom file's), stepped as a teaching session with the trainer as for a person, in test
+/// mode as a robot switched on.
+#[cfg(feature = "avr")]
+fn on_chip(
+    a: &Args,
+    scenario: &Scenario,
+    tables: Option<&teachbots_tables::Tables>,
+    elf: &std::path::Path,
+) -> anyhow::Result<()> {
+    use std::sync::Arc;
+    let mut world = World::new(scenario)?;
+    let index = world
+        .robots()
+        .iter()
+        .position(|r| r.kind() == Kind::Chaser)
+        .with_context(|| format!("scenario `{}` has no chaser", scenario.name))?;
+    let robot = world.robot(index)?;
+    let id = robot.id();
+    if id != teachbots_simavr::pil::CHASER_ID {
+        bail!(
+            "scenario `{}`: its first chaser has ID {id}, the robot program's is {} (firmware/src/cal.rs)",
+            scenario.name,
+            teachbots_simavr::pil::CHASER_ID
+        );
+    }
+    let mut avoid = *robot.avoid_table();
+    let mut follow = robot
+        .follow_table()
+        .copied()
+        .unwrap_or_else(FollowTable::zeroed);
+    if let Some(t) = tables {
+        avoid = t.avoid.unwrap_or(avoid);
+        follow = t.follow.unwrap_or(follow);
+    }
+    let what = crate::avr::put_chip(&mut world, index, elf, &avoid, &follow, a.eeprom.as_deref())?;
+    let training = LabSections::of(scenario)?.training.for_a_person();
+    let trainer = Trainer::new(training, scenario.seed);
+    let mut pupil = SimPupil::new(world, None, Some(trainer))?;
+    pupil.set_learning(false)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut host = crate::avr::AvrHost {
+        lesson: Lesson::new(pupil),
+        index,
+        eeprom: a.eeprom.clone().map(|p| (p, Vec::new())),
+        stop: stop.clone(),
+    };
+    let body = format!(
+        "simulated world `{}`, robot #{index}: {what} in its controller slot (processor in the loop)",
+        scenario.name
+    );
+    serve(&mut host, a, id, &a.scenario, &body, &stop)?;
+    host.check()
+}
+
+#[cfg(not(feature = "avr"))]
+fn on_chip(
+    _: &Args,
+    _: &Scenario,
+    _: Option<&teachbots_tables::Tables>,
+    elf: &std::path::Path,
+) -> anyhow::Result<()> {
+    bail!("--firmware {}: {NO_AVR}", elf.display())
 }
 
 /// The firmware in the first chaser's slot of a world of `scenario` (its seed the session's

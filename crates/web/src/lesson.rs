@@ -27,9 +27,26 @@ impl Teacher for Held {
     }
 }
 
+/// Who drives the chaser: a controller the caller puts in its slot (`teachbots teach
+/// --firmware`: the robot program on a simulated chip), given the world and the chaser's
+/// index; it says in one line what it put there. Without one, the chaser's own brain.
+#[derive(Clone)]
+pub struct ChaserSlot(pub std::sync::Arc<PutController>);
+
+/// What a [`ChaserSlot`] calls: put a controller in robot `index`'s slot of the world.
+pub type PutController = dyn Fn(&mut World, usize) -> Result<String> + Send + Sync;
+
+impl std::fmt::Debug for ChaserSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ChaserSlot(..)")
+    }
+}
+
 /// The deterministic teaching state behind the page.
 pub struct PageLesson {
     scenario: Scenario,
+    /// Who drives the chaser (None: its own brain).
+    slot: Option<ChaserSlot>,
     /// The training target, as a person teaching gets it (set down every 5 to 10 s).
     training: TrainingTarget,
     lesson: Lesson<SimPupil>,
@@ -42,10 +59,16 @@ impl PageLesson {
     /// the compact method does, and the target moves as the lab's training target (set down
     /// only every 5 to 10 s, for a person).
     pub fn new(scenario: Scenario) -> Result<Self> {
+        Self::with_slot(scenario, None)
+    }
+
+    /// As [`new`](Self::new), the chaser driven by what `slot` puts in its controller slot.
+    pub fn with_slot(scenario: Scenario, slot: Option<ChaserSlot>) -> Result<Self> {
         let training = LabSections::of(&scenario)?.training.for_a_person();
-        let lesson = Self::lesson(&scenario, training)?;
+        let lesson = Self::lesson(&scenario, training, slot.as_ref())?;
         Ok(Self {
             scenario,
+            slot,
             training,
             lesson,
             lines: 0,
@@ -55,12 +78,31 @@ impl PageLesson {
     /// The session's root seed is the scenario's: the world, the chaser's starting table and
     /// the training target all come from it by the one seed scheme (`teachbots_sim::rng`), as
     /// in the lab's E3 with the same seed.
-    fn lesson(scenario: &Scenario, training: TrainingTarget) -> Result<Lesson<SimPupil>> {
+    fn lesson(
+        scenario: &Scenario,
+        training: TrainingTarget,
+        slot: Option<&ChaserSlot>,
+    ) -> Result<Lesson<SimPupil>> {
         if !scenario.robots.iter().any(|r| r.kind == Kind::Chaser) {
             bail!("the scenario has no chaser");
         }
-        Ok(Lesson::new(SimPupil::taught_by_a_person(
-            scenario, training,
+        let Some(slot) = slot else {
+            return Ok(Lesson::new(SimPupil::taught_by_a_person(
+                scenario, training,
+            )?));
+        };
+        // As `SimPupil::taught_by_a_person`, with the controller put in the chaser's slot
+        // before the starting table is loaded into it.
+        let mut world = World::new(scenario)?;
+        let chaser = teachbots_lab::lesson::first_of(&world, Kind::Chaser)
+            .ok_or_else(|| anyhow::anyhow!("the scenario has no chaser"))?;
+        (slot.0)(&mut world, chaser)?;
+        let table = teachbots_lab::lesson::initial_follow(scenario.seed, chaser);
+        let trainer = teachbots_lab::trainer::Trainer::new(training, scenario.seed);
+        Ok(Lesson::new(SimPupil::new(
+            world,
+            Some(table),
+            Some(trainer),
         )?))
     }
 
@@ -71,7 +113,7 @@ impl PageLesson {
 
     /// Start over: fresh world and table (one log line).
     pub fn reset(&mut self) -> Result<Line> {
-        self.lesson = Self::lesson(&self.scenario, self.training)?;
+        self.lesson = Self::lesson(&self.scenario, self.training, self.slot.as_ref())?;
         self.lines += 1;
         Ok(Line::Event(session::EventLine {
             ev: session::Event::Reset,
