@@ -12,6 +12,7 @@
 #include <simavr/avr_adc.h>
 #include <simavr/avr_ioport.h>
 #include <simavr/avr_eeprom.h>
+#include <simavr/avr_extint.h>
 
 #define TB_BUF 4096
 
@@ -35,6 +36,8 @@ typedef struct tb_sim {
 	// A 74HC595 shift register on three pins of one port (processor in the loop).
 	uint8_t sr_data, sr_latch, sr_clock, sr_port_last, sr_shift, sr_out;
 	int sr_on;
+	int lean; // tb_run keeps no books (stack depth) unless timing or profiling is on
+	int edge_only; // INT0/INT1 low levels are not polled every cycle (tb_level_poll)
 } tb_sim;
 
 static void no_sleep(avr_t *avr, avr_cycle_count_t how_long) { (void)avr; (void)how_long; }
@@ -120,6 +123,20 @@ uint32_t tb_profile_take(tb_sim *s, uint64_t *buf, uint32_t words) {
 	return n;
 }
 
+static void apply_level_poll(tb_sim *s) {
+	for (uint8_t i = 0; i < 2; i++)
+		if (avr_extint_is_strict_lvl_trig(s->avr, i) >= 0) avr_extint_set_strict_lvl_trig(s->avr, i, !s->edge_only);
+}
+
+// Whether a low level on INT0/INT1's pins is polled every cycle (on, simavr's default) so that
+// a level-triggered external interrupt fires again and again while it is held; off, simavr
+// looks at the pin's falling edge only. While polling, each cycle is a timer event, so a
+// button held on one of those pins makes the simulation slow. The choice holds over resets.
+void tb_level_poll(tb_sim *s, int on) {
+	s->edge_only = !on;
+	apply_level_poll(s);
+}
+
 void tb_free(tb_sim *s) {
 	if (!s) return;
 	free(s->profile);
@@ -147,6 +164,15 @@ static avr_cycle_count_t feed_uart(avr_t *avr, avr_cycle_count_t when, void *par
 int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 	avr_t *avr = s->avr;
 	avr_cycle_count_t end = avr->cycle + cycles;
+	if (s->lean && !s->time_pc && !s->profiling) {
+		// The same instructions and cycles, without the stack watch.
+		while (avr->cycle < end) {
+			if (addr && avr->data[addr] == value) return 0;
+			int st = avr_run(avr);
+			if (st == cpu_Done || st == cpu_Crashed) return 1;
+		}
+		return (addr && avr->data[addr] != value) ? 2 : 0;
+	}
 	while (avr->cycle < end) {
 		if (addr && avr->data[addr] == value) return 0;
 		// A frame is made or freed by writing SPH, then SPL (interrupts off in between):
@@ -179,6 +205,25 @@ int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 		if (st == cpu_Done || st == cpu_Crashed) return 1;
 	}
 	return (addr && avr->data[addr] != value) ? 2 : 0;
+}
+
+// Lean runs (on): tb_run no longer watches the stack's depth (tb_min_sp keeps the deepest
+// seen before), unless a function is timed or the profile is on.
+void tb_lean(tb_sim *s, int on) { s->lean = on; }
+
+// Write an I/O register as the CPU's `out`/`sts` would: the peripheral that owns it sees the
+// write (a timer reconfigures itself, for one), as simavr's core does it (sim_core.c,
+// _avr_set_r): the register's write handler, then its IRQs. Not an I/O address: nothing.
+void tb_io_write(tb_sim *s, uint16_t addr, uint8_t v) {
+	avr_t *avr = s->avr;
+	if (addr < 32 || addr >= 32 + MAX_IOs) return;
+	avr_io_addr_t io = AVR_DATA_TO_IO(addr);
+	if (avr->io[io].w.c) avr->io[io].w.c(avr, addr, v, avr->io[io].w.param);
+	else avr->data[addr] = v;
+	if (avr->io[io].irq) {
+		avr_raise_irq(avr->io[io].irq + AVR_IOMEM_IRQ_ALL, v);
+		for (int i = 0; i < 8; i++) avr_raise_irq(avr->io[io].irq + i, (v >> i) & 1);
+	}
 }
 
 uint64_t tb_cycle(tb_sim *s) { return s->avr->cycle; }
@@ -276,6 +321,7 @@ int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len)
 void tb_reset(tb_sim *s) {
 	avr_reset(s->avr);
 	s->avr->sleep = no_sleep; // the reset puts simavr's own sleep (a real usleep) back
+	apply_level_poll(s); // and the level polling on
 	for (int i = 0; i < 8; i++) {
 		if (!s->ext_mask[i]) continue;
 		char port = (char)('A' + i);

@@ -44,6 +44,9 @@ unsafe extern "C" {
     fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
     fn tb_watch_595(s: *mut TbSim, port: c_char, data: u8, latch: u8, clock: u8);
     fn tb_595(s: *mut TbSim) -> u8;
+    fn tb_lean(s: *mut TbSim, on: i32);
+    fn tb_io_write(s: *mut TbSim, addr: u16, v: u8);
+    fn tb_level_poll(s: *mut TbSim, on: i32);
 }
 
 /// Why a run stopped early.
@@ -233,6 +236,29 @@ impl Sim {
     /// The 74HC595's latched outputs (Q0 = bit 0).
     pub fn shift_register(&self) -> u8 {
         unsafe { tb_595(self.raw) }
+    }
+
+    /// Lean runs (`true`): the runs no longer watch the stack's depth after each instruction
+    /// ([`Sim::min_sp`] keeps the deepest seen before), unless a function is timed or the
+    /// profile is on. The instructions and cycles run are the same.
+    pub fn lean(&mut self, on: bool) {
+        unsafe { tb_lean(self.raw, i32::from(on)) }
+    }
+
+    /// Write an I/O register (a data address, `0x20..`) as the CPU's `out` or `sts` would:
+    /// the peripheral that owns it sees the write (other addresses are ignored).
+    /// [`Sim::poke`] writes memory only.
+    pub fn io_write(&mut self, addr: u16, value: u8) {
+        unsafe { tb_io_write(self.raw, addr, value) }
+    }
+
+    /// Whether a low level on the INT0/INT1 pins is polled every cycle (`true`, simavr's
+    /// default), so that a level-triggered external interrupt fires again and again while the
+    /// pin is held low; `false`: simavr watches the pin's falling edge only. Polling makes
+    /// each cycle a timer event while such a pin is low, so a button held there makes the
+    /// simulation crawl. The choice holds over [`Sim::reset`].
+    pub fn level_poll(&mut self, on: bool) {
+        unsafe { tb_level_poll(self.raw, i32::from(on)) }
     }
 
     /// Reset the core (SRAM and EEPROM keep their contents).

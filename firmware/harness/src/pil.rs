@@ -108,6 +108,15 @@ impl Board {
         }
     }
 
+    /// Data address of the IR carrier timer's register holding its clock select (bits 0–2):
+    /// Timer 0's TCCR0 / TCCR0B.
+    fn carrier_clock(self) -> u16 {
+        match self {
+            Self::Atmega16 => 0x53,
+            Self::Atmega328p => 0x45,
+        }
+    }
+
     /// The input pins (port, bit) of the remote's buttons, in [`button`]'s bit order
     /// (right, left, forward, stop, learn, test); all active low.
     fn buttons(self) -> [(char, u8); 6] {
@@ -404,6 +413,11 @@ impl AvrChip {
         if let Some(e) = eeprom {
             c.sim.set_eeprom(0, &e.0);
         }
+        // No stack watch in the loop (the report measures the stack on its own runs).
+        c.sim.lean(true);
+        // The buttons right and left are on INT0/INT1's pins (PD2, PD3), and the program
+        // enables no external interrupt: a held button need not be polled every cycle.
+        c.sim.level_poll(false);
         if board == Board::Atmega328p {
             // Lights and direction pins through a 74HC595 on D11 (data), D12 (latch), D13
             // (clock) = PB3, PB4, PB5.
@@ -426,8 +440,26 @@ impl AvrChip {
             .run_until(self.step_at, 0xFF, self.patience)
             .and_then(|()| self.sim.run_until(ucsrb, 0x98, self.patience));
         started.map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
+        self.stop_carrier();
         self.next = 0;
         Ok(())
+    }
+
+    /// Stop the IR carrier's timer, which the set-up just started (its clock select to 0, as
+    /// a write by the program would).
+    ///
+    /// The carrier (Timer 0 in CTC mode, a compare every 72 cycles on the ATmega16, 144 on
+    /// the ATmega328P, toggling OC0A there) is a square wave that nothing in the simulated
+    /// world listens to: the world hears the payload from the IR mailbox and the target's
+    /// strength from its own model. The program never reads Timer 0 back and enables none of
+    /// its interrupts, so without it the program runs the same instructions on the same
+    /// cycles. Simulated, its events cost more than the program: with them the ATmega328P's
+    /// loop took 3.1× the host instructions (callgrind, `bench firmware`). The E3 arm's test (`tests/e3.rs`, the AVR chaser bit for bit with
+    /// the host build) checks that the chip decides the same.
+    fn stop_carrier(&mut self) {
+        let at = self.board.carrier_clock();
+        let v = self.sim.peek(at, 1)[0];
+        self.sim.io_write(at, v & !0x07);
     }
 
     /// The board.
