@@ -8,6 +8,7 @@ mod bench;
 mod bench_brain;
 mod bench_firmware;
 mod bench_lab;
+mod e3_chip;
 mod emulate;
 mod export;
 mod num;
@@ -71,6 +72,10 @@ enum Command {
     /// Turn a recorded teaching session (a `teach --session` folder) into the lab's E3 table
     /// and figures for it: criterion time, states met, like expert, a 2-minute test, the track.
     Report(report::Args),
+    /// What the chip's quantisation changes in E3: the simulated human teaching the
+    /// simulator's brain (float sensors), the robot program on the chip's readings (host
+    /// build), and the AVR image on simavr (`--features avr`).
+    E3Chip(e3_chip::Args),
     /// Benchmarks that print their figures (medians, ratios, instruction counts).
     #[command(subcommand)]
     Bench(BenchTarget),
@@ -120,6 +125,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Merge(a) => reproduce::merge(a),
         Command::Report(a) => report::run(a),
+        Command::E3Chip(a) => e3_chip::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
         Command::Bench(BenchTarget::Firmware(a)) => bench_firmware::run(a),

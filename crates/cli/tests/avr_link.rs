@@ -311,3 +311,32 @@ fn teach_with_the_firmware_in_the_loop() {
     );
     assert!(teachbots_tables::load(&session.join("learned.json")).is_ok());
 }
+
+/// `teachbots e3-chip`: the three arms, the AVR image and the host build agreeing in every
+/// figure (a short teaching: the full E3 is `firmware/harness/tests/e3.rs`).
+#[test]
+fn e3_chip_prints_the_three_arms_and_the_chip_equals_its_host_build() {
+    let elf = image("atmega16-teach.elf");
+    let out = Command::new(BIN)
+        .args(["e3-chip", "--json", "--teach-s", "40", "--test-s", "10"])
+        .args(["--elf", elf.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["avr_equals_host_build"], true, "{v}");
+    let arms = v["arms"].as_array().unwrap();
+    assert_eq!(arms.len(), 3, "{v}");
+    assert_eq!(arms[1]["result"], arms[2]["result"], "{v}");
+    for a in arms {
+        assert_eq!(a["result"]["test"]["seconds"], 10.0, "{a}");
+    }
+    assert!(
+        v["quantisation"].as_str().unwrap().contains("10-bit ADC"),
+        "{v}"
+    );
+}

@@ -158,6 +158,23 @@ impl Quantiser {
         }
     }
 
+    /// What the chip's readings make of the world's, in one line (for a report).
+    pub fn describe(&self) -> String {
+        let dist =
+            "distances: the world's 8-bit readings, as the top 8 bits of a 10-bit ADC conversion";
+        match self.tones {
+            None => format!(
+                "{dist}; target: the receiver pair's strengths scaled by the chip's K / the world's K = {} / {} and rounded to 10-bit ADC counts, at most 1023",
+                cal::PAIR.k,
+                self.world_k
+            ),
+            Some((detect, close)) => format!(
+                "{dist}; target: each tone detector a yes/no at the world's level {detect}, their mean magnitude scaled so the world's too-close level {close} is the chip's {} (10-bit ADC counts, at most 1023)",
+                cal::TONES.close.enter
+            ),
+        }
+    }
+
     /// Whether the world senses with tone detectors.
     pub fn tones(&self) -> bool {
         self.tones.is_some()
