@@ -16,14 +16,37 @@ pub struct Args {
     /// Length of the test with the taught table, simulated seconds.
     #[arg(long, default_value_t = TEST_S)]
     test_seconds: f64,
+    /// Replay a session taught with `teach --firmware ELF` on the same image (simavr, so
+    /// that the replay takes the chip's path; `--features avr`).
+    #[arg(long)]
+    firmware: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     if !(a.test_seconds.is_finite() && (1.0..=3600.0).contains(&a.test_seconds)) {
         bail!("--test-seconds {} is outside 1..=3600", a.test_seconds);
     }
-    let lesson = teachbots_web::replay_session(&a.session)
+    let taught = teachbots_web::session_chaser(&a.session)
+        .with_context(|| format!("reading the session in {}", a.session.display()))?;
+    match (&taught, &a.firmware) {
+        (Some(what), None) => bail!(
+            "{}: the session was taught with {what}; replay it on the same image: `teachbots report {} --firmware ELF` (the simulator's brain would not take the session's path)",
+            a.session.display(),
+            a.session.display()
+        ),
+        (None, Some(elf)) => bail!(
+            "{}: the session was taught with the simulator's own brain, not {}; leave out --firmware",
+            a.session.display(),
+            elf.display()
+        ),
+        _ => {}
+    }
+    let lesson = teachbots_web::replay_session_with(&a.session, crate::teach::slot(a.firmware)?)
         .with_context(|| format!("replaying the session in {}", a.session.display()))?;
+    match lesson.slot_holds() {
+        Some(what) => println!("replayed on {what}"),
+        None => println!("replayed with the simulator's brain (as taught)"),
+    }
     let out = a.out.unwrap_or_else(|| a.session.join("report"));
     let name = a
         .session
@@ -50,5 +73,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         r.states_met,
         r.like_expert
     );
+    if lesson.slot_holds().is_some() {
+        println!(
+            "the {:.0} s test ran the simulator's brain with the table the chip learned (its own sensor model, not the chip's readings)",
+            a.test_seconds
+        );
+    }
     Ok(())
 }

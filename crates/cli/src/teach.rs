@@ -36,7 +36,9 @@ pub struct Args {
 }
 
 #[cfg(feature = "avr")]
-fn slot(elf: Option<PathBuf>) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
+pub(crate) fn slot(
+    elf: Option<PathBuf>,
+) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
     let Some(elf) = elf else { return Ok(None) };
     anyhow::ensure!(
         elf.exists(),
@@ -58,7 +60,9 @@ fn slot(elf: Option<PathBuf>) -> anyhow::Result<Option<teachbots_web::lesson::Ch
 }
 
 #[cfg(not(feature = "avr"))]
-fn slot(elf: Option<PathBuf>) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
+pub(crate) fn slot(
+    elf: Option<PathBuf>,
+) -> anyhow::Result<Option<teachbots_web::lesson::ChaserSlot>> {
     match elf {
         Some(e) => anyhow::bail!("--firmware {}: {}", e.display(), crate::emulate::NO_AVR),
         None => Ok(None),

@@ -310,6 +310,33 @@ fn teach_with_the_firmware_in_the_loop() {
         log.lines().count()
     );
     assert!(teachbots_tables::load(&session.join("learned.json")).is_ok());
+    // `teachbots report` replays it on the same image, and refuses to replay it with the
+    // simulator's brain (that would not take the chip's path).
+    let header = std::fs::read_to_string(session.join("session.json")).unwrap();
+    assert!(header.contains("on simavr"), "{header}");
+    let report = |extra: &[&str]| {
+        Command::new(BIN)
+            .args(["report", session.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let plain = report(&[]);
+    assert!(!plain.status.success());
+    let err = String::from_utf8_lossy(&plain.stderr);
+    assert!(err.contains("--firmware"), "{err}");
+    let on_chip = report(&["--firmware", elf.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&on_chip.stdout);
+    assert!(
+        on_chip.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&on_chip.stderr)
+    );
+    assert!(
+        said.contains("replayed on") && said.contains("on simavr"),
+        "{said}"
+    );
+    assert!(session.join("report").join("report.md").exists(), "{said}");
 }
 
 /// `teachbots e3-chip`: the three arms, the AVR image and the host build agreeing in every

@@ -18,7 +18,7 @@ fn report_replays_a_recorded_session_to_the_criterion_time_the_page_showed() {
     let paths = Paths::new(&dir);
     let text = Scenario::builtin_text("follow-training").unwrap();
     let scenario = Scenario::builtin("follow-training").unwrap();
-    session::create(&paths, &scenario.name, None, text).unwrap();
+    session::create(&paths, &scenario.name, None, text, None).unwrap();
     let mut page = PageLesson::new(scenario).unwrap();
     let mut log = String::new();
     let mut shown = serde_json::Value::Null;

@@ -47,6 +47,8 @@ pub struct PageLesson {
     scenario: Scenario,
     /// Who drives the chaser (None: its own brain).
     slot: Option<ChaserSlot>,
+    /// What the slot put there, in one line.
+    chaser: Option<String>,
     /// The training target, as a person teaching gets it (set down every 5 to 10 s).
     training: TrainingTarget,
     lesson: Lesson<SimPupil>,
@@ -65,14 +67,20 @@ impl PageLesson {
     /// As [`new`](Self::new), the chaser driven by what `slot` puts in its controller slot.
     pub fn with_slot(scenario: Scenario, slot: Option<ChaserSlot>) -> Result<Self> {
         let training = LabSections::of(&scenario)?.training.for_a_person();
-        let lesson = Self::lesson(&scenario, training, slot.as_ref())?;
+        let (lesson, chaser) = Self::lesson(&scenario, training, slot.as_ref())?;
         Ok(Self {
             scenario,
             slot,
+            chaser,
             training,
             lesson,
             lines: 0,
         })
+    }
+
+    /// What the chaser's slot holds, in one line (None: the simulator's own brain).
+    pub fn slot_holds(&self) -> Option<&str> {
+        self.chaser.as_deref()
     }
 
     /// The session's root seed is the scenario's: the world, the chaser's starting table and
@@ -82,28 +90,24 @@ impl PageLesson {
         scenario: &Scenario,
         training: TrainingTarget,
         slot: Option<&ChaserSlot>,
-    ) -> Result<Lesson<SimPupil>> {
+    ) -> Result<(Lesson<SimPupil>, Option<String>)> {
         if !scenario.robots.iter().any(|r| r.kind == Kind::Chaser) {
             bail!("the scenario has no chaser");
         }
         let Some(slot) = slot else {
-            return Ok(Lesson::new(SimPupil::taught_by_a_person(
-                scenario, training,
-            )?));
+            let pupil = SimPupil::taught_by_a_person(scenario, training)?;
+            return Ok((Lesson::new(pupil), None));
         };
         // As `SimPupil::taught_by_a_person`, with the controller put in the chaser's slot
         // before the starting table is loaded into it.
         let mut world = World::new(scenario)?;
         let chaser = teachbots_lab::lesson::first_of(&world, Kind::Chaser)
             .ok_or_else(|| anyhow::anyhow!("the scenario has no chaser"))?;
-        (slot.0)(&mut world, chaser)?;
+        let what = (slot.0)(&mut world, chaser)?;
         let table = teachbots_lab::lesson::initial_follow(scenario.seed, chaser);
         let trainer = teachbots_lab::trainer::Trainer::new(training, scenario.seed);
-        Ok(Lesson::new(SimPupil::new(
-            world,
-            Some(table),
-            Some(trainer),
-        )?))
+        let pupil = SimPupil::new(world, Some(table), Some(trainer))?;
+        Ok((Lesson::new(pupil), Some(what)))
     }
 
     /// The scenario.
@@ -113,7 +117,8 @@ impl PageLesson {
 
     /// Start over: fresh world and table (one log line).
     pub fn reset(&mut self) -> Result<Line> {
-        self.lesson = Self::lesson(&self.scenario, self.training, self.slot.as_ref())?;
+        (self.lesson, self.chaser) =
+            Self::lesson(&self.scenario, self.training, self.slot.as_ref())?;
         self.lines += 1;
         Ok(Line::Event(session::EventLine {
             ev: session::Event::Reset,

@@ -150,7 +150,13 @@ pub fn open_session(opts: &Options) -> Result<(PageLesson, Paths, u64, Option<Re
         // Parse before creating anything, so a bad scenario leaves no folder behind.
         let scenario = Scenario::resolve(&opts.scenario)?;
         let core = PageLesson::with_slot(scenario.clone(), opts.slot.clone())?;
-        session::create(&paths, &scenario.name, dir.as_deref(), &text)?;
+        session::create(
+            &paths,
+            &scenario.name,
+            dir.as_deref(),
+            &text,
+            core.slot_holds(),
+        )?;
         Ok((core, paths, 0, None))
     }
 }
@@ -297,16 +303,29 @@ pub fn run(opts: Options, ready: impl FnOnce(&Running)) -> Result<()> {
 /// Replay a session folder (read only: no lock, nothing written) to the state its log reaches:
 /// what `teachbots report` reads. A torn last line is left out, as on resume.
 pub fn replay_session(dir: &Path) -> Result<PageLesson> {
+    replay_session_with(dir, None)
+}
+
+/// As [`replay_session`], the chaser driven by what `slot` puts in its controller slot (a
+/// session taught with `teachbots teach --firmware`: the same image, so that the replay takes
+/// the chip's path).
+pub fn replay_session_with(dir: &Path, slot: Option<lesson::ChaserSlot>) -> Result<PageLesson> {
     let paths = Paths::new(dir);
     let h = session::read_header(&paths)?;
     let text = std::fs::read_to_string(paths.scenario())
         .with_context(|| format!("reading {}", paths.scenario().display()))?;
     let label = paths.scenario().display().to_string();
     let scenario = Scenario::from_toml(&text, &label, h.scenario_dir.as_deref().map(Path::new))?;
-    let mut lesson = PageLesson::new(scenario)?;
+    let mut lesson = PageLesson::with_slot(scenario, slot)?;
     let (lines, _) = session::read_log(&paths.log())?;
     for l in &lines {
         lesson.replay(l)?;
     }
     Ok(lesson)
+}
+
+/// What drove the chaser of the recorded session in `dir` (its header's `chaser`; None: the
+/// simulator's own brain).
+pub fn session_chaser(dir: &Path) -> Result<Option<String>> {
+    Ok(session::read_header(&Paths::new(dir))?.chaser)
 }

@@ -1,7 +1,8 @@
 //! The session folder: nothing of a teaching session is lost.
 //!
 //! ```text
-//! DIR/session.json     what was taught where: format, version, scenario name, seed
+//! DIR/session.json     what was taught where: format, version, scenario name, seed, and
+//!                      what drove the chaser if not the simulator's brain (`chaser`)
 //! DIR/scenario.toml    the scenario's text as it was (a resume does not depend on built-ins)
 //! DIR/log.jsonl        one line per control step: {"t","adv","learn","s","a","r"}; {"ev":"reset"}
 //! DIR/checkpoint.json  the Q-tables (teachbots-tables JSON, atomic), note "... line N ..."
@@ -54,6 +55,10 @@ pub struct Header {
     /// or null for a built-in.
     #[serde(default)]
     pub scenario_dir: Option<String>,
+    /// What drove the chaser when it was not the simulator's own brain (`teachbots teach
+    /// --firmware`: the robot program on a simulated chip), in one line; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chaser: Option<String>,
 }
 
 /// One line of the log.
@@ -185,6 +190,7 @@ pub fn create(
     scenario_name: &str,
     scenario_dir: Option<&Path>,
     scenario_text: &str,
+    chaser: Option<&str>,
 ) -> Result<()> {
     if p.header().exists() {
         bail!(
@@ -198,6 +204,7 @@ pub fn create(
         version: VERSION,
         scenario: scenario_name.into(),
         scenario_dir: scenario_dir.map(|d| d.display().to_string()),
+        chaser: chaser.map(String::from),
     };
     teachbots_tables::write_atomic(&p.scenario(), scenario_text.as_bytes())?;
     File::create(p.log()).with_context(|| format!("creating {}", p.log().display()))?;

@@ -29,7 +29,7 @@ fn record(dir: &Path) {
     let paths = Paths::new(dir);
     let text = Scenario::builtin_text("follow-training").unwrap();
     let scenario = Scenario::builtin("follow-training").unwrap();
-    session::create(&paths, &scenario.name, None, text).unwrap();
+    session::create(&paths, &scenario.name, None, text, None).unwrap();
     let mut page = PageLesson::new(scenario).unwrap();
     let mut log = String::new();
     let mut after = None;
