@@ -8,6 +8,8 @@
 //! batch steps.
 
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -75,6 +77,50 @@ fn step_run(worlds: &mut [World], caps: &mut [u64], k: u64) {
     }
 }
 
+/// One run of consecutive worlds and their capture counts, taken by the thread that steps it.
+type Run<'a> = Mutex<Option<(&'a mut [World], &'a mut [u64])>>;
+
+/// Step every world `k` steps on `threads` threads, `broadcast` running its argument once on
+/// each with the thread's index. Thread `t` owns block `t` of the worlds (the same worlds at
+/// every call, so they stay in its core's cache: a core's L2 holds half of a 256-world batch,
+/// not all of it) and steps its runs in order; a thread done with its own block then takes
+/// the runs still waiting in the others' (a thread the OS holds back leaves its work to the
+/// rest). Which thread steps a world changes nothing in it.
+fn step_blocks(
+    worlds: &mut [World],
+    caps: &mut [u64],
+    k: u64,
+    threads: usize,
+    broadcast: impl FnOnce(&(dyn Fn(usize) + Sync)),
+) {
+    let block = worlds.len().div_ceil(threads).max(1);
+    // A few runs per block, so that there is something left to take from a held-back thread.
+    let run = block.div_ceil(4).max(1);
+    let blocks: Vec<Vec<Run<'_>>> = worlds
+        .chunks_mut(block)
+        .zip(caps.chunks_mut(block))
+        .map(|(ws, cs)| {
+            ws.chunks_mut(run)
+                .zip(cs.chunks_mut(run))
+                .map(|r| Mutex::new(Some(r)))
+                .collect()
+        })
+        .collect();
+    let next: Vec<AtomicUsize> = blocks.iter().map(|_| AtomicUsize::new(0)).collect();
+    broadcast(&|t: usize| {
+        for b in (0..blocks.len()).map(|j| (t + j) % blocks.len()) {
+            loop {
+                let i = next[b].fetch_add(1, Ordering::Relaxed);
+                let Some(slot) = blocks[b].get(i) else { break };
+                let taken = slot.lock().unwrap_or_else(|e| e.into_inner()).take();
+                if let Some((ws, cs)) = taken {
+                    step_run(ws, cs, k);
+                }
+            }
+        }
+    });
+}
+
 #[pymethods]
 impl VecWorld {
     #[new]
@@ -105,9 +151,15 @@ impl VecWorld {
         };
         guard(|| {
             let s = self::scenario(&scenario, seed)?;
-            let worlds = (trial..=last)
-                .map(|t| build(&s, t))
-                .collect::<PyResult<Vec<_>>>()?;
+            // World 0 as `World(scenario, seed, trial)` builds it, the others its siblings:
+            // the same worlds, sharing one copy of the scenario's fixed parts (static shapes,
+            // their grids, the derived parameters), which keeps the batch small in the cache.
+            let first = build(&s, trial)?;
+            let mut worlds = Vec::with_capacity(n);
+            for t in trial + 1..=last {
+                worlds.push(first.sibling(t).map_err(errors::sim)?);
+            }
+            worlds.insert(0, first);
             let robots = worlds[0].robots().len();
             Ok(Self {
                 worlds,
@@ -145,30 +197,29 @@ impl VecWorld {
 
     /// Step every world `k` control steps; returns the captures per world, `(n,)`.
     ///
-    /// Each thread steps a run of consecutive worlds, one world after another (a world's `k`
+    /// Each thread steps its own block of worlds (the same at every call, so they stay in its
+    /// core's cache), in runs of consecutive worlds, one world after another (a world's `k`
     /// steps in a row), and asks for the next world's memory while the current one steps
-    /// (`World::prefetch`): 256 worlds do not fit in a core's cache, and stepping a cold world
-    /// took 2.5 times the CPU time of a warm one.
+    /// (`World::prefetch`); a thread done early takes the runs left in the other blocks.
     #[pyo3(signature = (k = 1))]
     fn step<'py>(&mut self, py: Python<'py>, k: u64) -> PyResult<Bound<'py, PyArrayDyn<u64>>> {
         let threads = self.threads();
         let worlds = &mut self.worlds;
         let pool = &self.pool;
         let mut caps = vec![0_u64; worlds.len()];
-        // A few runs per thread, so that a thread the OS holds back leaves work to the others.
-        let run = worlds.len().div_ceil(threads * 4).max(1);
         py.detach(|| {
             guard(|| {
-                let mut go = || {
-                    worlds
-                        .par_chunks_mut(run)
-                        .zip(caps.par_chunks_mut(run))
-                        .for_each(|(ws, cs)| step_run(ws, cs, k));
-                };
-                match pool {
-                    Some(p) => p.install(go),
-                    None => go(),
-                }
+                step_blocks(worlds, &mut caps, k, threads, |f| {
+                    let each = |c: rayon::BroadcastContext<'_>| f(c.index());
+                    match pool {
+                        Some(p) => {
+                            p.broadcast(each);
+                        }
+                        None => {
+                            rayon::broadcast(each);
+                        }
+                    }
+                });
                 Ok(())
             })
         })?;

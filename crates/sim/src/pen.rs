@@ -19,6 +19,9 @@ pub struct TrailPoint {
 #[derive(Clone, Debug)]
 pub struct Trail {
     points: Vec<TrailPoint>,
+    /// The newest point's position, kept beside the list: every step compares with it, and
+    /// here it is in the robot's own cache lines, not at the far end of the list.
+    last: Option<Vec2>,
     min_step: f64,
     base_step: f64,
     max_points: usize,
@@ -29,6 +32,7 @@ impl Trail {
     pub fn new(min_step: f64, max_points: usize) -> Self {
         Self {
             points: Vec::new(),
+            last: None,
             min_step,
             base_step: min_step,
             max_points: max_points.max(16),
@@ -38,14 +42,15 @@ impl Trail {
     /// Forget every point.
     pub fn clear(&mut self) {
         self.points.clear();
+        self.last = None;
         self.min_step = self.base_step;
     }
 
     /// Record a position: kept if far enough from the last kept point.
     #[inline]
     pub fn push(&mut self, t_ms: u64, p: Vec2) {
-        if let Some(last) = self.points.last() {
-            if (p - last.p).len_sq() < self.min_step * self.min_step {
+        if let Some(last) = self.last {
+            if (p - last).len_sq() < self.min_step * self.min_step {
                 return;
             }
         }
@@ -56,6 +61,7 @@ impl Trail {
     #[inline(never)]
     fn keep(&mut self, t_ms: u64, p: Vec2) {
         self.points.push(TrailPoint { t_ms, p });
+        self.last = Some(p);
         if self.points.len() > self.max_points {
             // Keep every other point (and the newest), double the spacing.
             let last = *self.points.last().unwrap_or(&TrailPoint { t_ms, p });
@@ -69,12 +75,6 @@ impl Trail {
             }
             self.min_step *= 2.0;
         }
-    }
-
-    /// Hint the CPU to bring the newest point (read by every push) into the cache.
-    pub(crate) fn prefetch(&self) {
-        let n = self.points.len();
-        crate::world::prefetch::lines(&self.points[n.saturating_sub(1)..]);
     }
 
     /// The kept points, oldest first.

@@ -114,3 +114,64 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
         assert_eq!(a.contacts(), b.contacts());
     }
 }
+
+/// A sibling (`World::sibling`, which shares the fixed parts) is the world `World::new` then
+/// `reset_trial` builds, step for step, whatever the world it came from learned or was set to.
+#[test]
+fn a_sibling_is_the_world_built_anew() {
+    let s = Scenario::builtin("follow-training").unwrap();
+    let mut a = World::new(&s).unwrap();
+    let mut cfg = *a.config();
+    cfg.hold_steps = cfg.hold_steps.wrapping_add(3);
+    a.set_config(cfg);
+    a.set_mode(
+        0,
+        teachbots_brain::Mode {
+            learn_avoid: true,
+            learn_follow: true,
+        },
+    )
+    .unwrap();
+    for _ in 0..300 {
+        a.step();
+    }
+    let mut sib = a.sibling(5).unwrap();
+    let mut new = World::new(&s).unwrap();
+    new.reset_trial(5).unwrap();
+    assert_eq!(sib.config(), new.config());
+    for _ in 0..500 {
+        sib.step();
+        new.step();
+    }
+    assert_eq!(sib.pose_hash(), new.pose_hash());
+    assert_eq!(sib.captures(), new.captures());
+    for (x, y) in sib.robots().iter().zip(new.robots()) {
+        assert_eq!(x.raw(), y.raw());
+        assert_eq!(x.contacts(), y.contacts());
+    }
+    assert_eq!(sib.statics(), new.statics());
+}
+
+/// The sense phase's buffers belong to the thread, not the world: worlds of different sizes
+/// stepped in turn on one thread move exactly as each stepped alone.
+#[test]
+fn worlds_stepped_in_turn_move_as_each_alone() {
+    let small = Scenario::builtin("multi-target").unwrap();
+    let large = teachbots_sim::bench::scaled(40).unwrap();
+    let (mut a, mut b) = (World::new(&small).unwrap(), World::new(&large).unwrap());
+    b.set_parallel(false);
+    for _ in 0..300 {
+        a.step();
+        b.step();
+    }
+    let (mut a1, mut b1) = (World::new(&small).unwrap(), World::new(&large).unwrap());
+    b1.set_parallel(false);
+    for _ in 0..300 {
+        a1.step();
+    }
+    for _ in 0..300 {
+        b1.step();
+    }
+    assert_eq!(a.pose_hash(), a1.pose_hash());
+    assert_eq!(b.pose_hash(), b1.pose_hash());
+}

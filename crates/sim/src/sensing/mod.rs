@@ -57,6 +57,15 @@ impl World {
     }
 
     fn sense_phase(&mut self, after: AfterSensing) {
+        // The thread's own buffers; a thread that is already in a sense phase (a rayon worker
+        // that took another world's step while waiting inside a large world's) gets fresh ones.
+        WORK.with(|w| match w.try_borrow_mut() {
+            Ok(mut w) => self.sense_phase_with(after, &mut w),
+            Err(_) => self.sense_phase_with(after, &mut SenseWork::default()),
+        });
+    }
+
+    fn sense_phase_with(&mut self, after: AfterSensing, work: &mut SenseWork) {
         let control = after == AfterSensing::Control;
         let now = self.time_ms() as u32;
         let cfg = self.cfg;
@@ -79,11 +88,12 @@ impl World {
             1
         };
         let cs = n.div_ceil(chunks).max(1);
-        if self.scratches.len() < chunks {
-            self.scratches.resize_with(chunks, Scratch::default);
+        let SenseWork { found, scratches } = work;
+        if scratches.len() < chunks {
+            scratches.resize_with(chunks, Scratch::default);
         }
-        if self.found.len() != n {
-            self.found.resize_with(n, Found::default);
+        if found.len() != n {
+            found.resize_with(n, Found::default);
         }
         let World {
             p,
@@ -97,8 +107,6 @@ impl World {
             tx,
             robots,
             noise,
-            found,
-            scratches,
             near_pairs,
             near_static,
             ..
@@ -199,6 +207,24 @@ pub(crate) struct SenseCtx<'a> {
     found: &'a [Found],
 }
 
+/// The sense phase's working memory, which holds nothing from one step to the next: each
+/// robot's lists (`Found`) and one set of scratch buffers per chunk of robots.
+///
+/// Why per thread, not per world: a batch of small worlds stepped one after another (the
+/// Python `VecWorld`) then reuses one set of buffers that stays in the cache, where buffers of
+/// their own would be a few kilobytes more per world to bring back in at every step. Nothing
+/// is read from them before it is written in the same phase, so which buffers a step gets
+/// changes no result.
+#[derive(Debug, Default)]
+pub(crate) struct SenseWork {
+    found: Vec<Found>,
+    scratches: Vec<Scratch>,
+}
+
+thread_local! {
+    static WORK: std::cell::RefCell<SenseWork> = std::cell::RefCell::new(SenseWork::default());
+}
+
 /// Scratch buffers for the sense work of a run of robots (one per chunk).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
@@ -280,28 +306,6 @@ pub(crate) struct Found {
     pairs: Vec<u32>,
     /// … and static shapes.
     statics: Vec<u32>,
-}
-
-impl Scratch {
-    /// Hint the CPU to bring the buffers in (see `World::prefetch`).
-    pub(crate) fn prefetch(&self) {
-        use crate::world::prefetch::lines;
-        lines(&self.near.buf);
-        lines(&self.ray_robots);
-        lines(&self.shapes);
-        lines(&self.obst.buf);
-    }
-}
-
-impl Found {
-    /// Hint the CPU to bring the lists in (see `World::prefetch`).
-    pub(crate) fn prefetch(&self) {
-        use crate::world::prefetch::lines;
-        lines(&self.links);
-        lines(&self.lower);
-        lines(&self.pairs);
-        lines(&self.statics);
-    }
 }
 
 impl SenseCtx<'_> {

@@ -17,6 +17,8 @@
 //! [`params`] (numbers derived once from the scenario), and [`crate::sensing`] (distance
 //! sensors and IR).
 
+use std::sync::Arc;
+
 use teachbots_brain::{
     AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Mode, MotorCommand, Payload, Raw,
     TargetBrain, XorShift32,
@@ -27,7 +29,6 @@ use crate::grid::Grid;
 use crate::pen::Trail;
 use crate::rng::{Noise, Stream, at, seed_for, seed32_for};
 use crate::scenario::{Kind, Scenario};
-use crate::sensing::{Found, Scratch};
 
 pub mod controller;
 pub mod hooks;
@@ -82,17 +83,20 @@ pub const PARALLEL_MIN_ROBOTS: usize = 128;
 /// The simulated world.
 #[derive(Clone, Debug)]
 pub struct World {
-    pub(crate) scenario: Scenario,
+    pub(crate) scenario: Arc<Scenario>,
     pub(crate) cfg: Config,
-    pub(crate) p: Params,
-    pub(crate) statics: Vec<Shape>,
+    // The scenario and its fixed parts, derived once and never changed by a step: shared
+    // (`Arc`) by a world's clones and siblings ([`World::sibling`]), so a batch of worlds of
+    // one scenario keeps one copy of them in the cache.
+    pub(crate) p: Arc<Params>,
+    pub(crate) statics: Arc<[Shape]>,
     /// Obstacle groups (their centres) for line of sight, in a grid of cells at least IR
     /// range plus the largest group radius.
-    pub(crate) obst_grid: Grid,
-    pub(crate) static_near: Grid,
+    pub(crate) obst_grid: Arc<Grid>,
+    pub(crate) static_near: Arc<Grid>,
     /// Each static shape's bounding box widened by more than ray reach.
-    pub(crate) reach_boxes: Vec<(Vec2, Vec2)>,
-    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) reach_boxes: Arc<[(Vec2, Vec2)]>,
+    pub(crate) obstacles: Arc<[Obstacle]>,
     pub(crate) robots: Vec<Robot>,
     pub(crate) noise: Vec<Noise>,
     pub(crate) ir_grid: Grid,
@@ -101,9 +105,6 @@ pub struct World {
     pub(crate) pos: Vec<Vec2>,
     /// Each robot's carrier and payload, compact (read for every IR link).
     pub(crate) tx: Vec<(u8, Payload)>,
-    /// Per-robot results of the sense work, and per-chunk scratch buffers.
-    pub(crate) found: Vec<Found>,
-    pub(crate) scratches: Vec<Scratch>,
     /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
     pub(crate) parallel: bool,
     pub(crate) steps: u64,
@@ -144,23 +145,21 @@ impl World {
         let reach = 2.0 * p.radius + p.ds_range + 2.0;
         let robots = Vec::new();
         let mut w = Self {
-            scenario: scenario.clone(),
+            scenario: Arc::new(scenario.clone()),
             cfg: scenario.brain,
             ir_grid: Grid::new(lo, hi, p.ir_range.max(reach)),
-            p,
-            statics,
-            obst_grid,
-            static_near,
-            reach_boxes,
-            obstacles,
+            p: Arc::new(p),
+            statics: statics.into(),
+            obst_grid: Arc::new(obst_grid),
+            static_near: Arc::new(static_near),
+            reach_boxes: reach_boxes.into(),
+            obstacles: obstacles.into(),
             robots,
             noise: Vec::new(),
             near_pairs: Vec::new(),
             near_static: Vec::new(),
             pos: Vec::new(),
             tx: Vec::new(),
-            found: Vec::new(),
-            scratches: Vec::new(),
             parallel: true,
             steps: 0,
             trial: 0,
@@ -169,6 +168,39 @@ impl World {
         };
         w.build_robots();
         w.reset_trial(0)?;
+        Ok(w)
+    }
+
+    /// Trial `trial` of this world's scenario, as `World::new` then `reset_trial(trial)`
+    /// would build it (the scenario's robots, tables and brain configuration, whatever this
+    /// world learned or was set to), but sharing this world's fixed parts: its scenario, static shapes,
+    /// obstacle groups, their grids and the derived parameters. A batch of worlds built this
+    /// way (the Python `VecWorld`) keeps one copy of them in the cache instead of one per world.
+    pub fn sibling(&self, trial: u32) -> Result<Self, SimError> {
+        let mut w = Self {
+            scenario: Arc::clone(&self.scenario),
+            cfg: self.scenario.brain,
+            p: Arc::clone(&self.p),
+            statics: Arc::clone(&self.statics),
+            obst_grid: Arc::clone(&self.obst_grid),
+            static_near: Arc::clone(&self.static_near),
+            reach_boxes: Arc::clone(&self.reach_boxes),
+            obstacles: Arc::clone(&self.obstacles),
+            robots: Vec::new(),
+            noise: Vec::new(),
+            ir_grid: self.ir_grid.clone(),
+            near_pairs: Vec::new(),
+            near_static: Vec::new(),
+            pos: Vec::new(),
+            tx: Vec::new(),
+            parallel: true,
+            steps: 0,
+            trial: 0,
+            captures: Vec::new(),
+            bounds: self.bounds,
+        };
+        w.build_robots();
+        w.reset_trial(trial)?;
         Ok(w)
     }
 

@@ -52,15 +52,17 @@ impl World {
     // ---- physics ----------------------------------------------------------------------
 
     pub(super) fn physics_substep(&mut self) {
-        let p = &self.p;
-        let dt = p.dt;
+        // The parameters in locals: read once, not through the shared `Params` at every wheel.
+        let p = &*self.p;
+        let (dt, wn2, two_zeta_wn, max_accel) = (p.dt, p.wn2, p.two_zeta_wn, p.max_accel);
+        let (wheel_base, rad) = (p.wheel_base, p.radius);
         for r in &mut self.robots {
             let mut ground = [0.0; 2];
             for (k, g) in ground.iter_mut().enumerate() {
                 let u = r.target[k];
                 let w = &mut r.wheels[k];
-                let jerk = p.wn2 * (u - w.v) - p.two_zeta_wn * w.a;
-                w.a = (w.a + jerk * dt).clamp(-p.max_accel, p.max_accel);
+                let jerk = wn2 * (u - w.v) - two_zeta_wn * w.a;
+                w.a = (w.a + jerk * dt).clamp(-max_accel, max_accel);
                 w.v += w.a * dt;
                 // A wheel at rest decays towards 0 forever; flush it before the values turn
                 // subnormal (which is slow on every CPU, and nothing physical).
@@ -70,12 +72,11 @@ impl World {
                 *g = w.v * r.slip[k];
             }
             let lin = (ground[0] + ground[1]) * 0.5;
-            let omega = (ground[1] - ground[0]) / p.wheel_base;
+            let omega = (ground[1] - ground[0]) / wheel_base;
             let old = r.dir;
             r.dir = geom::turn_small(old, omega * dt);
             r.pos = r.pos + (old + r.dir) * (0.5 * lin * dt);
         }
-        let rad = p.radius;
         for &(i, j) in &self.near_pairs {
             let (i, j) = (i as usize, j as usize);
             let (a, b) = (self.robots[i].pos, self.robots[j].pos);

@@ -56,16 +56,5 @@ impl World {
         for g in [&self.ir_grid, &self.static_near, &self.obst_grid] {
             g.prefetch();
         }
-        lines(&self.found);
-        for f in &self.found {
-            f.prefetch();
-        }
-        lines(&self.scratches);
-        for s in &self.scratches {
-            s.prefetch();
-        }
-        for r in &self.robots {
-            r.trail.prefetch();
-        }
     }
 }
