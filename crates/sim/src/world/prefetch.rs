@@ -2,12 +2,14 @@
 //! another (the Python `VecWorld`), where each world's data has left the caches since its last
 //! step.
 //!
-//! Why: a `multi-target` world touches about 11 kB per step (robots, scratch buffers, grids,
-//! statics, trail ends); 256 of them do not fit in a core's 1 MiB L2, so stepping each world
-//! once in turn missed the cache about 22 times per robot-step (cachegrind, 1 MiB LL) and took
-//! 2.5 times the CPU time of one world stepped alone. Asking for the next world's lines while
-//! the current one steps hides those misses behind its work. Nothing here changes a result:
-//! a prefetch is only a hint to the CPU.
+//! Why: a `multi-target` world's own state that a step touches is about 6 kB (its robots,
+//! 3.5 kB, the world itself, the noise streams, positions, payloads and its robot grid; the
+//! static shapes, their grids and the parameters are shared by the worlds of a batch, and the
+//! sense phase's buffers belong to the thread). A world stepped once in turn among 256 finds
+//! all of it gone from L1 and most of it from L2 (cachegrind, 32 KiB L1, 1 MiB LL: 11.5 L1 and
+//! 9.8 LL data misses per robot-step on one thread). Asking for the next world's lines while
+//! the current one steps starts those loads early. Nothing here changes a result: a prefetch
+//! is only a hint to the CPU.
 
 use super::World;
 
@@ -39,22 +41,18 @@ fn line(p: *const u8) {
 }
 
 impl World {
-    /// Hint the CPU to bring this world's working memory into the cache (the world itself,
-    /// its robots, scratch buffers, grids, static shapes and the ends of the trails), e.g.
-    /// for the next world of a batch while the current one steps. Changes nothing.
+    /// Hint the CPU to bring this world's own working memory into the cache (the world
+    /// itself, its robots, noise streams, positions, payloads, collision candidates and robot
+    /// grid; not the fixed parts, which its siblings share and keep warm), e.g. for the next
+    /// world of a batch while the current one steps. Changes nothing.
     pub fn prefetch(&self) {
         lines(std::slice::from_ref(self));
         lines(&self.robots);
         lines(&self.noise);
         lines(&self.pos);
         lines(&self.tx);
-        lines(&self.statics);
-        lines(&self.reach_boxes);
-        lines(&self.obstacles);
         lines(&self.near_pairs);
         lines(&self.near_static);
-        for g in [&self.ir_grid, &self.static_near, &self.obst_grid] {
-            g.prefetch();
-        }
+        self.ir_grid.prefetch();
     }
 }
