@@ -65,15 +65,11 @@ impl VecWorld {
     }
 }
 
-/// Step consecutive worlds `k` steps each, one after another, prefetching the next world;
-/// `caps[i]`: the captures of world `i`.
+/// Step consecutive worlds `k` steps each, one after another; `caps[i]`: the captures of
+/// world `i`.
 fn step_run(worlds: &mut [World], caps: &mut [u64], k: u64) {
-    for i in 0..worlds.len() {
-        if let Some(next) = worlds.get(i + 1) {
-            next.prefetch();
-        }
-        let w = &mut worlds[i];
-        caps[i] = (0..k).map(|_| w.step() as u64).sum();
+    for (w, c) in worlds.iter_mut().zip(caps) {
+        *c = (0..k).map(|_| w.step() as u64).sum();
     }
 }
 
@@ -199,8 +195,7 @@ impl VecWorld {
     ///
     /// Each thread steps its own block of worlds (the same at every call, so they stay in its
     /// core's cache), in runs of consecutive worlds, one world after another (a world's `k`
-    /// steps in a row), and asks for the next world's memory while the current one steps
-    /// (`World::prefetch`); a thread done early takes the runs left in the other blocks.
+    /// steps in a row); a thread done early takes the runs left in the other blocks.
     #[pyo3(signature = (k = 1))]
     fn step<'py>(&mut self, py: Python<'py>, k: u64) -> PyResult<Bound<'py, PyArrayDyn<u64>>> {
         let threads = self.threads();

@@ -45,8 +45,9 @@ def test_same_seed_same_trajectory_other_seed_other():
 
 
 def test_vec_world_runs_of_worlds_step_as_the_single_worlds():
-    # 20 worlds on 2 threads: runs of 3 consecutive worlds, each prefetching the next one;
-    # step() one step at a time and step(k) land on the same trajectories as single worlds.
+    # 20 worlds on 2 threads: a block of 10 per thread in runs of 3 consecutive worlds (a
+    # thread done early takes the other's runs); step() one step at a time and step(k) land
+    # on the same trajectories as single worlds.
     v = VecWorld(20, "multi-target", seed=5, threads=2)
     caps = np.zeros(20, dtype=np.uint64)
     for _ in range(30):

@@ -1,7 +1,7 @@
 //! Step a batch of worlds one control step each in turn, on one thread, as one thread of the
 //! Python `VecWorld` does: what cachegrind measures for the batch's cache misses.
 //!
-//! `cargo run --release -p teachbots-sim --example batch -- multi-target 256 60 [seed [prefetch]]`: world
+//! `cargo run --release -p teachbots-sim --example batch -- multi-target 256 60 [seed]`: world
 //! `k` is trial `k`; every world steps 100 steps first (out of the window), then `steps` rounds
 //! of one step per world. Misses per robot-step are `(M₂ − M₁) / ((N₂ − N₁) · worlds ·
 //! robots)` from two runs of different lengths. Prints the time per robot-step (CPU time of
@@ -19,7 +19,6 @@ fn main() {
     if let Some(seed) = args.next() {
         s.seed = seed.parse().expect("seed");
     }
-    let prefetch = args.next().is_some_and(|a| a == "prefetch");
     // As the Python `VecWorld` builds them: world 0, then its siblings.
     let first = teachbots_sim::World::new(&s).expect("world");
     let mut worlds: Vec<_> = (0..n)
@@ -34,11 +33,8 @@ fn main() {
         .collect();
     let t0 = Instant::now();
     for _ in 0..steps {
-        for i in 0..worlds.len() {
-            if prefetch && let Some(next) = worlds.get(i + 1) {
-                next.prefetch();
-            }
-            worlds[i].step();
+        for w in &mut worlds {
+            w.step();
         }
     }
     let dt = t0.elapsed().as_secs_f64();

@@ -110,14 +110,6 @@ impl Grid {
         }
     }
 
-    /// Hint the CPU to bring the grid's arrays into the cache (see `World::prefetch`).
-    pub(crate) fn prefetch(&self) {
-        crate::world::prefetch::lines(&self.starts);
-        crate::world::prefetch::lines(&self.items);
-        crate::world::prefetch::lines(&self.cell_of);
-        crate::world::prefetch::lines(&self.end);
-    }
-
     /// Cells along x and y.
     pub fn dims(&self) -> (usize, usize) {
         (self.nx, self.ny)

@@ -35,7 +35,6 @@ pub mod hooks;
 pub mod params;
 pub mod physics;
 pub mod placement;
-pub(crate) mod prefetch;
 pub mod robot;
 pub mod statics;
 
