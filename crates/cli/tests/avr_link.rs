@@ -5,7 +5,7 @@
 
 use std::io::{BufRead, BufReader, Read as _, Write as _};
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use teachbots_brain::{FollowAction, Mode, QTable, XorShift32};
@@ -14,7 +14,7 @@ use teachbots_link::serial;
 use teachbots_link::wire::{ErrorCode, Frame, Message, Receiver, RobotInfo, TableSource};
 use teachbots_tables::Tables;
 
-const BIN: &str = env!("CARGO_BIN_EXE_teachbots");
+use crate::emulated::{BIN, Emulated};
 
 fn image(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -34,73 +34,22 @@ fn temp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-/// `teachbots emulate --firmware …` running; killed when dropped.
-struct Chip {
-    child: Child,
-    port: String,
-    /// Its standard output, kept open (a closed pipe would stop it at its next line).
-    _out: BufReader<std::process::ChildStdout>,
-}
-
-impl Chip {
-    fn start(args: &[&str]) -> Self {
-        let elf = image("atmega328p.elf");
-        let mut child = Command::new(BIN)
-            .args(["emulate", "--firmware", elf.to_str().unwrap()])
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("start teachbots emulate --firmware");
-        let mut first = String::new();
-        let mut out = BufReader::new(child.stdout.take().unwrap());
-        out.read_line(&mut first).unwrap();
-        let port = first
-            .trim()
-            .strip_prefix("teachbots emulate: robot on ")
-            .unwrap_or_else(|| panic!("first line names the pty: {first:?}"))
-            .to_string();
-        let mut second = String::new();
-        out.read_line(&mut second).unwrap();
-        assert!(second.contains("on simavr"), "{second}");
-        Self {
-            child,
-            port,
-            _out: out,
-        }
-    }
-
-    fn robot(&self, args: &[&str]) -> Output {
+/// `teachbots emulate --firmware atmega328p.elf ARGS`.
+fn start_chip(args: &[&str]) -> Emulated {
+    let elf = image("atmega328p.elf");
+    let mut e = Emulated::start(&[&["--firmware", elf.to_str().unwrap()], args].concat())
         // A table image takes about 100 ms of the chip's 9600 baud each way.
-        Command::new(BIN)
-            .args(["robot", "--port", &self.port, "--timeout-ms", "1500"])
-            .args(args)
-            .output()
-            .expect("run teachbots robot")
-    }
-
-    fn ok(&self, args: &[&str]) -> String {
-        let out = self.robot(args);
-        assert!(
-            out.status.success(),
-            "teachbots robot {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
-    }
-
-    fn client(&self) -> Client<Box<dyn serialport::SerialPort>> {
-        let mut c = Client::new(serial::open(&self.port, 9600).expect("open the pty"));
-        c.timeout = Duration::from_millis(1500);
-        c
-    }
+        .robot_flags(&["--timeout-ms", "1500"]);
+    let mut second = String::new();
+    e.out.read_line(&mut second).unwrap();
+    assert!(second.contains("on simavr"), "{second}");
+    e
 }
 
-impl Drop for Chip {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
+fn client(chip: &Emulated) -> Client<Box<dyn serialport::SerialPort>> {
+    let mut c = Client::new(serial::open(&chip.port, 9600).expect("open the pty"));
+    c.timeout = Duration::from_millis(1500);
+    c
 }
 
 fn tables(seed: u32) -> Tables {
@@ -119,7 +68,7 @@ fn tables(seed: u32) -> Tables {
 fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
     let eeprom = temp("chip.eeprom");
     let _ = std::fs::remove_file(&eeprom);
-    let chip = Chip::start(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
+    let chip = start_chip(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
     let hello = chip.ok(&["hello"]);
     assert!(hello.starts_with("robot 0 on /dev/"), "{hello}");
     assert!(hello.contains("test mode"), "{hello}");
@@ -155,7 +104,7 @@ fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
     drop(chip);
     let want = teachbots_tables::load(&before).unwrap();
 
-    let chip = Chip::start(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
+    let chip = start_chip(&["--speed", "2", "--eeprom", eeprom.to_str().unwrap()]);
     let hello = chip.ok(&["hello"]);
     assert!(hello.contains("restored"), "after the reset: {hello}");
     let again = temp("again.json");
@@ -174,8 +123,8 @@ fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
 /// step, or of any later one while the advice holds, says the action was the teacher's).
 #[test]
 fn an_advise_acts_in_the_next_control_step() {
-    let chip = Chip::start(&["--speed", "1"]);
-    let mut c = chip.client();
+    let chip = start_chip(&["--speed", "1"]);
+    let mut c = client(&chip);
     c.set_mode(Mode {
         learn_avoid: false,
         learn_follow: true,
@@ -205,7 +154,7 @@ fn an_advise_acts_in_the_next_control_step() {
 /// answered (the link resynchronises on the frame delimiter).
 #[test]
 fn a_malformed_frame_is_refused_and_the_link_resynchronises() {
-    let chip = Chip::start(&["--speed", "4"]);
+    let chip = start_chip(&["--speed", "4"]);
     let mut port = serial::open(&chip.port, 9600).unwrap();
     let mut rx = Receiver::new();
     let mut reply = |port: &mut Box<dyn serialport::SerialPort>, bytes: &[u8], ms: u64| {

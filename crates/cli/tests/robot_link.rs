@@ -1,66 +1,13 @@
 //! The two link commands end to end, as a user runs them: `teachbots emulate` (the simulated
 //! follow-training world) prints its pty path; `teachbots robot --port PATH ...` talks to it.
 
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::Command;
 
 use teachbots_brain::{QTable, XorShift32};
 use teachbots_tables::Tables;
 
-const BIN: &str = env!("CARGO_BIN_EXE_teachbots");
-
-struct Emulator {
-    child: Child,
-    port: String,
-}
-
-impl Emulator {
-    fn start(args: &[&str]) -> Self {
-        let mut child = Command::new(BIN)
-            .arg("emulate")
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("start teachbots emulate");
-        let mut first = String::new();
-        BufReader::new(child.stdout.as_mut().unwrap())
-            .read_line(&mut first)
-            .unwrap();
-        let port = first
-            .trim()
-            .strip_prefix("teachbots emulate: robot on ")
-            .unwrap_or_else(|| panic!("first line names the pty: {first:?}"))
-            .to_string();
-        Self { child, port }
-    }
-
-    fn robot(&self, args: &[&str]) -> Output {
-        Command::new(BIN)
-            .args(["robot", "--port", &self.port])
-            .args(args)
-            .output()
-            .expect("run teachbots robot")
-    }
-
-    fn ok(&self, args: &[&str]) -> String {
-        let out = self.robot(args);
-        assert!(
-            out.status.success(),
-            "teachbots robot {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use crate::emulated::{BIN, Emulated};
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("teachbots-cli-{}", std::process::id()));
@@ -83,7 +30,7 @@ fn same_tables(a: &Tables, b: &Tables) -> bool {
 fn dump_load_advise_against_the_emulated_robot_in_the_simulated_world() {
     let start = temp("start.json");
     teachbots_tables::save(&start, &tables(1)).unwrap();
-    let emu = Emulator::start(&["--tables", start.to_str().unwrap(), "--steps", "20000"]);
+    let emu = Emulated::start(&["--tables", start.to_str().unwrap(), "--steps", "20000"]);
 
     let hello = emu.ok(&["hello"]);
     assert!(hello.starts_with("robot 0 on /dev/"), "{hello}");
@@ -131,7 +78,7 @@ fn errors_name_the_port_and_the_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/dev/teachbots-no-such-port"), "{err}");
 
-    let emu = Emulator::start(&["--stand-in", "--steps", "20000"]);
+    let emu = Emulated::start(&["--stand-in", "--steps", "20000"]);
     let bad = temp("bad.json");
     std::fs::write(
         &bad,
@@ -233,7 +180,7 @@ impl Drop for Tmux {
 fn the_terminal_remote_teaches_the_emulated_robot() {
     let start = temp("teach-start.json");
     teachbots_tables::save(&start, &tables(3)).unwrap();
-    let emu = Emulator::start(&["--tables", start.to_str().unwrap(), "--steps", "200000"]);
+    let emu = Emulated::start(&["--tables", start.to_str().unwrap(), "--steps", "200000"]);
     let tmux = Tmux::new();
     let cmd = format!(
         "{BIN} robot --port {} teach; echo \"teach exited with $?\"; sleep 60",

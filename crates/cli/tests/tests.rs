@@ -5,6 +5,8 @@
 mod avr_link;
 // `teachbots bench sim`: one-core and pool figures side by side, whatever --threads says.
 mod bench;
+// `teachbots emulate` started as a user starts it, and `teachbots robot` against its pty.
+mod emulated;
 // `teachbots export`: formats, refusals, exit codes.
 mod export;
 // `teachbots report`: a recorded session replayed to the page's criterion time.
