@@ -18,7 +18,7 @@ fn e3_on_the_avr_is_e3_on_the_host_build_of_the_program_bit_for_bit() {
     let avr = e3(Pupil::Avr(&elf), 1, 300.0, 120.0).unwrap();
     let float = e3(Pupil::Simulator, 1, 300.0, 120.0).unwrap();
     // What the chip changes against the simulator's float sensor model (printed with
-    // --nocapture; the README's table).
+    // --nocapture; `teachbots e3-chip` prints the same arms for the README's table).
     for (name, r) in [
         ("simulator brain, float sensors", &float),
         ("host build of the program, chip readings", &host),
