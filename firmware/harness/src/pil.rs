@@ -108,6 +108,15 @@ impl Board {
         }
     }
 
+    /// Data address of the IR carrier timer's register holding its clock select (bits 0–2):
+    /// Timer 0's TCCR0 / TCCR0B.
+    fn carrier_clock(self) -> u16 {
+        match self {
+            Self::Atmega16 => 0x53,
+            Self::Atmega328p => 0x45,
+        }
+    }
+
     /// The input pins (port, bit) of the remote's buttons, in [`button`]'s bit order
     /// (right, left, forward, stop, learn, test); all active low.
     fn buttons(self) -> [(char, u8); 6] {
@@ -146,6 +155,23 @@ impl Quantiser {
                 world_k: 1,
                 tones: Some((t.detect.enter.max(1) as u32, t.close.enter.max(1) as u32)),
             },
+        }
+    }
+
+    /// What the chip's readings make of the world's, in one line (for a report).
+    pub fn describe(&self) -> String {
+        let dist =
+            "distances: the world's 8-bit readings, as the top 8 bits of a 10-bit ADC conversion";
+        match self.tones {
+            None => format!(
+                "{dist}; target: the receiver pair's strengths scaled by the chip's K / the world's K = {} / {} and rounded to 10-bit ADC counts, at most 1023",
+                cal::PAIR.k,
+                self.world_k
+            ),
+            Some((detect, close)) => format!(
+                "{dist}; target: each tone detector a yes/no at the world's level {detect}, their mean magnitude scaled so the world's too-close level {close} is the chip's {} (10-bit ADC counts, at most 1023)",
+                cal::TONES.close.enter
+            ),
         }
     }
 
@@ -404,6 +430,11 @@ impl AvrChip {
         if let Some(e) = eeprom {
             c.sim.set_eeprom(0, &e.0);
         }
+        // No stack watch in the loop (the report measures the stack on its own runs).
+        c.sim.lean(true);
+        // The buttons right and left are on INT0/INT1's pins (PD2, PD3), and the program
+        // enables no external interrupt: a held button need not be polled every cycle.
+        c.sim.level_poll(false);
         if board == Board::Atmega328p {
             // Lights and direction pins through a 74HC595 on D11 (data), D12 (latch), D13
             // (clock) = PB3, PB4, PB5.
@@ -426,8 +457,26 @@ impl AvrChip {
             .run_until(self.step_at, 0xFF, self.patience)
             .and_then(|()| self.sim.run_until(ucsrb, 0x98, self.patience));
         started.map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
+        self.stop_carrier();
         self.next = 0;
         Ok(())
+    }
+
+    /// Stop the IR carrier's timer, which the set-up just started (its clock select to 0, as
+    /// a write by the program would).
+    ///
+    /// The carrier (Timer 0 in CTC mode, a compare every 72 cycles on the ATmega16, 144 on
+    /// the ATmega328P, toggling OC0A there) is a square wave that nothing in the simulated
+    /// world listens to: the world hears the payload from the IR mailbox and the target's
+    /// strength from its own model. The program never reads Timer 0 back and enables none of
+    /// its interrupts, so without it the program runs the same instructions on the same
+    /// cycles. Simulated, its events cost more than the program: with them the ATmega328P's
+    /// loop took 3.1× the host instructions (callgrind, `bench firmware`). The E3 arm's test (`tests/e3.rs`, the AVR chaser bit for bit with
+    /// the host build) checks that the chip decides the same.
+    fn stop_carrier(&mut self) {
+        let at = self.board.carrier_clock();
+        let v = self.sim.peek(at, 1)[0];
+        self.sim.io_write(at, v & !0x07);
     }
 
     /// The board.
@@ -846,5 +895,55 @@ mod tests {
             .unwrap();
         let (r, _) = q.readings(&raw);
         assert_eq!(r.magnitude, [900, 225]);
+    }
+
+    /// The tone model as the chip hears it: each detector fires at the world's detect level
+    /// (not below), the mean strength reads so that the world's too-close level is the
+    /// chip's, other carriers are not heard, and the payload on the target's carrier is.
+    #[test]
+    fn tone_strengths_become_detector_bits_and_the_chips_magnitude() {
+        let (detect, close) = (40_u32, 3_000_u32);
+        let q = Quantiser {
+            world_k: 1,
+            tones: Some((detect, close)),
+        };
+        assert!(q.tones());
+        let chip_close = u32::from(cal::TONES.close.enter as u16);
+        let heard = |strength: [u32; 3], carrier: u8| {
+            let mut raw = Raw::default();
+            raw.ir
+                .push(teachbots_brain::IrChannel {
+                    carrier,
+                    strength,
+                    payload: Some(Payload::plain(carrier)),
+                })
+                .unwrap();
+            q.readings(&raw)
+        };
+        let (r, p) = heard([detect, detect - 1, close * 3], cal::TARGET_CARRIER);
+        assert_eq!(
+            r.tones, 0b101,
+            "left at the level, middle under it, right over it"
+        );
+        let avg = (2 * detect - 1 + close * 3) / 3;
+        assert_eq!(
+            u32::from(r.magnitude[0]),
+            (avg * chip_close + close / 2) / close
+        );
+        assert_eq!(p, Some(Payload::plain(cal::TARGET_CARRIER)));
+        let (r, _) = heard([close; 3], cal::TARGET_CARRIER);
+        assert_eq!(
+            (r.tones, u32::from(r.magnitude[0])),
+            (0b111, chip_close),
+            "the world's too-close level is the chip's"
+        );
+        let (r, _) = heard([close * 1000; 3], cal::TARGET_CARRIER);
+        assert_eq!(r.magnitude[0], 1023, "a 10-bit ADC saturates");
+        let (r, p) = heard([close; 3], cal::TARGET_CARRIER + 1);
+        assert_eq!(
+            (r.tones, r.magnitude, p),
+            (0, [0, 0], None),
+            "another carrier"
+        );
     }
 }
