@@ -25,7 +25,7 @@ def test_the_follow_learners_example_draws_its_curves(tmp_path):
 
 def test_the_benchmark_prints_its_keys():
     p = subprocess.run(
-        [sys.executable, "-m", "teachbots.bench", "--runs", "1", "--seconds", "0.2", "--worlds", "8", "--skip-irsim"],
+        [sys.executable, "-m", "teachbots.bench", "--runs", "1", "--seconds", "0.2", "--worlds", "8", "--skip-irsim", "--pin", "off"],
         capture_output=True,
         text=True,
     )
@@ -38,4 +38,6 @@ def test_the_benchmark_prints_its_keys():
         assert r["robots"] == 8 and r["steps_per_s"] > 0
         assert abs(r["robot_steps_per_s"] - r["steps_per_s"] * 8 * r["worlds"]) < 1.0 * r["worlds"] * 8
     assert out["results"][1]["worlds"] == 8 and "load_avg_1_5_15_before" in out["machine"]
+    assert isinstance(out["machine"]["cpu"], str) and out["machine"]["cpu"]
     assert out["results"][1]["steps_per_call"] == 1  # the figure is for step(), one step per call
+    assert out["results"][1]["pinned"] is False and 0 < out["results"][1]["cpu_per_wall"] <= out["results"][1]["threads"] + 0.5

@@ -16,8 +16,11 @@ Each figure is the median of ``--runs`` timed runs of ``--seconds`` each (after 
 Keys per result: ``name``, ``robots`` (per world), ``worlds``, ``steps_per_s`` (calls of
 ``step``: each advances every world by one control step), ``robot_steps_per_s`` (robots ×
 worlds × steps per second), ``realtime_factor`` (simulated seconds per wall-clock second,
-summed over the worlds); the VecWorld result also has ``threads`` and ``steps_per_call`` (1:
-the figure is for ``step()``, one control step of every world per call). ``machine`` gives the cores and the load average before and after.
+summed over the worlds); the VecWorld result also has ``threads``, ``pinned`` (``--pin``),
+``cpu_per_wall`` (the process's CPU seconds per wall second, median over the runs) and
+``steps_per_call`` (1: the figure is for ``step()``, one control step of every world per call). ``machine`` gives the
+processor (Linux's ``/proc/cpuinfo``), the cores and the load average before and after: figures
+from different machines do not compare.
 """
 
 from __future__ import annotations
@@ -109,15 +112,22 @@ def bench_world(runs: int, seconds: float) -> dict:
     return _result("teachbots World.step() (Python, batch 1)", w.n_robots, 1, rates)
 
 
-def bench_vec(runs: int, seconds: float, n: int, threads: int | None) -> dict:
-    v = VecWorld(n, "multi-target", seed=1, threads=threads)
+def bench_vec(runs: int, seconds: float, n: int, threads: int | None, pin: bool | None) -> dict:
+    v = VecWorld(n, "multi-target", seed=1, threads=threads, pin=pin)
     _timed(v.step, min(seconds, 0.5))
-    rates = []
+    rates, cpu = [], []
     for _ in range(runs):
+        c0 = os.times()
         k, dt = _timed(v.step, seconds)
+        c1 = os.times()
         rates.append(k / dt)
+        cpu.append((c1.user - c0.user + c1.system - c0.system) / dt)
     r = _result(f"teachbots VecWorld({n}).step()", v.n_robots, n, rates)
     r["threads"] = v.threads
+    r["pinned"] = v.pinned
+    # The process's CPU seconds per wall second (all threads): at most `threads`; below it,
+    # the threads waited (for each other, or for a core the host or another job held).
+    r["cpu_per_wall"] = round(statistics.median(cpu), 2)
     # step() is step(1): every call advances every world by one control step (each world
     # stepped once before the next is, so its data is cold; step(k) would step a world k
     # times in a row, which is faster and not what this figure is).
@@ -157,12 +167,30 @@ def _bench_irsim(runs: int, seconds: float) -> dict:
     return r
 
 
+def _cpu() -> str:
+    """The processor's model name (Linux), else what ``platform`` knows."""
+    with contextlib.suppress(OSError):
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    import platform
+
+    return platform.processor() or platform.machine()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m teachbots.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=5, help="timed runs per figure (median)")
     ap.add_argument("--seconds", type=float, default=2.0, help="length of each timed run")
     ap.add_argument("--worlds", type=int, default=256, help="worlds of the VecWorld figure")
     ap.add_argument("--threads", type=int, default=None, help="VecWorld threads (default: all cores)")
+    ap.add_argument(
+        "--pin",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="pin VecWorld's threads one per core (auto: when they are one per core, VecWorld's default)",
+    )
     ap.add_argument("--skip-irsim", action="store_true", help="leave IR-SIM out")
     ap.add_argument(
         "--count-steps",
@@ -185,9 +213,11 @@ def main(argv=None) -> int:
     results = [bench_world(a.runs, a.seconds)]
     if not a.skip_irsim:
         results.append(bench_irsim(a.runs, a.seconds))
-    results.append(bench_vec(a.runs, a.seconds, a.worlds, a.threads))
+    pin = {"auto": None, "on": True, "off": False}[a.pin]
+    results.append(bench_vec(a.runs, a.seconds, a.worlds, a.threads, pin))
     out = {
         "machine": {
+            "cpu": _cpu(),
             "cores": os.cpu_count(),
             "load_avg_1_5_15_before": [round(x, 2) for x in load0],
             "load_avg_1_5_15_after": [round(x, 2) for x in os.getloadavg()],
