@@ -24,47 +24,22 @@ use crate::world::{action, build, command, scenario};
 
 /// A batch of worlds.
 ///
-/// `VecWorld(n, scenario="multi-target", seed=None, trial=0, threads=None, pin=None)`;
-/// `threads` sets the worker threads (default: one per core this process may use); `pin`
-/// whether each is pinned to its own core (default: when they are one per core).
+/// `VecWorld(n, scenario="multi-target", seed=None, trial=0, threads=None)`; `threads`
+/// sets the worker threads (default: one per core).
 #[pyclass(module = "teachbots._core")]
 pub struct VecWorld {
     worlds: Vec<World>,
     robots: usize,
     first_trial: u32,
-    pool: rayon::ThreadPool,
-    pinned: bool,
-}
-
-/// A pool of `threads` threads (None: one per core this process may use), thread `i` pinned to
-/// the `i`-th of those cores (modulo their number) if `pin` says so (None: when the threads
-/// are one per core, so that two processes each with fewer threads do not share core 0).
-/// Returns the pool and whether it pins. Why pin: on this project's 2-vCPU VM, the two
-/// threads of an unpinned pool spent whole runs on one core in about half of the processes
-/// (`ps -L -o psr`), since each step is a millisecond's fork and join and the scheduler wakes
-/// both threads next to the thread that woke them.
-fn pool(threads: Option<usize>, pin: Option<bool>) -> PyResult<(rayon::ThreadPool, bool)> {
-    let cores = core_affinity::get_core_ids().unwrap_or_default();
-    let threads = match threads {
-        Some(0) => return Err(errors::value("threads must be at least 1")),
-        Some(t) => t,
-        None => cores.len().max(1),
-    };
-    let pin = !cores.is_empty() && pin.unwrap_or(threads == cores.len() && threads > 1);
-    let mut b = rayon::ThreadPoolBuilder::new().num_threads(threads);
-    if pin {
-        b = b.start_handler(move |i| {
-            // Not pinned (the OS refused) is slower, not wrong.
-            let _ = core_affinity::set_for_current(cores[i % cores.len()]);
-        });
-    }
-    let p = b.build().map_err(|e| errors::value(e.to_string()))?;
-    Ok((p, pin))
+    pool: Option<rayon::ThreadPool>,
 }
 
 impl VecWorld {
     fn run<T: Send>(&self, f: impl FnOnce() -> T + Send) -> T {
-        self.pool.install(f)
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
     }
 
     /// A `(n, R, width)` batch filled world by world, in parallel.
@@ -145,14 +120,13 @@ fn step_blocks(
 #[pymethods]
 impl VecWorld {
     #[new]
-    #[pyo3(signature = (n, scenario = PathBuf::from("multi-target"), seed = None, trial = 0, threads = None, pin = None))]
+    #[pyo3(signature = (n, scenario = PathBuf::from("multi-target"), seed = None, trial = 0, threads = None))]
     fn new(
         n: usize,
         scenario: PathBuf,
         seed: Option<u64>,
         trial: u32,
         threads: Option<usize>,
-        pin: Option<bool>,
     ) -> PyResult<Self> {
         if n == 0 {
             return Err(errors::value("VecWorld needs at least one world"));
@@ -161,7 +135,16 @@ impl VecWorld {
             .ok()
             .and_then(|k| trial.checked_add(k))
             .ok_or_else(|| errors::value("trial + n - 1 does not fit in 32 bits"))?;
-        let (pool, pinned) = pool(threads, pin)?;
+        let pool = match threads {
+            Some(0) => return Err(errors::value("threads must be at least 1")),
+            Some(t) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| errors::value(e.to_string()))?,
+            ),
+            None => None,
+        };
         guard(|| {
             let s = self::scenario(&scenario, seed)?;
             // World 0 as `World(scenario, seed, trial)` builds it, the others its siblings:
@@ -179,7 +162,6 @@ impl VecWorld {
                 robots,
                 first_trial: trial,
                 pool,
-                pinned,
             })
         })
     }
@@ -199,13 +181,10 @@ impl VecWorld {
     /// Worker threads used by a step.
     #[getter]
     fn threads(&self) -> usize {
-        self.pool.current_num_threads()
-    }
-
-    /// Whether each worker thread was pinned to its own core (see `pin`).
-    #[getter]
-    fn pinned(&self) -> bool {
-        self.pinned
+        match &self.pool {
+            Some(p) => p.current_num_threads(),
+            None => rayon::current_num_threads(),
+        }
     }
 
     fn __len__(&self) -> usize {
@@ -226,7 +205,15 @@ impl VecWorld {
         py.detach(|| {
             guard(|| {
                 step_blocks(worlds, &mut caps, k, threads, |f| {
-                    pool.broadcast(|c| f(c.index()));
+                    let each = |c: rayon::BroadcastContext<'_>| f(c.index());
+                    match pool {
+                        Some(p) => {
+                            p.broadcast(each);
+                        }
+                        None => {
+                            rayon::broadcast(each);
+                        }
+                    }
                 });
                 Ok(())
             })

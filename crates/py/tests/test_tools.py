@@ -25,7 +25,7 @@ def test_the_follow_learners_example_draws_its_curves(tmp_path):
 
 def test_the_benchmark_prints_its_keys():
     p = subprocess.run(
-        [sys.executable, "-m", "teachbots.bench", "--runs", "1", "--seconds", "0.2", "--worlds", "8", "--skip-irsim", "--pin", "off"],
+        [sys.executable, "-m", "teachbots.bench", "--runs", "1", "--seconds", "0.2", "--worlds", "8", "--skip-irsim"],
         capture_output=True,
         text=True,
     )
@@ -40,4 +40,4 @@ def test_the_benchmark_prints_its_keys():
     assert out["results"][1]["worlds"] == 8 and "load_avg_1_5_15_before" in out["machine"]
     assert isinstance(out["machine"]["cpu"], str) and out["machine"]["cpu"]
     assert out["results"][1]["steps_per_call"] == 1  # the figure is for step(), one step per call
-    assert out["results"][1]["pinned"] is False and 0 < out["results"][1]["cpu_per_wall"] <= out["results"][1]["threads"] + 0.5
+    assert 0 < out["results"][1]["cpu_per_wall"] <= out["results"][1]["threads"] + 0.5

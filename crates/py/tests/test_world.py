@@ -60,21 +60,6 @@ def test_vec_world_runs_of_worlds_step_as_the_single_worlds():
         assert caps[k] == c, f"world {k}"
 
 
-def test_vec_world_pinned_or_not_steps_the_same_worlds():
-    cores = len(os.sched_getaffinity(0))
-    auto = VecWorld(6, "multi-target", seed=7)
-    assert auto.threads == cores and auto.pinned == (cores > 1)
-    assert not VecWorld(2, "multi-target", threads=1).pinned  # fewer threads than cores: not pinned
-    on = VecWorld(6, "multi-target", seed=7, threads=2, pin=True)
-    off = VecWorld(6, "multi-target", seed=7, threads=2, pin=False)
-    assert on.pinned and not off.pinned
-    for v in (auto, on, off):
-        v.step(25)
-    assert list(on.pose_hashes()) == list(off.pose_hashes()) == list(auto.pose_hashes())
-    with pytest.raises(ValueError, match="threads must be at least 1"):
-        VecWorld(2, "multi-target", threads=0)
-
-
 def test_vec_world_is_the_single_worlds_step_for_step():
     v = VecWorld(5, "multi-target", seed=11, trial=3, threads=2)
     singles = [World("multi-target", seed=11, trial=3 + k) for k in range(5)]

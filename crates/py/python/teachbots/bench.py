@@ -16,7 +16,7 @@ Each figure is the median of ``--runs`` timed runs of ``--seconds`` each (after 
 Keys per result: ``name``, ``robots`` (per world), ``worlds``, ``steps_per_s`` (calls of
 ``step``: each advances every world by one control step), ``robot_steps_per_s`` (robots ×
 worlds × steps per second), ``realtime_factor`` (simulated seconds per wall-clock second,
-summed over the worlds); the VecWorld result also has ``threads``, ``pinned`` (``--pin``),
+summed over the worlds); the VecWorld result also has ``threads``,
 ``cpu_per_wall`` (the process's CPU seconds per wall second, median over the runs) and
 ``steps_per_call`` (1: the figure is for ``step()``, one control step of every world per call). ``machine`` gives the
 processor (Linux's ``/proc/cpuinfo``), the cores and the load average before and after: figures
@@ -112,8 +112,8 @@ def bench_world(runs: int, seconds: float) -> dict:
     return _result("teachbots World.step() (Python, batch 1)", w.n_robots, 1, rates)
 
 
-def bench_vec(runs: int, seconds: float, n: int, threads: int | None, pin: bool | None) -> dict:
-    v = VecWorld(n, "multi-target", seed=1, threads=threads, pin=pin)
+def bench_vec(runs: int, seconds: float, n: int, threads: int | None) -> dict:
+    v = VecWorld(n, "multi-target", seed=1, threads=threads)
     _timed(v.step, min(seconds, 0.5))
     rates, cpu = [], []
     for _ in range(runs):
@@ -124,7 +124,6 @@ def bench_vec(runs: int, seconds: float, n: int, threads: int | None, pin: bool 
         cpu.append((c1.user - c0.user + c1.system - c0.system) / dt)
     r = _result(f"teachbots VecWorld({n}).step()", v.n_robots, n, rates)
     r["threads"] = v.threads
-    r["pinned"] = v.pinned
     # The process's CPU seconds per wall second (all threads): at most `threads`; below it,
     # the threads waited (for each other, or for a core the host or another job held).
     r["cpu_per_wall"] = round(statistics.median(cpu), 2)
@@ -185,12 +184,6 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=2.0, help="length of each timed run")
     ap.add_argument("--worlds", type=int, default=256, help="worlds of the VecWorld figure")
     ap.add_argument("--threads", type=int, default=None, help="VecWorld threads (default: all cores)")
-    ap.add_argument(
-        "--pin",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="pin VecWorld's threads one per core (auto: when they are one per core, VecWorld's default)",
-    )
     ap.add_argument("--skip-irsim", action="store_true", help="leave IR-SIM out")
     ap.add_argument(
         "--count-steps",
@@ -213,8 +206,7 @@ def main(argv=None) -> int:
     results = [bench_world(a.runs, a.seconds)]
     if not a.skip_irsim:
         results.append(bench_irsim(a.runs, a.seconds))
-    pin = {"auto": None, "on": True, "off": False}[a.pin]
-    results.append(bench_vec(a.runs, a.seconds, a.worlds, a.threads, pin))
+    results.append(bench_vec(a.runs, a.seconds, a.worlds, a.threads))
     out = {
         "machine": {
             "cpu": _cpu(),
