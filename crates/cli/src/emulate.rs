@@ -252,15 +252,7 @@ fn on_chip(
             teachbots_simavr::pil::CHASER_ID
         );
     }
-    let mut avoid = *robot.avoid_table();
-    let mut follow = robot
-        .follow_table()
-        .copied()
-        .unwrap_or_else(FollowTable::zeroed);
-    if let Some(t) = tables {
-        avoid = t.avoid.unwrap_or(avoid);
-        follow = t.follow.unwrap_or(follow);
-    }
+    let (avoid, follow) = start_tables(robot, tables);
     let what = crate::avr::put_chip(&mut world, index, elf, &avoid, &follow, a.eeprom.as_deref())?;
     let training = LabSections::of(scenario)?.training.for_a_person();
     let trainer = Trainer::new(training, scenario.seed);
@@ -291,6 +283,22 @@ fn on_chip(
     bail!("--firmware {}: {NO_AVR}", elf.display())
 }
 
+/// The world's starting tables for its chaser `robot`, each unless `tables` holds one.
+fn start_tables(
+    robot: &teachbots_sim::Robot,
+    tables: Option<&teachbots_tables::Tables>,
+) -> (AvoidTable, FollowTable) {
+    let avoid = *robot.avoid_table();
+    let follow = robot
+        .follow_table()
+        .copied()
+        .unwrap_or_else(FollowTable::zeroed);
+    match tables {
+        Some(t) => (t.avoid.unwrap_or(avoid), t.follow.unwrap_or(follow)),
+        None => (avoid, follow),
+    }
+}
+
 /// The firmware in the first chaser's slot of a world of `scenario` (its seed the session's
 /// root), starting from the world's tables or those of `tables`, in test mode as a robot
 /// switched on is, stepped once (so that there is always a report).
@@ -313,16 +321,7 @@ pub(crate) fn world_host(
         .position(|r| r.kind() == Kind::Chaser)
         .with_context(|| format!("scenario `{name}` has no chaser"))?;
     let robot = world.robot(index)?;
-    // The world's starting tables for that chaser, unless a file says otherwise.
-    let mut avoid = *robot.avoid_table();
-    let mut follow = robot
-        .follow_table()
-        .copied()
-        .unwrap_or_else(FollowTable::zeroed);
-    if let Some(t) = tables {
-        avoid = t.avoid.unwrap_or(avoid);
-        follow = t.follow.unwrap_or(follow);
-    }
+    let (avoid, follow) = start_tables(robot, tables);
     let brain = ChaserBrain::new(robot.id(), avoid, follow);
     let cfg = *world.config();
     let fw = Firmware(Emulator::in_world(brain, cfg, brain_seed(root, index)));

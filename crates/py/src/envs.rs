@@ -49,6 +49,26 @@ fn episode_root(seed: u64, trial: u32) -> u64 {
     seed_for(seed, Stream::Session, u64::from(trial))
 }
 
+/// The world of the next episode of a run of `seed`: with `new_seed`, trial 0 of that seed
+/// (which becomes the run's); without, the run's next trial.
+fn next_episode(
+    scenario: &Scenario,
+    seed: &mut u64,
+    trial: &mut u32,
+    new_seed: Option<u64>,
+) -> PyResult<World> {
+    match new_seed {
+        Some(s) => {
+            *seed = s;
+            *trial = 0;
+        }
+        None => *trial = trial.wrapping_add(1),
+    }
+    let mut s = scenario.clone();
+    s.seed = *seed;
+    build(&s, *trial)
+}
+
 /// The wheel command of `a` if the chaser's brain has just decided to follow, else None.
 fn wheels_for(world: &World, chaser: usize, a: Option<FollowAction>) -> Option<MotorCommand> {
     let following = world.robots()[chaser]
@@ -235,17 +255,8 @@ impl FollowCore {
         py: Python<'py>,
         seed: Option<u64>,
     ) -> PyResult<(u8, Bound<'py, PyArrayDyn<f32>>, Bound<'py, PyDict>)> {
-        match seed {
-            Some(s) => {
-                self.seed = s;
-                self.trial = 0;
-            }
-            None => self.trial = self.trial.wrapping_add(1),
-        }
         guard(|| {
-            let mut s = self.scenario.clone();
-            s.seed = self.seed;
-            self.world = build(&s, self.trial)?;
+            self.world = next_episode(&self.scenario, &mut self.seed, &mut self.trial, seed)?;
             self.trainer = self
                 .training
                 .map(|t| Trainer::new(t, episode_root(self.seed, self.trial)));
@@ -471,17 +482,8 @@ impl MultiCore {
     /// random placement). Returns `(states, percepts, info)`.
     #[pyo3(signature = (seed = None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<MultiReset<'py>> {
-        match seed {
-            Some(s) => {
-                self.seed = s;
-                self.trial = 0;
-            }
-            None => self.trial = self.trial.wrapping_add(1),
-        }
         guard(|| {
-            let mut s = self.scenario.clone();
-            s.seed = self.seed;
-            self.world = build(&s, self.trial)?;
+            self.world = next_episode(&self.scenario, &mut self.seed, &mut self.trial, seed)?;
             // One step so that every brain has perceived (its command before it is a stop).
             self.world.step();
             let (st, p, _) = self.observe(py)?;

@@ -47,6 +47,13 @@ def _percept_space(n_extra_front: int, n_extra_back: int) -> spaces.Box:
     return spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32)
 
 
+def _check_modes(obs: str, render_mode: str | None) -> None:
+    if obs not in ("state", "percept"):
+        raise ValueError(f"obs must be 'state' or 'percept', not {obs!r}")
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+
+
 class Follow(gym.Env):
     """One chaser learns to follow (Gymnasium).
 
@@ -70,10 +77,7 @@ class Follow(gym.Env):
         render_mode: str | None = None,
         render_px: int = 480,
     ):
-        if obs not in ("state", "percept"):
-            raise ValueError(f"obs must be 'state' or 'percept', not {obs!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        _check_modes(obs, render_mode)
         self._core = _core.FollowCore(scenario, training, episode_s)
         self._obs_kind = obs
         self.action_space = spaces.Discrete(4)
@@ -149,10 +153,7 @@ class MultiTarget(ParallelEnv):
         render_mode: str | None = None,
         render_px: int = 480,
     ):
-        if obs not in ("state", "percept"):
-            raise ValueError(f"obs must be 'state' or 'percept', not {obs!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        _check_modes(obs, render_mode)
         self._core = _core.MultiCore(scenario, decision_steps, limit_s)
         self._obs_kind = obs
         self.possible_agents = [f"chaser_{i}" for i in self._core.chaser_ids]

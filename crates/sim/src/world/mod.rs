@@ -176,27 +176,13 @@ impl World {
     /// obstacle groups, their grids and the derived parameters. A batch of worlds built this
     /// way (the Python `VecWorld`) keeps one copy of them in the cache instead of one per world.
     pub fn sibling(&self, trial: u32) -> Result<Self, SimError> {
+        // A clone shares the fixed parts (their `Arc`s); what a step or a setter changes is
+        // set anew: the brain configuration and the pool switch here, the robots by
+        // `build_robots`, and the noise, time, captures and sense buffers by `reset_trial`.
         let mut w = Self {
-            scenario: Arc::clone(&self.scenario),
             cfg: self.scenario.brain,
-            p: Arc::clone(&self.p),
-            statics: Arc::clone(&self.statics),
-            obst_grid: Arc::clone(&self.obst_grid),
-            static_near: Arc::clone(&self.static_near),
-            reach_boxes: Arc::clone(&self.reach_boxes),
-            obstacles: Arc::clone(&self.obstacles),
-            robots: Vec::new(),
-            noise: Vec::new(),
-            ir_grid: self.ir_grid.clone(),
-            near_pairs: Vec::new(),
-            near_static: Vec::new(),
-            pos: Vec::new(),
-            tx: Vec::new(),
             parallel: true,
-            steps: 0,
-            trial: 0,
-            captures: Vec::new(),
-            bounds: self.bounds,
+            ..self.clone()
         };
         w.build_robots();
         w.reset_trial(trial)?;
