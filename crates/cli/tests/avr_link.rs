@@ -78,6 +78,7 @@ fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
     chip.ok(&["dump", "--out", d1.to_str().unwrap()]);
     let said = chip.ok(&["load", d1.to_str().unwrap()]);
     assert!(said.contains("read it back"), "{said}");
+    assert!(said.contains("keep it on for 3 s"), "{said}");
     chip.ok(&["dump", "--out", d2.to_str().unwrap()]);
     assert_eq!(std::fs::read(&d1).unwrap(), std::fs::read(&d2).unwrap());
 

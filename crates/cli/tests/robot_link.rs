@@ -49,6 +49,7 @@ fn dump_load_advise_against_the_emulated_robot_in_the_simulated_world() {
     teachbots_tables::save(&other, &tables(2)).unwrap();
     let said = emu.ok(&["load", other.to_str().unwrap()]);
     assert!(said.contains("read it back"), "{said}");
+    assert!(said.contains("keep it on for 3 s"), "{said}");
     let back = temp("back.json");
     emu.ok(&["dump", "--out", back.to_str().unwrap()]);
     assert!(same_tables(

@@ -16,8 +16,13 @@ use teachbots_lab::lesson::{Lesson, Pupil, Tally, states_like_expert};
 use teachbots_lab::teacher::Remote;
 use teachbots_link::client::Client;
 use teachbots_link::serial;
-use teachbots_link::wire::{StateReport, TableImage};
+use teachbots_link::wire::{StateReport, TABLE_IMAGE_LEN, TableImage};
 use teachbots_tables::Tables;
+
+/// The longest a robot program takes to save a table image in its EEPROM: one byte of its
+/// record (magic, version, sequence number, the image, CRC-16; `firmware/src/store.rs`) per
+/// 32 ms control step.
+const SAVE_MS: u64 = (3 + TABLE_IMAGE_LEN as u64 + 2) * 32;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -198,6 +203,12 @@ fn command(c: &mut Port, port: &str, cmd: Cmd) -> anyhow::Result<()> {
             } else {
                 println!(" (the robot's own {} table kept)", kept.join(" and "));
             }
+            // The program saves one EEPROM byte per control step (firmware/src/store.rs): a
+            // reset before the record is complete keeps the previous save, not this one.
+            println!(
+                "the robot saves them in its EEPROM one byte per control step: keep it on for {} s",
+                SAVE_MS.div_ceil(1000)
+            );
         }
         Cmd::Teach => teach(c, port)?,
     }
