@@ -58,14 +58,15 @@ def _write(folder: Path, files: dict) -> None:
 def run(
     out,
     tasks: int = 4,
-    quick: bool = True,
+    quick: bool = False,
     seed: int = 1,
     trials: int | None = None,
     address: str | None = None,
     cpus_per_task: int = 1,
 ) -> Path:
     """Run ``reproduce`` as ``tasks`` Ray tasks and merge them into ``out``; returns the path
-    of the merged report.
+    of the merged report. ``quick``, ``seed`` and ``trials`` as ``reproduce``'s flags (the full
+    run unless ``quick``, as on the command line).
 
     ``address``: a Ray cluster to join (``"auto"`` inside one); None uses the running Ray if
     ``ray.init`` was called, else starts a local one. ``cpus_per_task``: CPUs Ray reserves
