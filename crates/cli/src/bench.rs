@@ -38,6 +38,20 @@ pub enum Command {
     },
 }
 
+/// The processor's model name (Linux's `/proc/cpuinfo`; elsewhere the architecture): speed
+/// figures from different machines do not compare, so the benchmarks print it.
+pub(crate) fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
 /// One way of running a row: its thread count and its median seconds per repeat.
 struct Figure {
     threads: usize,
@@ -148,10 +162,12 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
             "ns_per_robot_step": f.secs * 1e9 / (r.steps as f64 * r.robots as f64),
         })
     };
+    let cpu = cpu_model();
     let out: Vec<_> = rows
         .iter()
         .map(|r| {
             json!({
+                "cpu": cpu,
                 "scenario": r.scenario,
                 "robots": r.robots,
                 "steps": r.steps,
@@ -165,6 +181,10 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
+    println!(
+        "machine: {cpu}, {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
     println!(
         "{:<14} {:>6} {:>8} {:>14} {:>14} {:>8} {:>14} {:>14}",
         "", "", "", "one core", "", "pool", "", ""

@@ -128,6 +128,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     } else {
         println!("teachbots bench brain: one chaser control step (learning mode, x86-64)");
+        println!("machine: {}", crate::bench::cpu_model());
         println!("{:<34} {:>12}", "figure", "value");
         println!(
             "{:<34} {:>12.1}",

@@ -111,6 +111,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "processor in the loop: follow-training, the simulated human teaching, {} steps × {} repeats (median)",
         a.steps, a.repeats
     );
+    println!("machine: {}", crate::bench::cpu_model());
     println!(
         "{:<44} {:>10} {:>10} {:>12} {:>14}",
         "image", "sim s", "wall s", "× real time", "simulated MHz"

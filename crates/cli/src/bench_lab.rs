@@ -102,7 +102,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             trials.iter().filter(|t| t.learned_s.is_none()).count()
         );
     } else {
-        println!("teachbots bench lab ({threads} threads)");
+        println!(
+            "teachbots bench lab ({threads} threads; {})",
+            crate::bench::cpu_model()
+        );
         println!("{:<58} {:>10} {:>10}", "figure", "measured", "target");
         println!(
             "{:<58} {:>10} {:>10}",

@@ -43,6 +43,7 @@ fn the_one_core_figure_does_not_depend_on_threads() {
                 "--threads {threads}: a one-core figure in every row: {r}"
             );
             assert_eq!(one["threads"], 1, "{r}");
+            assert!(r["cpu"].as_str().is_some_and(|c| !c.is_empty()), "{r}");
         }
         // The small world never uses a pool.
         assert!(rows[0]["pool"].is_null(), "{}", rows[0]);
