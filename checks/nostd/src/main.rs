@@ -15,7 +15,7 @@
 
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use teachbots_brain::{
-    ChaserBrain, Config, Drive, FollowAction, FollowReward, FollowRule,
+    AvoidReward, ChaserBrain, Config, Drive, FollowAction, FollowReward, FollowRule,
     FollowTable, IrChannel, Levels, LocatorCal, Mode, Payload, QTable, Raw, Selection,
     SenseConfig, SensorModel, TargetBrain, ToneCal, XorShift32,
 };
@@ -51,7 +51,7 @@ fn levels(i: usize) -> Levels {
     Levels::new(input(i) as i32, input(i + 1) as i32)
 }
 
-/// A whole configuration from the inputs (16 to 39).
+/// A whole configuration from the inputs (16 to 42).
 fn config() -> Config {
     let flags = input(16);
     let model = if flags & 1 != 0 {
@@ -90,9 +90,17 @@ fn config() -> Config {
         } else {
             FollowReward::StateWeight
         },
+        avoid_reward: if flags & 16 != 0 {
+            AvoidReward::Front
+        } else {
+            AvoidReward::Progress
+        },
         avoid_gain: input(32) as u8,
         follow_gain: input(33) as u8,
         capture_hold_ms: input(34) as u16,
+        lock_limit_ms: input(40) as u16,
+        give_way_ms: input(41) as u16,
+        escape_ms: input(42) as u16,
         hold_steps: input(35) as u8,
         advice_grace_steps: input(36) as u8,
         drive: Drive {

@@ -28,7 +28,8 @@ use crate::sense::{
     with_id,
 };
 use crate::state::{
-    AvoidAction, AvoidState, FollowAction, FollowReward, FollowState, avoid_reward, follow_reward,
+    AvoidAction, AvoidReward, AvoidState, FollowAction, FollowReward, FollowState, avoid_reward,
+    follow_reward,
 };
 use crate::trigger::TriggerBank;
 
@@ -123,12 +124,25 @@ pub struct Config {
     pub follow_rule: FollowRule,
     /// Follow reward.
     pub follow_reward: FollowReward,
+    /// The reward avoidance learns from.
+    pub avoid_reward: AvoidReward,
     /// `m` of the compact update for avoidance.
     pub avoid_gain: u8,
     /// `m` of the compact update when the follow behaviour learns with no teacher.
     pub follow_gain: u8,
     /// How long the goal state must be held to capture, in ms; 0 never captures (training).
     pub capture_hold_ms: u16,
+    /// Giving way: a chaser that has been locked on to one target for this long without
+    /// capturing it lets it go, in ms; 0 never (and never while captures are off). Chasers
+    /// that crowd one target (the target boxed in, each of them too close) would otherwise
+    /// hold it for ever, none of them in the goal state.
+    pub lock_limit_ms: u16,
+    /// How long a chaser that gave way ignores that target, in ms.
+    pub give_way_ms: u16,
+    /// Escape: a robot whose avoidance state has not been clear for this long draws its
+    /// avoidance actions by the roulette wheel, even in a greedy test, until it is clear
+    /// again, in ms; 0 never.
+    pub escape_ms: u16,
     /// The longest an action is held in an unchanged state before it is rewarded for staying
     /// and a new decision is made, in control steps.
     pub hold_steps: u8,
@@ -274,6 +288,9 @@ impl Segment {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Avoider {
     table: AvoidTable,
+    /// The last time the avoidance state was clear (or another behaviour drove), ms, the
+    /// low 16 bits (held at most `escape_ms` behind the clock, so it never wraps).
+    clear_at: u16,
 }
 
 impl Avoider {
@@ -282,6 +299,7 @@ impl Avoider {
     /// given, and how long the new segment's action has been held.
     fn step(
         &mut self,
+        now_ms: u32,
         segment: Option<Segment>,
         s: AvoidState,
         learn: bool,
@@ -289,6 +307,11 @@ impl Avoider {
         rng: &mut XorShift32,
     ) -> (AvoidAction, Option<i8>, u8) {
         let state = s.index() as u8;
+        let was_avoiding = segment.is_some_and(|p| p.behaviour == Behaviour::Avoid);
+        let now = now_ms as u16;
+        if s.clear() || !was_avoiding {
+            self.clear_at = now;
+        }
         if let Some(p) = segment.filter(|p| p.continues(Behaviour::Avoid, state, cfg.hold_steps)) {
             let a = AvoidAction::from_index(usize::from(p.action)).unwrap_or(AvoidAction::Forward);
             return (a, None, p.held_for.saturating_add(1));
@@ -297,7 +320,7 @@ impl Avoider {
         if let Some(p) = segment.filter(|p| learn && p.behaviour == Behaviour::Avoid) {
             let from = AvoidState::from_index(p.state);
             if let Some(a) = AvoidAction::from_index(usize::from(p.action)) {
-                let r = avoid_reward(from, a, s);
+                let r = avoid_reward(cfg.avoid_reward, from, a, s);
                 // Indices come from the state/action types, so this cannot fail.
                 let _ = self.table.update_compact(
                     from.index(),
@@ -309,7 +332,14 @@ impl Avoider {
                 reward = Some(r);
             }
         }
-        let pick = if learn || cfg.test_selection == Selection::Roulette {
+        // Escape: a greedy robot that has not been clear for `escape_ms` is caught in a
+        // cycle of states (a corridor's ping-pong between two rows, a corner); it draws
+        // its actions by the roulette wheel until it is clear again.
+        let escaping = cfg.escape_ms != 0 && now.wrapping_sub(self.clear_at) >= cfg.escape_ms;
+        if escaping {
+            self.clear_at = now.wrapping_sub(cfg.escape_ms);
+        }
+        let pick = if learn || escaping || cfg.test_selection == Selection::Roulette {
             self.table.roulette(s.index(), rng)
         } else {
             self.table.greedy(s.index())
@@ -327,9 +357,16 @@ pub struct ChaserBrain {
     triggers: TriggerBank,
     captured: u16,
     hold_since: u32,
+    /// When the lock on `lock` began, ms, the low 16 bits (a lock ends at `lock_limit_ms`).
+    lock_since: u16,
+    /// When this chaser gave way on `shunned`, ms, the low 16 bits (it ends at
+    /// `give_way_ms`).
+    shunned_since: u16,
     segment: Option<Segment>,
     id: u8,
     lock: u8,
+    /// The target this chaser gave way on, or [`NO_ID`].
+    shunned: u8,
     captive: u8,
     holding: bool,
     /// Which tables learn.
@@ -340,14 +377,20 @@ impl ChaserBrain {
     /// A chaser with the given ID and tables, in test mode.
     pub const fn new(id: u8, avoid: AvoidTable, follow: FollowTable) -> Self {
         Self {
-            avoider: Avoider { table: avoid },
+            avoider: Avoider {
+                table: avoid,
+                clear_at: 0,
+            },
             follow,
             triggers: TriggerBank::new(),
             captured: 0,
             hold_since: 0,
+            lock_since: 0,
+            shunned_since: 0,
             segment: None,
             id,
             lock: NO_ID,
+            shunned: NO_ID,
             captive: NO_ID,
             holding: false,
             mode: Mode::TEST,
@@ -406,14 +449,21 @@ impl ChaserBrain {
         self.captured = 0;
         self.captive = NO_ID;
         self.lock = NO_ID;
+        self.shunned = NO_ID;
         self.holding = false;
         self.segment = None;
         self.triggers = TriggerBank::new();
     }
 
-    /// Turn raw readings into a percept: triggers, captures heard, target lock.
-    pub fn perceive(&mut self, raw: &Raw, cfg: &SenseConfig) -> Percept {
-        self.perceive_from(&raw.distance, raw.ir.channels(), cfg)
+    /// The target this chaser gave way on and ignores for now, or [`NO_ID`].
+    pub const fn shunned(&self) -> u8 {
+        self.shunned
+    }
+
+    /// Turn raw readings into a percept at time `now_ms`: triggers, captures heard, target
+    /// lock (and giving way, [`Config::lock_limit_ms`]).
+    pub fn perceive(&mut self, now_ms: u32, raw: &Raw, cfg: &Config) -> Percept {
+        self.perceive_from(now_ms, &raw.distance, raw.ir.channels(), cfg)
     }
 
     /// [`perceive`](Self::perceive) from the parts of a [`Raw`]: the distance readings and
@@ -421,11 +471,14 @@ impl ChaserBrain {
     /// instead of a whole 8-channel [`Raw`]).
     pub fn perceive_from(
         &mut self,
+        now_ms: u32,
         distance: &[u8; 4],
         channels: &[IrChannel],
-        cfg: &SenseConfig,
+        config: &Config,
     ) -> Percept {
+        let cfg = &config.sense;
         let avoid = sense::avoid_state(&mut self.triggers, distance, cfg.proximity);
+        self.give_way(now_ms, config);
         for p in channels.iter().filter_map(|c| c.payload) {
             if p.captive != NO_ID {
                 self.captured = with_id(self.captured, p.captive);
@@ -434,8 +487,12 @@ impl ChaserBrain {
         // The mask by value: a closure that kept `cfg` would make a firmware keep its whole
         // configuration in SRAM to read one field through a pointer.
         let targets = cfg.targets;
-        let chasable =
-            |c: &&IrChannel| in_mask(targets, c.carrier) && !in_mask(self.captured, c.carrier);
+        let shunned = self.shunned;
+        let chasable = |c: &&IrChannel| {
+            in_mask(targets, c.carrier)
+                && !in_mask(self.captured, c.carrier)
+                && c.carrier != shunned
+        };
         // Keep the locked target while it stays in view; otherwise lock on to the loudest.
         let locked = channels
             .iter()
@@ -450,6 +507,7 @@ impl ChaserBrain {
                 if c.carrier != self.lock {
                     sense::reset_follow(&mut self.triggers);
                     self.lock = c.carrier;
+                    self.lock_since = now_ms as u16;
                     self.holding = false;
                 }
                 sense::follow_view(&mut self.triggers, c, cfg)
@@ -463,6 +521,24 @@ impl ChaserBrain {
         Percept { avoid, target }
     }
 
+    /// Let go of a target held for `lock_limit_ms` without a capture, and ignore it for
+    /// `give_way_ms`; forget a target given way on once that time is over.
+    fn give_way(&mut self, now_ms: u32, cfg: &Config) {
+        // Both spans are checked every step and end within 65.5 s, so 16 bits of the clock
+        // are enough.
+        let now = now_ms as u16;
+        if self.shunned != NO_ID && now.wrapping_sub(self.shunned_since) >= cfg.give_way_ms {
+            self.shunned = NO_ID;
+        }
+        let on = cfg.lock_limit_ms != 0 && cfg.capture_hold_ms != 0;
+        if on && self.lock != NO_ID && now.wrapping_sub(self.lock_since) >= cfg.lock_limit_ms {
+            self.shunned = self.lock;
+            self.shunned_since = now;
+            self.lock = NO_ID;
+            self.holding = false;
+        }
+    }
+
     /// One control step. `advice` is the teacher's current action (used in learning mode).
     pub fn step(
         &mut self,
@@ -472,7 +548,7 @@ impl ChaserBrain {
         cfg: &Config,
         rng: &mut XorShift32,
     ) -> Output {
-        let percept = self.perceive(raw, &cfg.sense);
+        let percept = self.perceive(now_ms, raw, cfg);
         self.decide(now_ms, &percept, advice, cfg, rng)
     }
 
@@ -486,7 +562,7 @@ impl ChaserBrain {
         cfg: &Config,
         rng: &mut XorShift32,
     ) -> Output {
-        let percept = self.perceive_from(distance, channels, &cfg.sense);
+        let percept = self.perceive_from(now_ms, distance, channels, cfg);
         self.decide(now_ms, &percept, advice, cfg, rng)
     }
 
@@ -580,9 +656,14 @@ impl ChaserBrain {
             }
             None => {
                 self.holding = false;
-                let (a, reward, held_for) =
-                    self.avoider
-                        .step(self.segment, percept.avoid, self.mode.learn_avoid, cfg, rng);
+                let (a, reward, held_for) = self.avoider.step(
+                    now_ms,
+                    self.segment,
+                    percept.avoid,
+                    self.mode.learn_avoid,
+                    cfg,
+                    rng,
+                );
                 let motor = cfg.drive.avoid(a);
                 let state = percept.avoid.index() as u8;
                 (
@@ -687,7 +768,10 @@ impl TargetBrain {
     /// A target with the given ID and avoidance table, in test mode.
     pub const fn new(id: u8, avoid: AvoidTable) -> Self {
         Self {
-            avoider: Avoider { table: avoid },
+            avoider: Avoider {
+                table: avoid,
+                clear_at: 0,
+            },
             triggers: TriggerBank::new(),
             segment: None,
             id,
@@ -733,7 +817,7 @@ impl TargetBrain {
     /// channels heard (a firmware passes the few it heard, not a whole 8-channel `Raw`).
     pub fn step_from(
         &mut self,
-        _now_ms: u32,
+        now_ms: u32,
         distance: &[u8; 4],
         channels: &[IrChannel],
         cfg: &Config,
@@ -761,7 +845,7 @@ impl TargetBrain {
         } else {
             let (a, r, held_for) =
                 self.avoider
-                    .step(self.segment, s, self.mode.learn_avoid, cfg, rng);
+                    .step(now_ms, self.segment, s, self.mode.learn_avoid, cfg, rng);
             (Behaviour::Avoid, a, r, held_for, cfg.drive.avoid(a))
         };
         self.segment = Some(Segment {

@@ -51,7 +51,9 @@ pub use rng::XorShift32;
 pub use sense::{
     IrChannel, IrFrame, NO_ID, Payload, Percept, Raw, SenseConfig, SensorModel, ToneCal,
 };
-pub use state::{AvoidAction, AvoidState, FollowAction, FollowReward, FollowState, Level};
+pub use state::{
+    AvoidAction, AvoidReward, AvoidState, FollowAction, FollowReward, FollowState, Level,
+};
 pub use trigger::Levels;
 
 /// The firmware's default configuration. Scenario files override every field; the values are
@@ -74,9 +76,13 @@ pub const DEFAULT_CONFIG: Config = Config {
     test_selection: Selection::Greedy,
     follow_rule: FollowRule::Excess,
     follow_reward: FollowReward::StateWeight,
+    avoid_reward: AvoidReward::Progress,
     avoid_gain: 3,
     follow_gain: 1,
     capture_hold_ms: 2000,
+    lock_limit_ms: 20_000,
+    give_way_ms: 10_000,
+    escape_ms: 10_000,
     hold_steps: 32,
     advice_grace_steps: 12,
     drive: Drive {

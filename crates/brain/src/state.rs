@@ -120,35 +120,85 @@ impl AvoidState {
         self.0 & (Self::FRONT_LEFT | Self::FRONT_RIGHT) != 0
     }
 
+    /// How near the heading the nearest obstacle is: 3 both front sensors on, 2 one of
+    /// them, 1 a side sensor only, 0 nothing near.
+    pub const fn danger(self) -> u8 {
+        let fl = self.0 & Self::FRONT_LEFT != 0;
+        let fr = self.0 & Self::FRONT_RIGHT != 0;
+        match (fl, fr) {
+            (true, true) => 3,
+            (true, false) | (false, true) => 2,
+            _ => (self.0 != 0) as u8,
+        }
+    }
+
     /// Whether no sensor is on.
     pub const fn clear(self) -> bool {
         self.0 == 0
     }
 }
 
-/// The avoidance reward (ours: the paper does not print one). In units that the compact update
-/// multiplies by `m` (3 by default):
+/// Which reward avoidance learns from (ours: the paper does not print one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AvoidReward {
+    /// Pays for progress, like the paper's state-weight reward for following: a segment is
+    /// judged by whether the nearest obstacle moved away from the heading ([`AvoidState::danger`]).
+    Progress,
+    /// Punishes every segment that ends with a front sensor on (the first design): a turn that
+    /// makes progress (both front sensors on → one) is punished as hard as driving into the
+    /// wall, so the front states' rows sink to 0 and tie.
+    Front,
+}
+
+/// The avoidance reward of a segment `(from, action) → to`, in units that the compact update
+/// multiplies by `m` (3 by default).
 ///
-/// * `−2` when the state reached has a front sensor on (an obstacle straight ahead),
-/// * `+1` for driving forward into a state with the front clear,
-/// * `+1` for a turn that cleared the front (the state left had a front sensor on),
-/// * `−2` for turning while the front was and stays clear (wasted motion).
+/// [`AvoidReward::Progress`], by the danger `d` of the states ([`AvoidState::danger`]: 3 both
+/// front sensors on, 2 one, 1 a side sensor only, 0 clear):
+///
+/// * `−2` when the danger grew (an obstacle came nearer the heading);
+/// * `+1` when it fell (the turn or the pass moved the obstacle off the heading);
+/// * `+1` for driving forward with the front clear (`d ≤ 1` and unchanged: in the open, or
+///   along a wall), `−2` for turning there (wasted motion);
+/// * with the front blocked and the danger unchanged: `−2` for driving forward (pushing on),
+///   `0` for a turn (turning on the spot takes several segments to clear a wall: the
+///   obstacle passes from a front sensor to the side one, `FL → FL+L → L`).
+///
+/// [`AvoidReward::Front`]: `−2` when the state reached has a front sensor on, `+1` for driving
+/// forward into a state with the front clear or for a turn that cleared the front, `−2` for
+/// turning while the front was and stays clear.
 ///
 /// The punishments are `−6` after scaling, larger than the largest step bonus (`+4`), so a bad
-/// action loses value even in a well-trained neighbourhood; turning in open space therefore
-/// decays to 0 instead of tying with forward at `Q_MAX`.
-pub const fn avoid_reward(from: AvoidState, action: AvoidAction, to: AvoidState) -> i8 {
-    if to.front_blocked() {
-        -2
-    } else {
-        match action {
-            AvoidAction::Forward => 1,
-            AvoidAction::TurnLeft | AvoidAction::TurnRight => {
-                if from.front_blocked() {
-                    1
-                } else {
-                    -2
-                }
+/// action loses value even in a well-trained neighbourhood.
+pub const fn avoid_reward(
+    kind: AvoidReward,
+    from: AvoidState,
+    action: AvoidAction,
+    to: AvoidState,
+) -> i8 {
+    let forward = matches!(action, AvoidAction::Forward);
+    match kind {
+        AvoidReward::Progress => {
+            let (d, d2) = (from.danger(), to.danger());
+            if d2 > d {
+                -2
+            } else if d2 < d {
+                1
+            } else if d2 <= 1 {
+                if forward { 1 } else { -2 }
+            } else if forward {
+                -2
+            } else {
+                0
+            }
+        }
+        AvoidReward::Front => {
+            if to.front_blocked() {
+                -2
+            } else if forward || from.front_blocked() {
+                1
+            } else {
+                -2
             }
         }
     }
@@ -383,12 +433,49 @@ mod tests {
 
     #[test]
     fn avoid_reward_fixture() {
-        let clear = AvoidState::default();
-        let front = AvoidState::from_sensors(true, false, false, false);
-        assert_eq!(avoid_reward(clear, AvoidAction::Forward, clear), 1);
-        assert_eq!(avoid_reward(clear, AvoidAction::Forward, front), -2);
-        assert_eq!(avoid_reward(front, AvoidAction::TurnLeft, clear), 1);
-        assert_eq!(avoid_reward(clear, AvoidAction::TurnLeft, clear), -2);
+        let st = |fl, fr, l, r| AvoidState::from_sensors(fl, fr, l, r);
+        let clear = st(false, false, false, false);
+        let fl = st(true, false, false, false);
+        let both = st(true, true, false, false);
+        let fl_l = st(true, false, true, false);
+        let left = st(false, false, true, false);
+        use AvoidAction::{Forward, TurnLeft, TurnRight};
+        let front = |a, b, c| avoid_reward(AvoidReward::Front, a, b, c);
+        assert_eq!(front(clear, Forward, clear), 1);
+        assert_eq!(front(clear, Forward, fl), -2);
+        assert_eq!(front(fl, TurnLeft, clear), 1);
+        assert_eq!(front(clear, TurnLeft, clear), -2);
+        // The front-only reward punishes progress: both front sensors on, then one.
+        assert_eq!(front(both, TurnRight, fl), -2);
+        let progress = |a, b, c| avoid_reward(AvoidReward::Progress, a, b, c);
+        assert_eq!(progress(clear, Forward, clear), 1);
+        assert_eq!(progress(left, Forward, left), 1, "along a wall");
+        assert_eq!(progress(clear, TurnLeft, clear), -2, "turning in the open");
+        assert_eq!(progress(clear, Forward, fl), -2);
+        assert_eq!(progress(fl, TurnLeft, both), -2, "towards the wall");
+        assert_eq!(
+            progress(both, TurnRight, fl),
+            1,
+            "both front sensors, then one"
+        );
+        assert_eq!(progress(fl, TurnRight, clear), 1);
+        assert_eq!(
+            progress(fl_l, TurnRight, left),
+            1,
+            "the obstacle passes to the side"
+        );
+        assert_eq!(progress(fl, TurnRight, fl_l), 0, "on its way to the side");
+        assert_eq!(progress(fl, Forward, fl_l), -2, "pushing on");
+        assert_eq!(progress(left, TurnLeft, fl_l), -2);
+    }
+
+    #[test]
+    fn danger_orders_the_states() {
+        let st = |i: u8| AvoidState::from_index(i);
+        assert_eq!(st(0).danger(), 0);
+        assert_eq!(st(AvoidState::LEFT | AvoidState::RIGHT).danger(), 1);
+        assert_eq!(st(AvoidState::FRONT_RIGHT | AvoidState::LEFT).danger(), 2);
+        assert_eq!(st(15).danger(), 3);
     }
 
     #[test]

@@ -8,6 +8,7 @@ mod bench;
 mod bench_brain;
 mod bench_firmware;
 mod bench_lab;
+mod bench_learning;
 mod e3_chip;
 mod emulate;
 mod export;
@@ -99,6 +100,9 @@ enum BenchTarget {
     Brain(bench_brain::Args),
     /// The lab's numbers to reach: follow criterion times, E4 wall time, reproduce --quick.
     Lab(bench_lab::Args),
+    /// Self-taught avoidance seed by seed: E1 contacts, E2 greedy rewards, E4 with the run's
+    /// own tables against the hand-written ones, and their distribution over the seeds.
+    Learning(bench_learning::Args),
     /// Processor in the loop: real-time factor and simulated MHz of the AVR images in the
     /// teaching world (`--features avr`).
     Firmware(bench_firmware::Args),
@@ -128,6 +132,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::E3Chip(a) => e3_chip::run(a),
         Command::Bench(BenchTarget::Brain(a)) => bench_brain::run(a),
         Command::Bench(BenchTarget::Lab(a)) => bench_lab::run(a),
+        Command::Bench(BenchTarget::Learning(a)) => bench_learning::run(a),
         Command::Bench(BenchTarget::Firmware(a)) => bench_firmware::run(a),
         Command::Bench(BenchTarget::Sim(c)) => bench::run(c),
         Command::Emulate(a) => emulate::run(a),

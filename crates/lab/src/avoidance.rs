@@ -2,7 +2,11 @@
 //! with the learned tables (paper Figs. 10–12).
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{AvoidTable, Mode, QTable, XorShift32};
+use teachbots_brain::state::avoid_reward;
+use teachbots_brain::{
+    AvoidAction, AvoidReward, AvoidState, AvoidTable, Behaviour, Config, Mode, QTable, Report,
+    XorShift32,
+};
 use teachbots_sim::rng::{Stream, seed32_for};
 use teachbots_sim::{Scenario, SimError, World};
 
@@ -125,6 +129,10 @@ pub struct AvoidResult {
     pub rewards: Vec<RewardRecord>,
     /// The learned tables (rows), per robot.
     pub tables: Vec<Vec<[u8; 3]>>,
+    /// The reward per minute that the avoidance reward gives each robot's segments in the
+    /// greedy test (nothing learns in a test: the segments are replayed from the reports).
+    #[serde(default)]
+    pub test_reward_per_min: Vec<f64>,
 }
 
 /// Learn avoidance in `open` with the first `robots` robots, then test for `test_s`; `seed` is
@@ -146,8 +154,15 @@ pub fn avoidance(
     // Test: a fresh start from the same poses, tables learned, nothing learning.
     w.reset_trial(1)?;
     let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
+    let mut segments = Segments::new(w.config(), learners.len());
+    let mut reward = vec![0_i64; learners.len()];
     for _ in 0..steps {
         w.step();
+        for (k, r) in reward.iter_mut().enumerate() {
+            if let Some(out) = w.robots()[learners[k]].output() {
+                *r += segments.step(k, &out.report).map_or(0, i64::from);
+            }
+        }
     }
     let collisions_per_min = learners
         .iter()
@@ -167,7 +182,66 @@ pub fn avoidance(
                 .map(|(_, t)| *t.rows())
                 .map(|r| r.to_vec())
                 .collect(),
+            test_reward_per_min: reward
+                .iter()
+                .map(|&r| r as f64 * 60.0 / test_s.max(1e-9))
+                .collect(),
         },
         w,
     ))
+}
+
+/// An avoidance segment as the brain holds it: its state, action and length so far.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Seg {
+    pub(crate) state: u8,
+    pub(crate) action: u8,
+    pub(crate) dwell: u8,
+}
+
+/// The brain's segments, replayed from its reports: a segment goes on while the state stays
+/// and it has lasted fewer than `hold_steps` steps (the brain's `Prev::continues`); when it
+/// ends, it earns `avoid_reward(the brain's reward, its state, its action, the state reached)`.
+pub(crate) struct Segments {
+    hold_steps: u8,
+    reward: AvoidReward,
+    pub(crate) segs: Vec<Option<Seg>>,
+}
+
+impl Segments {
+    pub(crate) fn new(cfg: &Config, robots: usize) -> Self {
+        Self {
+            hold_steps: cfg.hold_steps,
+            reward: cfg.avoid_reward,
+            segs: vec![None; robots],
+        }
+    }
+
+    /// The reward of robot `k`'s segment that ended in this step, if one did.
+    pub(crate) fn step(&mut self, k: usize, rep: &Report) -> Option<i8> {
+        if rep.behaviour != Behaviour::Avoid {
+            self.segs[k] = None;
+            return None;
+        }
+        let hold = self.hold_steps;
+        let slot = &mut self.segs[k];
+        if let Some(sg) = slot {
+            if sg.state == rep.state && sg.dwell.saturating_add(1) < hold {
+                sg.dwell += 1;
+                return None;
+            }
+        }
+        let ended = slot.replace(Seg {
+            state: rep.state,
+            action: rep.action,
+            dwell: 0,
+        })?;
+        let a = AvoidAction::from_index(usize::from(ended.action))?;
+        Some(avoid_reward(
+            self.reward,
+            AvoidState::from_index(ended.state),
+            a,
+            AvoidState::from_index(rep.state),
+        ))
+    }
 }

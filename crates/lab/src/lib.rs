@@ -8,6 +8,7 @@ pub mod avoidance;
 pub mod experiments;
 pub mod expert;
 pub mod follow;
+pub mod learning;
 pub mod lesson;
 pub mod multi_target;
 pub mod plot;

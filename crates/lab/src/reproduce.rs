@@ -19,6 +19,7 @@ use teachbots_tables::{Tables, to_c_header, write_atomic};
 use crate::experiments::{
     self, Ablation, Arm, AvoidResult, E4Summary, Settings, TeachResult, TeacherKind, Trial,
 };
+use crate::multi_target::Cause;
 use crate::plot::{self, Series};
 use crate::progress::Progress;
 use crate::settings::{Part, with_seed};
@@ -64,8 +65,7 @@ pub enum LabError {
     Settings(String),
 }
 
-/// The paper's Table I (seconds to capture all four targets, six iterations).
-pub const PAPER_TABLE_I: [f64; 6] = [62.0, 10.0, 43.0, 31.0, 51.0, 65.0];
+pub use crate::multi_target::PAPER_TABLE_I;
 
 /// Options of a run.
 #[derive(Clone, Debug)]
@@ -428,16 +428,21 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
     }
 
     // Data.
-    let mut csv = String::from("trial,learned_s,expert_s,learned_captured\n");
+    let mut csv =
+        String::from("trial,learned_s,expert_s,learned_captured,hand_s,learned_cause,hand_cause\n");
     for t in &trials {
         let f = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_default();
+        let c = |v: Option<Cause>| v.map(Cause::name).unwrap_or_default();
         let _ = writeln!(
             csv,
-            "{},{},{},{}",
+            "{},{},{},{},{},{},{}",
             t.index,
             f(t.learned_s),
             f(t.expert_s),
-            t.learned_captured
+            t.learned_captured,
+            f(t.hand_s),
+            c(t.learned_cause),
+            c(t.hand_cause)
         );
     }
     write(&out.join("data/e4_trials.csv"), &csv)?;
@@ -499,7 +504,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         "quick": first.quick,
         "settings": set,
         "e1": { "collisions_per_min": first.e1.collisions_per_min[0], "learning_collisions_per_min": first.e1.learning_collisions_per_min[0], "learn_s": first.e1.learn_s },
-        "e2": { "collisions_per_min": first.e2.collisions_per_min, "final_reward": first.e2.rewards.iter().map(|r| r.points.last().map(|p| p.1).unwrap_or(0)).collect::<Vec<_>>() },
+        "e2": { "collisions_per_min": first.e2.collisions_per_min, "test_reward_per_min": first.e2.test_reward_per_min, "final_reward": first.e2.rewards.iter().map(|r| r.points.last().map(|p| p.1).unwrap_or(0)).collect::<Vec<_>>() },
         "e3": {
             "criterion_seconds": { "scripted": crit(TeacherKind::Scripted), "simulated_human": crit(TeacherKind::SimulatedHuman), "none": crit(TeacherKind::None) },
             "test": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.test))).collect::<serde_json::Map<_, _>>(),
@@ -514,8 +519,12 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
             "mean_s": s.learned.mean, "median_s": s.learned.median, "min_s": s.learned.min, "max_s": s.learned.max,
             "ci95_s": s.learned.ci95, "expert_ratio": s.expert_ratio,
             "expert": { "mean_s": s.expert.mean, "median_s": s.expert.median, "ci95_s": s.expert.ci95, "unfinished": s.expert_unfinished },
+            "hand_tables": s.hand.as_ref().map(|h| json!({ "mean_s": h.mean, "median_s": h.median, "ci95_s": h.ci95, "unfinished": s.hand_unfinished, "causes": s.hand_causes })),
+            "hand_ratio": s.hand.as_ref().map(|h| s.learned.mean / h.mean),
+            "causes": s.learned_causes,
             "first_six_s": trials.iter().take(6).map(|t| t.learned_s).collect::<Vec<_>>(),
             "paper_table_i_s": PAPER_TABLE_I,
+            "verdict": crate::multi_target::verdict(s),
         })),
         "avoid_yardstick": first.yardstick.as_ref().map(crate::yardstick::summary),
         "e5": first.e5.iter().map(|a| json!({
@@ -686,10 +695,18 @@ fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
                 "{}",
                 row("expert controller", &s.expert, s.expert_unfinished)
             );
+            if let Some(h) = &s.hand {
+                let _ = writeln!(m, "{}", row("hand-written tables", h, s.hand_unfinished));
+            }
             let _ = writeln!(
                 m,
-                "\nLearned ÷ expert mean capture time: **{:.2}**.\n\n![E4 histogram](figures/e4_capture_times.png)\n",
+                "\nLearned ÷ expert mean capture time: **{:.2}**.",
                 s.expert_ratio
+            );
+            let _ = writeln!(
+                m,
+                "{}![E4 histogram](figures/e4_capture_times.png)\n",
+                crate::multi_target::e4_markdown(s)
             );
         }
         None => {

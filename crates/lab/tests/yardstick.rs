@@ -20,7 +20,7 @@ fn the_yardstick_replays_the_learning_and_tests_both_tables_alike() {
         assert_eq!(y.trials, 3);
         for p in &y.punishments {
             let punished = p.turn_in_open + p.front_static + p.front_robot + p.front_unseen;
-            assert_eq!(p.rewards, p.positive + punished, "{p:?}");
+            assert_eq!(p.rewards, p.positive + p.neutral + punished, "{p:?}");
             assert_eq!(
                 p.total,
                 i64::from(p.positive) - 2 * i64::from(punished),

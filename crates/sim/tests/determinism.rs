@@ -20,9 +20,9 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 #[test]
 fn golden_hashes() {
     let golden = [
-        ("open", 0xcfc8_8343_97aa_2652_u64),
-        ("follow-training", 0x88f0_5db7_4f9e_895f),
-        ("multi-target", 0x021b_8310_34d5_6e9f),
+        ("open", 0xc716_3990_b261_09b2_u64),
+        ("follow-training", 0xec79_62b4_25d3_8b60),
+        ("multi-target", 0x905b_082a_7978_1857),
     ];
     let mut bad = Vec::new();
     for (name, want) in golden {

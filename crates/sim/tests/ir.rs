@@ -278,3 +278,58 @@ fn tone_model_has_three_receivers_and_the_brain_reads_them() {
     let lights = w.robots()[0].output().unwrap().lights;
     assert!(lights.is_on(teachbots_brain::Lights::LEFT), "{lights:?}");
 }
+
+/// Two chasers that hold the same target in the goal state capture it in the same step: the
+/// world lists one capture, the lower-indexed chaser's, and a target is never listed twice.
+#[test]
+fn a_target_is_captured_once_when_two_chasers_take_it_in_one_step() {
+    let mut s = scenario_with(
+        &[
+            (Kind::Chaser, 0, [CX, CY + 3.0, 0.0]),
+            (Kind::Chaser, 1, [CX, CY - 3.0, 0.0]),
+            (Kind::Target, 4, [CX + 25.0, CY, 0.0]),
+        ],
+        true,
+    );
+    s.brain.capture_hold_ms = 500;
+    let mut w = world(&s);
+    for i in 0..3 {
+        w.override_wheels(i, Some(crate::common::STOP)).unwrap();
+    }
+    let mut reported = Vec::new();
+    for _ in 0..60 {
+        w.step();
+        for i in 0..2 {
+            if let Some(t) = w.robots()[i].output().unwrap().report.captured {
+                reported.push((w.time_ms(), i, t));
+            }
+        }
+    }
+    assert!(reported.len() >= 2, "both chasers capture: {reported:?}");
+    assert_eq!(
+        reported[0].0, reported[1].0,
+        "in the same step: {reported:?}"
+    );
+    assert_eq!(w.captures().len(), 1, "{:?}", w.captures());
+    assert_eq!(w.captures()[0].chaser_index, 0);
+    assert_eq!(w.captures()[0].target, 4);
+}
+
+/// The built-in multi-target with its built-in tables, seed 11, trial 46: a target was once
+/// captured by two chasers one step apart (41.760 s and 41.792 s: the second had not yet
+/// heard the first's announcement). Each target is listed once.
+#[test]
+fn seed_11_trial_46_lists_each_target_once() {
+    let mut s = teachbots_sim::Scenario::builtin("multi-target").unwrap();
+    s.seed = 11;
+    let mut w = world(&s);
+    w.reset_trial(46).unwrap();
+    for _ in 0..(300_000 / 32) {
+        w.step();
+    }
+    let mut targets: Vec<u8> = w.captures().iter().map(|c| c.target).collect();
+    let n = targets.len();
+    targets.sort_unstable();
+    targets.dedup();
+    assert_eq!(targets.len(), n, "{:?}", w.captures());
+}

@@ -16,6 +16,8 @@ mod distance;
 mod ir;
 /// Trails, pictures and CSV.
 mod output;
+/// Four chasers crowding one target at a wall: giving way resolves the deadlock.
+mod pile_up;
 /// Scenario files: a mistake is refused with file, line and field.
 mod scenario_errors;
 /// ARGoS-style scenario tests: following in follow-training, captures in multi-target.

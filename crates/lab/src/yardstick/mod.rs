@@ -22,12 +22,11 @@
 //!   ([`AvoidYardstick::replica_mismatches`]).
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::state::avoid_reward;
-use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable, Report};
+use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable};
 use teachbots_sim::geom::{self, Vec2};
 use teachbots_sim::{Scenario, SimError, World, tables};
 
-use crate::avoidance;
+use crate::avoidance::{self, Segments};
 use crate::experiments::AvoidResult;
 
 mod report;
@@ -43,8 +42,13 @@ pub struct Punishments {
     pub rewards: u32,
     /// Of them, `+1`.
     pub positive: u32,
-    /// `−2` for turning while the front stayed clear.
+    /// `−2` with the front clear at the end: turning while it stayed clear, or (the
+    /// progress reward) an obstacle that came beside the robot.
     pub turn_in_open: u32,
+    /// `0`: a turn with the front blocked that neither cleared it nor made it worse (the
+    /// progress reward).
+    #[serde(default)]
+    pub neutral: u32,
     /// `−2` with a front sensor on, a wall or an obstacle nearest.
     pub front_static: u32,
     /// `−2` with a front sensor on, another robot nearest.
@@ -147,58 +151,6 @@ struct Tally {
     explored: Vec<(bool, bool)>,
 }
 
-/// An avoidance segment as the brain holds it: its state, action and length so far.
-#[derive(Clone, Copy, Debug)]
-struct Seg {
-    state: u8,
-    action: u8,
-    dwell: u8,
-}
-
-/// The brain's segments, replayed from its reports: a segment goes on while the state stays
-/// and it has lasted fewer than `hold_steps` steps (the brain's `Prev::continues`); when it
-/// ends, it earns `avoid_reward(its state, its action, the state reached)`.
-struct Segments {
-    hold_steps: u8,
-    segs: Vec<Option<Seg>>,
-}
-
-impl Segments {
-    fn new(hold_steps: u8, robots: usize) -> Self {
-        Self {
-            hold_steps,
-            segs: vec![None; robots],
-        }
-    }
-
-    /// The reward of robot `k`'s segment that ended in this step, if one did.
-    fn step(&mut self, k: usize, rep: &Report) -> Option<i8> {
-        if rep.behaviour != Behaviour::Avoid {
-            self.segs[k] = None;
-            return None;
-        }
-        let hold = self.hold_steps;
-        let slot = &mut self.segs[k];
-        if let Some(sg) = slot {
-            if sg.state == rep.state && sg.dwell.saturating_add(1) < hold {
-                sg.dwell += 1;
-                return None;
-            }
-        }
-        let ended = slot.replace(Seg {
-            state: rep.state,
-            action: rep.action,
-            dwell: 0,
-        })?;
-        let a = AvoidAction::from_index(usize::from(ended.action))?;
-        Some(avoid_reward(
-            AvoidState::from_index(ended.state),
-            a,
-            AvoidState::from_index(rep.state),
-        ))
-    }
-}
-
 impl Tally {
     fn new(s: &Scenario, robots: usize) -> Self {
         let ds = &s.sensors;
@@ -226,7 +178,7 @@ impl Tally {
             per_min: Vec::new(),
             reward_per_min: vec![Vec::new(); robots],
             last: vec![None; robots],
-            segments: Segments::new(s.brain.hold_steps, robots),
+            segments: Segments::new(&s.brain, robots),
             mismatches: 0,
             explored: vec![(false, false); robots],
         }
@@ -330,6 +282,8 @@ impl Tally {
                 }
                 if r > 0 {
                     p.positive += 1;
+                } else if r == 0 {
+                    p.neutral += 1;
                 } else {
                     match cause {
                         None => {
@@ -382,7 +336,7 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
     }
     w.reset_trial(trial)?;
     let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
-    let mut segments = Segments::new(s.brain.hold_steps, tables.len());
+    let mut segments = Segments::new(&s.brain, tables.len());
     let mut reward = vec![0_i64; tables.len()];
     for _ in 0..steps {
         w.step();

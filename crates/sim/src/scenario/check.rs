@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use teachbots_brain::{
-    AvoidTable, Config, Drive, FollowReward, FollowRule, FollowTable, Levels, LocatorCal, Mode,
-    SenseConfig, SensorModel, ToneCal,
+    AvoidReward, AvoidTable, Config, Drive, FollowReward, FollowRule, FollowTable, Levels,
+    LocatorCal, Mode, SenseConfig, SensorModel, ToneCal,
 };
 
 use super::file::*;
@@ -235,9 +235,16 @@ impl Checker<'_> {
                 FileReward::StateWeight => FollowReward::StateWeight,
                 FileReward::Plain => FollowReward::Plain,
             },
+            avoid_reward: match b.avoid_reward {
+                FileAvoidReward::Progress => AvoidReward::Progress,
+                FileAvoidReward::Front => AvoidReward::Front,
+            },
             avoid_gain: b.avoid_gain,
             follow_gain: b.follow_gain,
             capture_hold_ms: b.capture_hold_ms,
+            lock_limit_ms: b.lock_limit_ms,
+            give_way_ms: b.give_way_ms,
+            escape_ms: b.escape_ms,
             hold_steps: b.hold_steps,
             advice_grace_steps: b.advice_grace_steps,
             drive: Drive {

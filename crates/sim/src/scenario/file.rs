@@ -89,15 +89,33 @@ pub(crate) enum FileReward {
     Plain,
 }
 
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum FileAvoidReward {
+    #[default]
+    Progress,
+    Front,
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileBrain {
     pub(crate) test_selection: FileSelection,
     pub(crate) follow_rule: FileRule,
     pub(crate) follow_reward: FileReward,
+    /// Absent in files written before it existed: the built-in default.
+    #[serde(default)]
+    pub(crate) avoid_reward: FileAvoidReward,
     pub(crate) avoid_gain: u8,
     pub(crate) follow_gain: u8,
     pub(crate) capture_hold_ms: u16,
+    /// Absent in files written before giving way existed: the built-in default.
+    #[serde(default = "default_lock_limit_ms")]
+    pub(crate) lock_limit_ms: u16,
+    #[serde(default = "default_give_way_ms")]
+    pub(crate) give_way_ms: u16,
+    #[serde(default = "default_escape_ms")]
+    pub(crate) escape_ms: u16,
     pub(crate) hold_steps: u8,
     pub(crate) advice_grace_steps: u8,
     pub(crate) drive: FileDrive,
@@ -153,4 +171,16 @@ pub(crate) struct FileScenario {
     #[serde(default)]
     pub(crate) training: Option<toml::Table>,
     pub(crate) robot: Vec<FileRobot>,
+}
+
+fn default_lock_limit_ms() -> u16 {
+    teachbots_brain::DEFAULT_CONFIG.lock_limit_ms
+}
+
+fn default_escape_ms() -> u16 {
+    teachbots_brain::DEFAULT_CONFIG.escape_ms
+}
+
+fn default_give_way_ms() -> u16 {
+    teachbots_brain::DEFAULT_CONFIG.give_way_ms
 }

@@ -305,13 +305,18 @@ impl World {
     // ---- control ----------------------------------------------------------------------
 
     /// The control phase's captures (the controllers stepped in `sense_and_control`), in robot
-    /// index order.
+    /// index order. A target is captured once: a chaser that reports a target already taken
+    /// (by a lower-indexed chaser in the same step, or by another one in an earlier step whose
+    /// announcement it had not heard yet: IR payloads are heard one step late) is not listed.
     fn control(&mut self) -> usize {
         let now = self.time_ms() as u32;
-        // Captures in robot index order.
+        // Captures in robot index order: in one step the lowest index wins.
         let mut new = 0;
         for (i, r) in self.robots.iter().enumerate() {
             if let Some(t) = r.output.as_ref().and_then(|o| o.report.captured) {
+                if self.captures.iter().any(|c| c.target == t) {
+                    continue;
+                }
                 self.captures.push(Capture {
                     time_ms: u64::from(now),
                     chaser_index: i,
