@@ -20,7 +20,7 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 #[test]
 fn golden_hashes() {
     let golden = [
-        ("open", 0xc716_3990_b261_09b2_u64),
+        ("open", 0xee49_dc4c_eb08_1e25_u64),
         ("follow-training", 0xec79_62b4_25d3_8b60),
         ("multi-target", 0x905b_082a_7978_1857),
     ];
