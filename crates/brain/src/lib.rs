@@ -82,7 +82,7 @@ pub const DEFAULT_CONFIG: Config = Config {
     capture_hold_ms: 2000,
     lock_limit_ms: 20_000,
     give_way_ms: 10_000,
-    escape_ms: 10_000,
+    escape_ms: 5_000,
     hold_steps: 32,
     advice_grace_steps: 12,
     drive: Drive {
@@ -110,6 +110,6 @@ pub const RAW_BYTES: usize = core::mem::size_of::<Raw>();
 /// `cargo +nightly rustc -Z build-std=core --target avr-none -- -Z print-type-sizes` reports.
 pub const RAW_BYTES_AVR: usize = 4 + sense::MAX_CHANNELS * (1 + 3 * 4 + 1 + 2) + 1;
 /// All the RAM one chaser control step needs beside its stack, on the AVR: the brain's state,
-/// its RNG and the readings (`ChaserBrain` is 104 bytes there as here; 241 bytes of 512).
+/// its RNG and the readings (`ChaserBrain` is 112 bytes there as here; 249 bytes of 512).
 pub const CHASER_STEP_RAM_BYTES_AVR: usize = CHASER_RAM_BYTES + RAW_BYTES_AVR;
 const _: () = assert!(CHASER_STEP_RAM_BYTES_AVR <= 512 / 2);

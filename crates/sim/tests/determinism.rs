@@ -21,7 +21,7 @@ fn hash_after(name: &str, steps: u32, seed: Option<u64>) -> u64 {
 fn golden_hashes() {
     let golden = [
         ("open", 0xee49_dc4c_eb08_1e25_u64),
-        ("follow-training", 0xec79_62b4_25d3_8b60),
+        ("follow-training", 0x88f0_5db7_4f9e_895f),
         ("multi-target", 0x905b_082a_7978_1857),
     ];
     let mut bad = Vec::new();

@@ -227,39 +227,29 @@ pub fn markdown(y: &Yardsticks) -> String {
         .map(|r| format!("{r:+.1}"))
         .collect::<Vec<_>>()
         .join(", ");
+    let positive = sum(p, |x| x.positive);
+    let neutral = sum(p, |x| x.neutral);
+    let rewards = sum(p, |x| x.rewards);
+    let (e, l) = (early(&y.e2.reward_per_min), late(&y.e2.reward_per_min));
     m.push_str(&format!(
-        "**Why E2's cumulative reward keeps falling.** The learning was run again with the same seed (the same run: {}, the same tables at the end; the brain's rewards replayed with {} differences) and every punishment (−2) sorted by its cause (`data/yardstick.json`). Of the {} punishments of the four robots, {} ({:.0} %) came with a wall or obstacle in front, {} ({:.0} %) with another robot in front — {} of those right after driving forward into clear space: a neighbour the robot could not see came into its front, and it was punished for the right action — and {} ({:.0} %) for turning in the open. Being hit by a neighbour is punished, but it is a small part: E1's robot, alone in the arena, loses reward as well ({e1_sum} over its learning, {} punishments, none from a robot). The larger part is how the tables learn the states with a front sensor on: {} of the front punishments ended a turn that had not yet cleared the front and {} a forward segment from a front already blocked, so every action there is punished at first, a value at 0 stays at 0, and the rows of those states stay tied (at the end of learning {} of the 12 front states per robot). While learning, the roulette wheel picks among tied actions at random: {} of the {} punishments ({:.0} %; E1: {} of {}) were such picks, and {} more an action valued below the best. A greedy test takes the first of tied actions (turn right) and turns until the front is clear; tested so, {tested} (reward per minute of each robot's test: {per_robot}; the mean {:.1}, the hand-written table's {:.1}), against {:.1} per minute in the first three minutes of learning and {:.1} in the last five ({final_sum} in all).\n\n",
+        "**What E2's reward is made of.** The learning was run again with the same seed (the same run: {}, the same tables at the end; the brain's rewards replayed with {} differences) and every reward sorted by its cause (`data/yardstick.json`). Of the {rewards} rewards of the four robots, {positive} were positive, {neutral} zero (a turn with the front blocked on its way to clearing it) and {punished} punishments (−2): {stat} ({:.0} %) with a wall or obstacle in front, {robot} ({:.0} %) with another robot in front — {after_fwd} of those right after driving forward into clear space: a neighbour the robot could not see came into its front, and it was punished for the right action — and {open} ({:.0} %) with the front clear (a turn in the open, or something that came beside the robot). E1's robot, alone in the arena, earned {e1_sum} over its learning, with {e1_punished} punishments. Of the punishments, {after_turn} ended a turn that had not yet cleared the front and {fwd_blocked} a forward segment from a front already blocked; {tied} ({:.0} %; E1: {e1_tied} of {e1_punished}) were the roulette wheel's picks among tied actions and {explored} more an action valued below the best. At the end of learning {} of the 12 front states per robot have their best value shared by two actions or more. Tested greedily, {tested} (reward per minute of each robot's test, over all trials: {per_robot}; the mean {:.1}, the hand-written table's {:.1}). While learning: {e:.1} per minute in the first three minutes, {l:.1} in the last five ({final_sum} in all).\n\n",
         if y.e2.same_run { "yes" } else { "NO" },
         y.e2.replica_mismatches,
-        punished,
-        stat,
         pct(stat, punished),
-        robot,
         pct(robot, punished),
-        after_fwd,
-        open,
         pct(open, punished),
-        e1_punished,
-        after_turn,
-        fwd_blocked,
+        pct(tied, punished),
         y.e2
             .front_rows_tied
             .iter()
             .map(u32::to_string)
             .collect::<Vec<_>>()
             .join(", "),
-        tied,
-        punished,
-        pct(tied, punished),
-        e1_tied,
-        e1_punished,
-        explored,
         mean(&y.e2.learned_reward_per_min),
         mean(&y.e2.hand_reward_per_min),
-        early(&y.e2.reward_per_min),
-        late(&y.e2.reward_per_min),
     ));
-    m.push_str("The reward per minute shows the learning better than the cumulative sum: it rises from the first minutes, as turning in the open is unlearned, and then stays below zero for the reasons above.\n\n![E2 reward per minute](figures/e2_reward_per_min.png)\n\n![E2 punishments by cause](figures/e2_punishments.png)\n\n");
+    let trend = if l > e { "rises" } else { "does not rise" };
+    m.push_str(&format!("The reward per minute shows the learning better than the cumulative sum: it {trend} from the first three minutes ({e:.1}) to the last five ({l:.1}).\n\n![E2 reward per minute](figures/e2_reward_per_min.png)\n\n![E2 punishments by cause](figures/e2_punishments.png)\n\n"));
     m
 }
 
