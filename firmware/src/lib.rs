@@ -15,6 +15,7 @@ pub mod brains;
 pub mod cal;
 pub mod inputs;
 pub mod ir;
+pub mod link;
 pub mod probe;
 pub mod report;
 pub mod robot;

@@ -16,8 +16,8 @@ mod shared;
 
 #[cfg(not(feature = "teach"))]
 use teachbots_brain::ChaserBrain;
+use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::Receiver;
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -38,7 +38,7 @@ static mut ROBOT: Robot<ChaserBrain> = Robot::new();
 static mut ROBOT: Robot<teachbots_firmware::brains::TeachChaser> = Robot::new();
 /// The link's receiver: each request is read in its buffer, and the reply encoded and sent
 /// from there.
-static mut RECEIVER: Receiver = Receiver::new();
+static mut RECEIVER: Link = Link::new();
 
 #[avr_device::entry]
 fn main() -> ! {

@@ -13,15 +13,15 @@
 //!   protocol has one request outstanding at a time).
 
 use teachbots_firmware::brains::Brain;
+use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::Receiver;
 
 use crate::board;
 use crate::shared::{self, RX, TX};
 
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,
 /// used by the main loop only (never by an interrupt).
-pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Receiver) -> ! {
+pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
     let mut eeprom = board::Eeprom::take();
     robot.restore(&mut eeprom);
     shared::ir_publish(robot.last().payload);

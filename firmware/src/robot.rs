@@ -9,17 +9,18 @@
 //! mode, advice or table write received while step `k` is the latest takes effect in step
 //! `k + 1` and is acknowledged with `k`.
 
+use teachbots_brain::Q_MAX;
 use teachbots_brain::{
     Behaviour, FollowAction, Lights, Mode, MotorCommand, NO_ID, Output, Payload, Report, XorShift32,
 };
 use teachbots_link::wire::{
-    ErrorCode, PROTOCOL_VERSION, Receiver, Reply, Request, RobotInfo, StateReport, TableImage,
-    TableSource,
+    ErrorCode, NONE, PROTOCOL_VERSION, StateReport, TABLE_IMAGE_LEN, TableImage, TableSource, ty,
 };
 
 use crate::brains::Brain;
 use crate::cal;
 use crate::inputs::{self, Debounce, Readings, button};
+use crate::link::{self, Incoming, Link};
 use crate::store::{self, Eeprom, Saver};
 
 /// The tables a robot starts with when its EEPROM holds none: all zero (it learns from
@@ -218,69 +219,111 @@ impl<B: Brain> Robot<B> {
         )
     }
 
-    /// Obey one request; the reply (its tables, for read-tables, borrowed from the brain: no
-    /// 84-byte value on the stack).
+    /// Feed one received byte; at the end of a request (or of an intact frame that must be
+    /// refused), the reply's COBS bytes to send between two delimiters. The request is read
+    /// in the link's buffer and the reply encoded into it ([`Link`]), so the robot keeps no
+    /// frame in RAM; push no byte until the reply has gone. The replies are those of the
+    /// codec's robot side (`Receiver::push_request`, `Request::parse`, `Receiver::encode`),
+    /// byte for byte.
     #[inline(never)]
-    pub fn answer(&mut self, req: Request<'_>) -> Reply<'_> {
-        let ack = Reply::Ack {
-            of: req.ty(),
-            step: self.step_number(),
-        };
-        match req {
-            Request::Hello { version } if version != PROTOCOL_VERSION => Reply::Error {
-                code: ErrorCode::BadVersion,
-                detail: PROTOCOL_VERSION,
-            },
-            Request::Hello { .. } => Reply::HelloReply(RobotInfo {
-                version: PROTOCOL_VERSION,
-                robot_id: B::ID,
-                mode: self.brain.mode(),
-                tables: self.tables,
-            }),
-            Request::SetMode(m) => {
-                self.set_mode(m);
-                ack
+    pub fn receive<'r>(&mut self, link: &'r mut Link, byte: u8) -> Option<&'r [u8]> {
+        let f = link.take(byte)?;
+        let answer = self.obey(link, &f);
+        let [s0, s1, s2, s3] = self.step_number().to_be_bytes();
+        let mode = mode_byte(self.brain.mode());
+        let (t, seq) = (f.ty, f.seq);
+        // The payloads (at most 14 bytes here; the tables are sent from the brain).
+        let (rt, small, n): (u8, [u8; 14], usize) = match answer {
+            Answer::Ack => (ty::ACK, pad([t, s0, s1, s2, s3]), 5),
+            Answer::Hello => {
+                let tables = self.tables as u8;
+                let info = [PROTOCOL_VERSION, B::ID, mode, 16, 9, Q_MAX, tables];
+                (ty::HELLO_REPLY, pad(info), 7)
             }
-            Request::Advise { action, hold_ms } => {
+            Answer::State => {
+                let (r, out) = (self.last.report, &self.last);
+                let state = [
+                    s0,
+                    s1,
+                    s2,
+                    s3,
+                    mode,
+                    r.behaviour as u8,
+                    r.state,
+                    r.action,
+                    u8::from(r.advised) | u8::from(r.reward.is_some()) << 1,
+                    r.reward.unwrap_or(0) as u8,
+                    r.captured.unwrap_or(NONE),
+                    out.lights.0,
+                    out.motor.left as u8,
+                    out.motor.right as u8,
+                ];
+                (ty::STATE, state, 14)
+            }
+            Answer::Tables => {
+                let (a, f) = (
+                    self.brain.avoid_rows().as_flattened(),
+                    self.brain.follow_rows().as_flattened(),
+                );
+                return Some(link.reply(ty::TABLES, seq, [a, f]));
+            }
+            Answer::Error(code, detail) => (ty::ERROR, pad([code as u8, detail]), 2),
+        };
+        Some(link.reply(rt, seq, [small.get(..n).unwrap_or(&[]), &[]]))
+    }
+
+    /// Obey an intact frame (its fields checked as `Request::parse` checks them); what to
+    /// answer.
+    #[inline(never)]
+    fn obey(&mut self, link: &Link, f: &Incoming) -> Answer {
+        if let Some((code, detail)) = link::check_type(f) {
+            return Answer::Error(code, detail);
+        }
+        let a0 = link.arg(0);
+        match f.ty {
+            ty::HELLO if a0 != PROTOCOL_VERSION => {
+                Answer::Error(ErrorCode::BadVersion, PROTOCOL_VERSION)
+            }
+            ty::HELLO => Answer::Hello,
+            ty::SET_MODE if a0 > 0b11 => Answer::Error(ErrorCode::BadValue, 0),
+            ty::SET_MODE => {
+                self.set_mode(Mode {
+                    learn_avoid: a0 & 1 != 0,
+                    learn_follow: a0 & 2 != 0,
+                });
+                Answer::Ack
+            }
+            ty::ADVISE => {
+                let action = match a0 {
+                    NONE => None,
+                    _ => match FollowAction::from_index(usize::from(a0)) {
+                        Some(a) => Some(a),
+                        None => return Answer::Error(ErrorCode::BadValue, 0),
+                    },
+                };
+                let hold_ms = u16::from_be_bytes([link.arg(1), link.arg(2)]);
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
                 self.advice_until = (hold_ms > 0).then(|| {
-                    let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
-                    self.steps.wrapping_add(n.saturating_sub(1))
+                    let n = hold_ms.div_ceil(cal::STEP_MS as u16);
+                    self.steps.wrapping_add(u32::from(n).saturating_sub(1))
                 });
-                ack
+                Answer::Ack
             }
-            Request::GetState => Reply::State(self.report()),
-            Request::ReadTables => Reply::Tables {
-                avoid: self.brain.avoid_rows(),
-                follow: self.brain.follow_rows(),
+            ty::GET_STATE => Answer::State,
+            ty::READ_TABLES => Answer::Tables,
+            ty::WRITE_TABLES => match link.first_above_q_max(TABLE_IMAGE_LEN) {
+                Some(at) => Answer::Error(ErrorCode::BadValue, at),
+                None => {
+                    // From the link's buffer into the brain.
+                    self.brain.load_with(|i| link.arg(i));
+                    self.request_save();
+                    Answer::Ack
+                }
             },
-            Request::WriteTables(t) => {
-                // Checked already (each value ≤ Q_MAX): from the receiver's buffer into the
-                // brain.
-                self.brain.load_with(|i| t.get(i));
-                self.request_save();
-                ack
-            }
+            // The reply types (their lengths fit): a robot takes only requests.
+            t => Answer::Error(ErrorCode::NotARequest, t),
         }
-    }
-
-    /// Feed one received byte; at the end of a request (or of an intact frame that must be
-    /// refused), the reply's COBS bytes to send between two delimiters. The request is read
-    /// in the receiver's buffer and the reply encoded into it (`Receiver::push_request`,
-    /// `Receiver::encode`), so the robot keeps no frame in RAM; push no byte until the reply
-    /// has gone.
-    #[inline(never)]
-    pub fn receive<'r>(&mut self, rx: &'r mut Receiver, byte: u8) -> Option<&'r [u8]> {
-        let (seq, reply) = match rx.push_request(byte)? {
-            Ok((seq, req)) => (seq, self.answer(req)),
-            // Intact but refused: say why. Corrupt: drop it; the host retries.
-            Err(e) => match (e.reply(), rx.refused_seq()) {
-                (Some((code, detail)), Some(seq)) => (seq, Reply::Error { code, detail }),
-                _ => return None,
-            },
-        };
-        Some(rx.encode(seq, &reply))
     }
 
     /// Let a save in progress write its next byte (call it often; it returns at once while
@@ -297,6 +340,28 @@ impl<B: Brain> Robot<B> {
     }
 }
 
+/// What a request is answered with.
+enum Answer {
+    Ack,
+    Hello,
+    State,
+    Tables,
+    Error(ErrorCode, u8),
+}
+
+/// A short payload in the 14-byte buffer of the longest.
+fn pad<const N: usize>(b: [u8; N]) -> [u8; 14] {
+    let mut p = [0; 14];
+    for (d, s) in p.iter_mut().zip(b) {
+        *d = s;
+    }
+    p
+}
+
+fn mode_byte(m: Mode) -> u8 {
+    u8::from(m.learn_avoid) | u8::from(m.learn_follow) << 1
+}
+
 /// Byte `i` of two tables in wire order (avoid 16×3, then follow 9×4).
 fn table_byte(avoid: &[u8], follow: &[u8], i: usize) -> u8 {
     match i.checked_sub(avoid.len()) {
@@ -308,8 +373,10 @@ fn table_byte(avoid: &[u8], follow: &[u8], i: usize) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use teachbots_brain::ChaserBrain;
-    use teachbots_link::wire::{Frame, MAX_COBS, MAX_RAW, Message, cobs_encode, crc16};
+    use teachbots_brain::{ChaserBrain, XorShift32};
+    use teachbots_link::wire::{
+        Frame, MAX_COBS, MAX_RAW, Message, Receiver, Reply, Request, RobotInfo, cobs_encode, crc16,
+    };
 
     type Robot = super::Robot<ChaserBrain>;
     const LEARN: Mode = <ChaserBrain as Brain>::LEARN;
@@ -330,7 +397,7 @@ mod tests {
     }
 
     /// The COBS bytes the robot sends back for the bytes on the wire, if it replies.
-    fn exchange(robot: &mut Robot, rx: &mut Receiver, wire: &[u8]) -> Option<Vec<u8>> {
+    fn exchange(robot: &mut Robot, rx: &mut Link, wire: &[u8]) -> Option<Vec<u8>> {
         let mut reply = None;
         for &b in wire {
             if let Some(cobs) = robot.receive(rx, b) {
@@ -343,7 +410,7 @@ mod tests {
 
     /// Send a request; the reply must be exactly the frame of `want` (the codec's own
     /// encoding of the message, so no reply decoder is needed here).
-    fn expect(robot: &mut Robot, rx: &mut Receiver, seq: u8, req: Message, want: Message) {
+    fn expect(robot: &mut Robot, rx: &mut Link, seq: u8, req: Message, want: Message) {
         let got = exchange(robot, rx, Frame::new(seq, req).encode().as_bytes());
         let want_wire = Frame::new(seq, want).encode();
         let w = want_wire.as_bytes();
@@ -366,7 +433,7 @@ mod tests {
     #[test]
     fn every_request_is_answered_as_the_protocol_says() {
         let mut ee = Mem(vec![0xFF; 512]);
-        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        let (mut robot, mut rx) = (Robot::new(), Link::new());
         robot.restore(&mut ee);
         let info = RobotInfo {
             version: PROTOCOL_VERSION,
@@ -412,7 +479,7 @@ mod tests {
 
     #[test]
     fn bad_values_are_refused_and_corrupt_frames_dropped() {
-        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        let (mut robot, mut rx) = (Robot::new(), Link::new());
         // A table value above Q_MAX at payload offset 10: error bad-value, detail 10, and
         // the tables stay as they were.
         let mut raw = [0_u8; MAX_RAW];
@@ -453,7 +520,7 @@ mod tests {
     #[test]
     fn tables_saved_come_back_after_a_reset() {
         let mut ee = Mem(vec![0xFF; 512]);
-        let (mut robot, mut rx) = (Robot::new(), Receiver::new());
+        let (mut robot, mut rx) = (Robot::new(), Link::new());
         robot.restore(&mut ee);
         let img = image(9);
         let ack = Message::Ack {
@@ -476,5 +543,150 @@ mod tests {
         third.restore(&mut ee);
         assert_eq!(third.tables_source(), TableSource::Corrupt);
         assert_eq!(third.brain().follow_table().rows(), &[[0; 4]; 9]);
+    }
+
+    /// The robot's answer by the codec's robot side (`Receiver::push_request`,
+    /// `Request::parse`, `Receiver::encode`): what the firmware did before [`Link`], the
+    /// reference [`Robot::receive`] must equal.
+    fn reference_receive<'r>(
+        robot: &mut Robot,
+        rx: &'r mut Receiver,
+        byte: u8,
+    ) -> Option<&'r [u8]> {
+        let (seq, reply) = match rx.push_request(byte)? {
+            Ok((seq, req)) => (seq, reference_answer(robot, req)),
+            Err(e) => match (e.reply(), rx.refused_seq()) {
+                (Some((code, detail)), Some(seq)) => (seq, Reply::Error { code, detail }),
+                _ => return None,
+            },
+        };
+        Some(rx.encode(seq, &reply))
+    }
+
+    fn reference_answer<'a>(robot: &'a mut Robot, req: Request<'_>) -> Reply<'a> {
+        let ack = Reply::Ack {
+            of: req.ty(),
+            step: robot.step_number(),
+        };
+        match req {
+            Request::Hello { version } if version != PROTOCOL_VERSION => Reply::Error {
+                code: ErrorCode::BadVersion,
+                detail: PROTOCOL_VERSION,
+            },
+            Request::Hello { .. } => Reply::HelloReply(RobotInfo {
+                version: PROTOCOL_VERSION,
+                robot_id: <ChaserBrain as Brain>::ID,
+                mode: robot.brain.mode,
+                tables: robot.tables,
+            }),
+            Request::SetMode(m) => {
+                robot.set_mode(m);
+                ack
+            }
+            Request::Advise { action, hold_ms } => {
+                robot.advice = action;
+                robot.advice_until = (hold_ms > 0).then(|| {
+                    let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
+                    robot.steps.wrapping_add(n.saturating_sub(1))
+                });
+                ack
+            }
+            Request::GetState => Reply::State(robot.report()),
+            Request::ReadTables => Reply::Tables {
+                avoid: robot.brain.avoid_rows(),
+                follow: robot.brain.follow_rows(),
+            },
+            Request::WriteTables(t) => {
+                robot.brain.load_with(|i| t.get(i));
+                robot.request_save();
+                ack
+            }
+        }
+    }
+
+    /// A raw frame of any type, length and payload with a good CRC (so the robot must judge
+    /// its type, length and fields), COBS-encoded between delimiters.
+    fn raw_frame(t: u8, seq: u8, payload: &[u8]) -> Vec<u8> {
+        let mut raw = vec![t, seq, payload.len() as u8];
+        raw.extend_from_slice(payload);
+        let crc = crc16(&raw);
+        raw.extend_from_slice(&crc.to_be_bytes());
+        let mut cobs = [0_u8; 300];
+        let n = cobs_encode(&raw, &mut cobs).unwrap();
+        let mut wire = vec![0];
+        wire.extend_from_slice(&cobs[..n]);
+        wire.push(0);
+        wire
+    }
+
+    /// Random byte streams: well-formed requests of every type with random fields, reply
+    /// types, unknown types, wrong lengths, values out of range, flipped bits, garbage,
+    /// oversized runs, interleaved with control steps. The new receiver and the codec's
+    /// robot side must give the same reply to every byte and leave the same robot.
+    #[test]
+    fn link_answers_as_the_codec_does() {
+        let mut rng = XorShift32::new(0x5EED_1234);
+        let mut r = |n: u32| rng.next_u32() % n;
+        let (mut a, mut b) = (Robot::new(), Robot::new());
+        let (mut link, mut rx) = (Link::new(), Receiver::new());
+        let mut replies = 0;
+        for round in 0..20_000_u32 {
+            let seq = r(256) as u8;
+            let t = match r(6) {
+                0 => r(256) as u8,
+                1 => [0x80, 0x81, 0x84, 0x85, 0xFF][r(5) as usize],
+                _ => 1 + r(6) as u8,
+            };
+            let len = match r(4) {
+                0 => r(90) as usize,
+                _ => payload_len_of(t),
+            };
+            let payload: Vec<u8> = (0..len)
+                .map(|_| match r(3) {
+                    0 => r(256) as u8,
+                    1 => r(4) as u8,
+                    _ => r(241) as u8,
+                })
+                .collect();
+            let mut wire = match r(8) {
+                0 => (0..r(120)).map(|_| r(256) as u8).collect(),
+                1 => {
+                    let mut w = vec![0];
+                    w.extend((0..91 + r(10)).map(|_| 1 + r(255) as u8));
+                    w.push(0);
+                    w
+                }
+                _ => raw_frame(t, seq, &payload),
+            };
+            if r(10) == 0 && wire.len() > 2 {
+                let at = r(wire.len() as u32) as usize;
+                wire[at] ^= 1 << r(8);
+            }
+            for &byte in &wire {
+                let got = a.receive(&mut link, byte).map(<[u8]>::to_vec);
+                let want = reference_receive(&mut b, &mut rx, byte).map(<[u8]>::to_vec);
+                assert_eq!(got, want, "round {round}: {wire:02x?}");
+                replies += usize::from(got.is_some());
+            }
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "round {round}");
+            if r(3) == 0 {
+                let readings = Readings {
+                    distance: [r(256) as u8, r(256) as u8, r(256) as u8, r(256) as u8],
+                    magnitude: [r(1024) as u16, r(1024) as u16],
+                    tones: r(8) as u8,
+                    buttons: r(64) as u8,
+                };
+                let (x, y) = (
+                    *a.control_step(&readings, None),
+                    *b.control_step(&readings, None),
+                );
+                assert_eq!(x, y);
+            }
+        }
+        assert!(replies > 10_000, "{replies} replies");
+    }
+
+    fn payload_len_of(t: u8) -> usize {
+        teachbots_link::wire::payload_len(t).unwrap_or(0)
     }
 }

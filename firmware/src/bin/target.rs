@@ -17,8 +17,8 @@ mod program;
 mod shared;
 
 use teachbots_brain::TargetBrain;
+use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::Receiver;
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -30,7 +30,7 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 }
 
 static mut ROBOT: Robot<TargetBrain> = Robot::new();
-static mut RECEIVER: Receiver = Receiver::new();
+static mut RECEIVER: Link = Link::new();
 
 #[avr_device::entry]
 fn main() -> ! {
