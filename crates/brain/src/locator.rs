@@ -102,24 +102,29 @@ fn div_narrow(n: u32, d: u32) -> u32 {
 }
 
 /// Whole-unit and 1/16-unit distance from `D²` in 1/16 unit².
+///
+/// No step can overflow, so the arithmetic wraps (8-bit code is smaller than saturating):
+/// `k ≤ 250`, so `16·k² ≤ 1 000 000` and `16·(k² + k) + 4` fit easily; `k² ≤ ⌊D²⌋` (the
+/// search's invariant), so `16·k² ≤ dd_q4` and the difference does not underflow; and
+/// `16·k + frac ≤ 4 000 + u32::MAX / 501`.
 fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
     let whole_sq = dd_q4 >> FRAC_BITS;
     let k = isqrt_floor(whole_sq);
     let k32 = u32::from(k);
-    let k_sq_q4 = k32.saturating_mul(k32) << FRAC_BITS;
+    let k_sq_q4 = u32::from(u16::from(k).wrapping_mul(u16::from(k))) << FRAC_BITS;
     let rounded = if whole_sq >= 62_500 {
         250
-    } else if dd_q4 > k_sq_q4.saturating_add(k32 << FRAC_BITS).saturating_add(4) {
+    } else if dd_q4 > k_sq_q4.wrapping_add(k32 << FRAC_BITS).wrapping_add(4) {
         // D² > (k + ½)² = k² + k + ¼
-        k.saturating_add(1)
+        k.wrapping_add(1)
     } else {
         k
     };
     let frac = div_narrow(
-        dd_q4.saturating_sub(k_sq_q4),
-        k32.saturating_mul(2).saturating_add(1),
+        dd_q4.wrapping_sub(k_sq_q4),
+        k32.wrapping_mul(2).wrapping_add(1),
     );
-    let fine = (k32 << FRAC_BITS).saturating_add(frac);
+    let fine = (k32 << FRAC_BITS).wrapping_add(frac);
     (rounded, fine)
 }
 

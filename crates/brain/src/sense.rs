@@ -288,10 +288,12 @@ pub const fn with_id(mask: u16, id: u8) -> u16 {
 
 /// The total strength of a channel, for picking the nearest target.
 pub fn loudness(ch: &IrChannel) -> u64 {
-    ch.strength
-        .iter()
-        .map(|&s| u64::from(s))
-        .fold(0, u64::saturating_add)
+    // Three u32 values never overflow a u64, so the sum wraps nowhere (and needs no
+    // saturation code on an 8-bit chip).
+    let [a, b, c] = ch.strength;
+    u64::from(a)
+        .wrapping_add(u64::from(b))
+        .wrapping_add(u64::from(c))
 }
 
 #[cfg(test)]
