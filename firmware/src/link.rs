@@ -11,8 +11,8 @@
 
 use teachbots_brain::Q_MAX;
 use teachbots_link::wire::{
-    CRC16_INIT, ErrorCode, HEADER_LEN, MAX_COBS, TABLE_IMAGE_LEN, cobs_decode_in_place,
-    cobs_encode_in_place, crc16_update, ty,
+    CRC16_INIT, ErrorCode, HEADER_LEN, MAX_COBS, MAX_PAYLOAD, TABLE_IMAGE_LEN,
+    cobs_decode_in_place, cobs_encode_in_place, crc16_update, ty,
 };
 
 /// An intact frame received: its type, sequence number and payload length (the payload is
@@ -86,7 +86,6 @@ impl Link {
     /// byte and CRC good), the frame. Empty frames, runs longer than [`MAX_COBS`] and
     /// corrupt frames give None (no reply: the host retries). The buffer is empty again for
     /// the next frame either way; the frame's payload stays readable until the next byte.
-    #[inline(never)]
     pub fn take(&mut self, byte: u8) -> Option<Incoming> {
         if byte != 0 {
             match self.buf.get_mut(usize::from(self.len)) {
@@ -141,30 +140,33 @@ impl Link {
         (0..n).find(|&i| self.arg(i) > Q_MAX).map(|i| i as u8)
     }
 
-    /// Write a reply of type `t` and sequence number `seq` into the buffer, its payload the
-    /// bytes of `parts` one after the other, COBS-encoded; its bytes (to send between two
-    /// delimiters).
+    /// Where a reply's payload goes: write it here (after reading what the frame taken
+    /// holds: the two overlap), then [`send`](Self::send) it.
+    pub fn payload_mut(&mut self) -> Option<&mut [u8; MAX_PAYLOAD]> {
+        // Always there: the buffer holds a header, the largest payload and a CRC (the
+        // lengths are constants, so no check is left in the code).
+        let (_, rest) = self.buf.split_first_chunk_mut::<{ 1 + HEADER_LEN }>()?;
+        rest.first_chunk_mut::<MAX_PAYLOAD>()
+    }
+
+    /// Finish a reply of type `t` and sequence number `seq` whose `len` payload bytes were
+    /// written with [`payload_mut`](Self::payload_mut): the header and CRC around them, COBS
+    /// in place; its bytes (to send between two delimiters).
     #[inline(never)]
-    pub fn reply(&mut self, t: u8, seq: u8, parts: [&[u8]; 2]) -> &[u8] {
+    pub fn send(&mut self, t: u8, seq: u8, len: u8) -> &[u8] {
         self.len = 0;
         self.overflow = false;
         // The raw frame at buf[1..]: type, seq, len, payload, CRC; then COBS in place.
-        let mut at = 1 + HEADER_LEN;
-        for &b in parts[0].iter().chain(parts[1]) {
-            if let Some(s) = self.buf.get_mut(at) {
-                *s = b;
-                at = at.wrapping_add(1);
-            }
+        let len = len.min(MAX_PAYLOAD as u8);
+        if let Some([_, a, b, c]) = self.buf.first_chunk_mut::<4>() {
+            (*a, *b, *c) = (t, seq, len);
         }
-        let plen = at.wrapping_sub(1 + HEADER_LEN);
-        if let Some([a, b, c]) = self.buf.get_mut(1..=HEADER_LEN) {
-            (*a, *b, *c) = (t, seq, plen as u8);
-        }
-        let c = crc(self.buf.get(1..at).unwrap_or(&[]));
-        if let Some([hi, lo]) = self.buf.get_mut(at..at.wrapping_add(2)) {
+        let end = usize::from(len).wrapping_add(1 + HEADER_LEN);
+        let c = crc(self.buf.get(1..end).unwrap_or(&[]));
+        if let Some([hi, lo]) = self.buf.get_mut(end..end.wrapping_add(2)) {
             [*hi, *lo] = c.to_be_bytes();
         }
-        let n = cobs_encode_in_place(&mut self.buf, at.wrapping_add(1)).unwrap_or(0);
+        let n = cobs_encode_in_place(&mut self.buf, end.wrapping_add(1)).unwrap_or(0);
         self.buf.get(..n).unwrap_or(&[])
     }
 }

@@ -231,45 +231,61 @@ impl<B: Brain> Robot<B> {
         let answer = self.obey(link, &f);
         let [s0, s1, s2, s3] = self.step_number().to_be_bytes();
         let mode = mode_byte(self.brain.mode());
-        let (t, seq) = (f.ty, f.seq);
-        // The payloads (at most 14 bytes here; the tables are sent from the brain).
-        let (rt, small, n): (u8, [u8; 14], usize) = match answer {
-            Answer::Ack => (ty::ACK, pad([t, s0, s1, s2, s3]), 5),
+        let (r, last) = (self.last.report, &self.last);
+        let tables = self.tables as u8;
+        let (a, fo) = (
+            self.brain.avoid_rows().as_flattened(),
+            self.brain.follow_rows().as_flattened(),
+        );
+        // The payload straight into its place (the request's fields were read by `obey`).
+        let [
+            p0,
+            p1,
+            p2,
+            p3,
+            p4,
+            p5,
+            p6,
+            p7,
+            p8,
+            p9,
+            p10,
+            p11,
+            p12,
+            p13,
+            ..,
+        ] = link.payload_mut()?;
+        let (t, n) = match answer {
+            Answer::Ack => {
+                (*p0, *p1, *p2, *p3, *p4) = (f.ty, s0, s1, s2, s3);
+                (ty::ACK, 5)
+            }
             Answer::Hello => {
-                let tables = self.tables as u8;
-                let info = [PROTOCOL_VERSION, B::ID, mode, 16, 9, Q_MAX, tables];
-                (ty::HELLO_REPLY, pad(info), 7)
+                (*p0, *p1, *p2, *p3) = (PROTOCOL_VERSION, B::ID, mode, 16);
+                (*p4, *p5, *p6) = (9, Q_MAX, tables);
+                (ty::HELLO_REPLY, 7)
             }
             Answer::State => {
-                let (r, out) = (self.last.report, &self.last);
-                let state = [
-                    s0,
-                    s1,
-                    s2,
-                    s3,
-                    mode,
-                    r.behaviour as u8,
-                    r.state,
-                    r.action,
-                    u8::from(r.advised) | u8::from(r.reward.is_some()) << 1,
-                    r.reward.unwrap_or(0) as u8,
-                    r.captured.unwrap_or(NONE),
-                    out.lights.0,
-                    out.motor.left as u8,
-                    out.motor.right as u8,
-                ];
-                (ty::STATE, state, 14)
+                (*p0, *p1, *p2, *p3, *p4) = (s0, s1, s2, s3, mode);
+                (*p5, *p6, *p7) = (r.behaviour as u8, r.state, r.action);
+                *p8 = u8::from(r.advised) | u8::from(r.reward.is_some()) << 1;
+                (*p9, *p10) = (r.reward.unwrap_or(0) as u8, r.captured.unwrap_or(NONE));
+                (*p11, *p12, *p13) = (last.lights.0, last.motor.left as u8, last.motor.right as u8);
+                (ty::STATE, 14)
             }
             Answer::Tables => {
-                let (a, f) = (
-                    self.brain.avoid_rows().as_flattened(),
-                    self.brain.follow_rows().as_flattened(),
-                );
-                return Some(link.reply(ty::TABLES, seq, [a, f]));
+                let p = link.payload_mut()?;
+                let (pa, pf) = p.split_at_mut(a.len());
+                pa.copy_from_slice(a);
+                pf.copy_from_slice(fo);
+                (ty::TABLES, TABLE_IMAGE_LEN as u8)
             }
-            Answer::Error(code, detail) => (ty::ERROR, pad([code as u8, detail]), 2),
+            Answer::Error(code, detail) => {
+                (*p0, *p1) = (code as u8, detail);
+                (ty::ERROR, 2)
+            }
         };
-        Some(link.reply(rt, seq, [small.get(..n).unwrap_or(&[]), &[]]))
+        Some(link.send(t, f.seq, n))
     }
 
     /// Obey an intact frame (its fields checked as `Request::parse` checks them); what to
@@ -347,15 +363,6 @@ enum Answer {
     State,
     Tables,
     Error(ErrorCode, u8),
-}
-
-/// A short payload in the 14-byte buffer of the longest.
-fn pad<const N: usize>(b: [u8; N]) -> [u8; 14] {
-    let mut p = [0; 14];
-    for (d, s) in p.iter_mut().zip(b) {
-        *d = s;
-    }
-    p
 }
 
 fn mode_byte(m: Mode) -> u8 {
