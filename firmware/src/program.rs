@@ -13,6 +13,7 @@
 //!   protocol has one request outstanding at a time).
 
 use teachbots_firmware::brains::Brain;
+use teachbots_firmware::inputs::Readings;
 use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
 
@@ -27,6 +28,7 @@ pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
     shared::ir_publish(robot.last().payload);
     board::init(B::ID);
     let mut ticks_done = shared::ticks();
+    let mut readings = Readings::default();
     unsafe { avr_device::interrupt::enable() };
     loop {
         // Received bytes: only while no reply is being sent (the protocol has one request
@@ -42,7 +44,7 @@ pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
         let now = shared::ticks();
         if now != ticks_done {
             ticks_done = now;
-            let readings = board::read();
+            board::read(&mut readings);
             let out = robot.control_step(&readings, shared::ir_heard());
             board::output(out.motor, out.lights);
             shared::ir_publish(out.payload);

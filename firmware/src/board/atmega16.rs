@@ -84,35 +84,27 @@ fn adc(ch: u8, top: bool) -> u16 {
     if top { v >> 8 } else { v }
 }
 
-/// Read the sensors, tone detectors and buttons.
-pub fn read() -> Readings {
+/// Read the sensors, tone detectors and buttons into `r` (in place: a `Readings` returned
+/// by value is staged on the stack and copied, which costs flash on an 8-bit chip).
+pub fn read(r: &mut Readings) {
     let p = dp();
-    let mut r = Readings::default();
     for (ch, d) in (0..4).zip(r.distance.iter_mut()) {
         *d = adc(ch, true) as u8;
     }
     r.magnitude = [adc(4, false), adc(5, false)];
+    // Active low: a pressed button or a firing detector reads 0.
     let (a, b, c, d) = (
-        p.PORTA.pina().read().bits(),
-        p.PORTB.pinb().read().bits(),
-        p.PORTC.pinc().read().bits(),
-        p.PORTD.pind().read().bits(),
+        !p.PORTA.pina().read().bits(),
+        !p.PORTB.pinb().read().bits(),
+        !p.PORTC.pinc().read().bits(),
+        !p.PORTD.pind().read().bits(),
     );
-    r.tones = !b & 0x07;
-    let low = |v: u8, bit: u8| (v & (1 << bit)) == 0;
-    let pressed = [
-        (low(d, 2), button::RIGHT),
-        (low(d, 3), button::LEFT),
-        (low(a, 6), button::FORWARD),
-        (low(a, 7), button::STOP),
-        (low(c, 6), button::LEARN),
-        (low(c, 7), button::TEST),
-    ];
-    r.buttons = pressed
-        .iter()
-        .filter(|(on, _)| *on)
-        .fold(0, |m, (_, b)| m | b);
-    r
+    r.tones = b & 0x07;
+    // PD2, PD3 right, left (bits 0, 1); PA6, PA7 forward, stop (2, 3); PC6, PC7 learn,
+    // test (4, 5).
+    const _: () = assert!(button::RIGHT == 1 && button::LEFT == 2 && button::FORWARD == 4);
+    const _: () = assert!(button::STOP == 8 && button::LEARN == 16 && button::TEST == 32);
+    r.buttons = (d >> 2) & 0x03 | (a >> 4) & 0x0C | (c >> 2) & 0x30;
 }
 
 /// Drive the wheels and lights.

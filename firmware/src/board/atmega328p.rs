@@ -74,10 +74,10 @@ fn adc(ch: u8, top: bool) -> u16 {
     if top { v >> 8 } else { v }
 }
 
-/// Read the sensors, tone detectors and buttons.
-pub fn read() -> Readings {
+/// Read the sensors, tone detectors and buttons into `r` (in place: a `Readings` returned
+/// by value is staged on the stack and copied, which costs flash on an 8-bit chip).
+pub fn read(r: &mut Readings) {
     let p = dp();
-    let mut r = Readings::default();
     for (ch, d) in (0..4).zip(r.distance.iter_mut()) {
         *d = adc(ch, true) as u8;
     }
@@ -87,21 +87,12 @@ pub fn read() -> Readings {
         let fired = |ch: u8| adc(ch, false) < 512;
         r.tones = u8::from(fired(5)) | u8::from(fired(6)) << 1 | u8::from(fired(7)) << 2;
     }
-    let (b, d) = (p.PORTB.pinb().read().bits(), p.PORTD.pind().read().bits());
-    let low = |v: u8, bit: u8| (v & (1 << bit)) == 0;
-    let pressed = [
-        (low(d, 2), button::RIGHT),
-        (low(d, 3), button::LEFT),
-        (low(d, 4), button::FORWARD),
-        (low(d, 5), button::STOP),
-        (low(d, 7), button::LEARN),
-        (low(b, 0), button::TEST),
-    ];
-    r.buttons = pressed
-        .iter()
-        .filter(|(on, _)| *on)
-        .fold(0, |m, (_, b)| m | b);
-    r
+    // Active low: a pressed button reads 0. D2-D5 right, left, forward, stop (bits 0-3);
+    // D7 learn (4); B0 test (5).
+    let (b, d) = (!p.PORTB.pinb().read().bits(), !p.PORTD.pind().read().bits());
+    const _: () = assert!(button::RIGHT == 1 && button::LEFT == 2 && button::FORWARD == 4);
+    const _: () = assert!(button::STOP == 8 && button::LEARN == 16 && button::TEST == 32);
+    r.buttons = (d >> 2) & 0x0F | (d >> 3) & 0x10 | (b << 5) & 0x20;
 }
 
 /// Clock a byte into the 74HC595 (Q7 first) and latch it.
