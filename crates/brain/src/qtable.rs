@@ -139,28 +139,14 @@ impl<const S: usize, const A: usize> QTable<S, A> {
 
     /// `max_a Q(state, a)`; 0 for an unknown state.
     pub fn max(&self, state: usize) -> u8 {
-        self.q
-            .get(state)
-            .map(|r| r.iter().copied().max().unwrap_or(0))
-            .unwrap_or(0)
+        self.q.get(state).map_or(0, |r| row_max(r))
     }
 
     /// The greedy action: the highest value; **ties go to the lowest action index**
     /// (the first in the paper's order: turn right, turn left, forward, stop).
     /// Returns 0 for an unknown state.
     pub fn greedy(&self, state: usize) -> usize {
-        let Some(row) = self.q.get(state) else {
-            return 0;
-        };
-        let mut best = 0_usize;
-        let mut best_v = 0_u8;
-        for (a, &v) in row.iter().enumerate() {
-            if a == 0 || v > best_v {
-                best = a;
-                best_v = v;
-            }
-        }
-        best
+        self.q.get(state).map_or(0, |r| row_greedy(r))
     }
 
     /// How many actions of `state` share the highest value (1 means no tie).
@@ -175,22 +161,7 @@ impl<const S: usize, const A: usize> QTable<S, A> {
     /// Roulette-wheel selection: action `a` with probability `(Q(s,a)+1) / Σ_b (Q(s,b)+1)`.
     /// Returns 0 for an unknown state.
     pub fn roulette(&self, state: usize, rng: &mut XorShift32) -> usize {
-        let Some(row) = self.q.get(state) else {
-            return 0;
-        };
-        // Each weight is at most 241, so the sum fits u16 for up to 271 actions.
-        let total = row.iter().fold(0_u16, |acc, &v| {
-            acc.saturating_add(u16::from(v).saturating_add(1))
-        });
-        let mut pick = rng.below(total);
-        for (a, &v) in row.iter().enumerate() {
-            let w = u16::from(v).saturating_add(1);
-            if pick < w {
-                return a;
-            }
-            pick = pick.saturating_sub(w);
-        }
-        A.saturating_sub(1)
+        self.q.get(state).map_or(0, |r| row_roulette(r, rng))
     }
 
     /// Algorithm 1 (compact update): `Q(s,a) ← clamp(Q(s,a) + m·r + f(s'), 0, Q_MAX)`.
@@ -234,26 +205,7 @@ impl<const S: usize, const A: usize> QTable<S, A> {
         let f = step_bonus(self.max(next));
         let err = IndexError { state, action };
         let row = self.q.get_mut(state).ok_or(err)?;
-        let old = *row.get(action).ok_or(err)?;
-        let v = i16::from(old)
-            .saturating_add(i16::from(reward))
-            .saturating_add(f);
-        let qmax = i16::from(Q_MAX);
-        if v > qmax {
-            let excess = v.saturating_sub(qmax);
-            for (b, q) in row.iter_mut().enumerate() {
-                if b == action {
-                    *q = Q_MAX;
-                } else {
-                    *q = clamp_u8(i16::from(*q).saturating_sub(excess));
-                }
-            }
-            Ok(Q_MAX)
-        } else {
-            let slot = row.get_mut(action).ok_or(err)?;
-            *slot = clamp_u8(v);
-            Ok(*slot)
-        }
+        row_teacher(row, action, reward, f).ok_or(err)
     }
 
     fn add_clamped(&mut self, state: usize, action: usize, delta: i16) -> Result<u8, IndexError> {
@@ -264,6 +216,69 @@ impl<const S: usize, const A: usize> QTable<S, A> {
             .ok_or(IndexError { state, action })?;
         *slot = clamp_u8(i16::from(*slot).saturating_add(delta));
         Ok(*slot)
+    }
+}
+
+// The rules on one row, for any number of actions: one copy of the code serves both
+// tables (on an 8-bit chip each table's own copy of each rule costs flash).
+
+/// `max_a` of a row; 0 for an empty one.
+fn row_max(row: &[u8]) -> u8 {
+    row.iter().copied().max().unwrap_or(0)
+}
+
+/// The greedy action of a row (ties to the lowest index).
+fn row_greedy(row: &[u8]) -> usize {
+    let mut best = 0_usize;
+    let mut best_v = 0_u8;
+    for (a, &v) in row.iter().enumerate() {
+        if a == 0 || v > best_v {
+            best = a;
+            best_v = v;
+        }
+    }
+    best
+}
+
+/// Roulette-wheel selection in a row.
+fn row_roulette(row: &[u8], rng: &mut XorShift32) -> usize {
+    // Each weight is at most 241, so the sum fits u16 for up to 271 actions.
+    let total = row.iter().fold(0_u16, |acc, &v| {
+        acc.saturating_add(u16::from(v).saturating_add(1))
+    });
+    let mut pick = rng.below(total);
+    for (a, &v) in row.iter().enumerate() {
+        let w = u16::from(v).saturating_add(1);
+        if pick < w {
+            return a;
+        }
+        pick = pick.saturating_sub(w);
+    }
+    row.len().saturating_sub(1)
+}
+
+/// Algorithm 2 with the excess-training rule on a row, the step bonus `f` given; None for an
+/// action outside the row (nothing changed).
+fn row_teacher(row: &mut [u8], action: usize, reward: i8, f: i16) -> Option<u8> {
+    let old = *row.get(action)?;
+    let v = i16::from(old)
+        .saturating_add(i16::from(reward))
+        .saturating_add(f);
+    let qmax = i16::from(Q_MAX);
+    if v > qmax {
+        let excess = v.saturating_sub(qmax);
+        for (b, q) in row.iter_mut().enumerate() {
+            if b == action {
+                *q = Q_MAX;
+            } else {
+                *q = clamp_u8(i16::from(*q).saturating_sub(excess));
+            }
+        }
+        Some(Q_MAX)
+    } else {
+        let slot = row.get_mut(action)?;
+        *slot = clamp_u8(v);
+        Some(*slot)
     }
 }
 
