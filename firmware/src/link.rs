@@ -12,7 +12,7 @@
 use teachbots_brain::Q_MAX;
 use teachbots_link::wire::{
     CRC16_INIT, ErrorCode, HEADER_LEN, MAX_COBS, MAX_PAYLOAD, TABLE_IMAGE_LEN,
-    cobs_decode_in_place, cobs_encode_in_place, crc16_update, ty,
+    cobs_encode_in_place, crc16_update, ty,
 };
 
 /// An intact frame received: its type, sequence number and payload length (the payload is
@@ -103,8 +103,7 @@ impl Link {
         if overflow || len == 0 {
             return None;
         }
-        let bytes = self.buf.get_mut(..usize::from(len))?;
-        let n = cobs_decode_in_place(bytes).ok()?;
+        let n = self.decode_in_place(usize::from(len))?;
         // type, seq, len, payload, crc (2).
         let body_len = n.checked_sub(2)?;
         let plen = body_len.checked_sub(HEADER_LEN)?;
@@ -124,6 +123,32 @@ impl Link {
             seq,
             len: plen,
         })
+    }
+
+    /// COBS-decode the first `len` bytes in place (`cobs_decode_in_place`'s result for
+    /// bytes with no zero among them, as the receiver holds them: the one way such bytes
+    /// fail is a block that runs past the end); the decoded length.
+    fn decode_in_place(&mut self, len: usize) -> Option<usize> {
+        let (mut at, mut out) = (0_usize, 0_usize);
+        while at < len {
+            let code = usize::from(*self.buf.get(at)?);
+            let end = at.wrapping_add(code);
+            if end > len {
+                return None;
+            }
+            at = at.wrapping_add(1);
+            // The write position never passes the read position.
+            while at < end {
+                let b = *self.buf.get(at)?;
+                *self.buf.get_mut(out)? = b;
+                (at, out) = (at.wrapping_add(1), out.wrapping_add(1));
+            }
+            if code != 0xFF && at < len {
+                *self.buf.get_mut(out)? = 0;
+                out = out.wrapping_add(1);
+            }
+        }
+        Some(out)
     }
 
     /// Payload byte `i` of the frame just taken (0 past the buffer).
@@ -168,5 +193,42 @@ impl Link {
         }
         let n = cobs_encode_in_place(&mut self.buf, end.wrapping_add(1)).unwrap_or(0);
         self.buf.get(..n).unwrap_or(&[])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teachbots_brain::XorShift32;
+    use teachbots_link::wire::cobs_decode_in_place;
+
+    /// The in-place decoder gives what the codec's does, on every run of non-zero bytes (a
+    /// receiver holds no zero): the same bytes, or a failure for both.
+    #[test]
+    fn cobs_decoding_is_the_codecs() {
+        let mut rng = XorShift32::new(99);
+        for _ in 0..200_000 {
+            let len = (rng.next_u32() % (MAX_COBS as u32 + 1)) as usize;
+            let small = rng.next_u32() % 2 == 0;
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    let r = rng.next_u32();
+                    if small {
+                        1 + (r % 12) as u8
+                    } else {
+                        1 + (r % 255) as u8
+                    }
+                })
+                .collect();
+            let mut link = Link::new();
+            link.buf[..len].copy_from_slice(&bytes);
+            let mut want = bytes.clone();
+            let w = cobs_decode_in_place(&mut want).ok();
+            let got = link.decode_in_place(len);
+            assert_eq!(got, w, "{bytes:02x?}");
+            if let Some(n) = got {
+                assert_eq!(link.buf[..n], want[..n]);
+            }
+        }
     }
 }
