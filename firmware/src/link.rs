@@ -209,7 +209,7 @@ mod tests {
         let mut rng = XorShift32::new(99);
         for _ in 0..200_000 {
             let len = (rng.next_u32() % (MAX_COBS as u32 + 1)) as usize;
-            let small = rng.next_u32() % 2 == 0;
+            let small = rng.next_u32().is_multiple_of(2);
             let bytes: Vec<u8> = (0..len)
                 .map(|_| {
                     let r = rng.next_u32();
