@@ -98,12 +98,12 @@ impl<B: Brain> Robot<B> {
     #[inline(never)]
     pub fn restore(&mut self, e: &mut impl Eeprom) {
         let (src, loaded) = store::find(e);
-        match loaded {
-            Some((base, _)) => self.brain.load_with(|i| store::stored_byte(e, base, i)),
-            None => self
-                .brain
-                .load_with(|i| store::image_byte(&DEFAULT_TABLES, i)),
-        }
+        // One loop for both cases (the defaults are all zero).
+        let base = loaded.map(|(base, _)| base);
+        self.brain.load_with(|i| match base {
+            Some(base) => store::stored_byte(e, base, i),
+            None => store::image_byte(&DEFAULT_TABLES, i),
+        });
         self.tables = src;
         self.saver = Saver::new(loaded);
     }

@@ -70,28 +70,30 @@ enum Slot {
     Bad,
 }
 
+/// Bytes of a record before its CRC.
+const BODY: u8 = RECORD_LEN as u8 - 2;
+
 fn check(e: &mut impl Eeprom, base: u16) -> Slot {
     let mut crc = CRC16_INIT;
-    let mut erased = true;
-    let mut in_range = true;
-    let mut head = [0_u8; 3];
-    for i in 0..RECORD_LEN - 2 {
-        let b = e.read(base + i);
+    let (mut erased, mut ok, mut seq, mut stored) = (true, true, 0_u8, 0_u16);
+    // One pass over the record's bytes, each checked for what its place must hold.
+    for i in 0..RECORD_LEN as u8 {
+        let b = e.read(base.wrapping_add(u16::from(i)));
         erased &= b == 0xFF;
-        if let Some(h) = head.get_mut(usize::from(i)) {
-            *h = b;
-        } else {
-            in_range &= b <= Q_MAX;
+        match i {
+            0 => ok &= b == MAGIC,
+            1 => ok &= b == VERSION,
+            2 => seq = b,
+            BODY.. => stored = stored << 8 | u16::from(b),
+            _ => ok &= b <= Q_MAX,
         }
-        crc = crc16_update(crc, b);
+        if i < BODY {
+            crc = crc16_update(crc, b);
+        }
     }
-    let stored = u16::from_be_bytes([e.read(base + RECORD_LEN - 2), e.read(base + RECORD_LEN - 1)]);
-    erased &= stored == 0xFFFF;
     if erased {
-        return Slot::Erased;
-    }
-    let [magic, version, seq] = head;
-    if magic == MAGIC && version == VERSION && in_range && crc == stored {
+        Slot::Erased
+    } else if ok && crc == stored {
         Slot::Intact { seq }
     } else {
         Slot::Bad
@@ -146,92 +148,99 @@ pub fn stored_byte(e: &mut impl Eeprom, base: u16, i: usize) -> u8 {
     e.read(base.wrapping_add(3).wrapping_add(i as u16))
 }
 
-/// A save in progress: which place, which byte next, the CRC so far.
+/// A save in progress: which place, which byte next, the CRC so far. (Flat fields rather
+/// than an `Option` of a job: smaller code on an 8-bit chip.)
 #[derive(Clone, Debug)]
 pub struct Saver {
-    /// The place of the last complete (or loaded) record; the next save goes to the other.
-    last: Option<(u16, u8)>,
-    job: Option<Job>,
-}
-
-#[derive(Clone, Debug)]
-struct Job {
-    base: u16,
+    /// The place of the last complete (or loaded) record, if any (`last_base` is 0 or
+    /// [`SLOT_B`], which fits a byte); the next save goes to the other.
+    has_last: bool,
+    last_base: u8,
+    last_seq: u8,
+    /// A save is in progress.
+    busy: bool,
+    base: u8,
     seq: u8,
-    next: u16,
+    /// The next byte of the record to write.
+    next: u8,
     /// The CRC of the bytes written so far (final once the body is written).
     crc: u16,
 }
 
+const _: () = assert!(SLOT_B < 256 && RECORD_LEN < 256);
+
 impl Saver {
     /// A saver that knows which record was loaded (None: none was intact).
     pub const fn new(loaded: Option<(u16, u8)>) -> Self {
+        let (has_last, last_base, last_seq) = match loaded {
+            Some((base, seq)) => (true, base as u8, seq),
+            None => (false, 0, 0),
+        };
         Self {
-            last: loaded,
-            job: None,
+            has_last,
+            last_base,
+            last_seq,
+            busy: false,
+            base: 0,
+            seq: 0,
+            next: 0,
+            crc: CRC16_INIT,
         }
     }
 
     /// Start saving (a save already running starts over with the current tables).
     pub fn start(&mut self) {
-        let (base, seq) = match self.last {
-            Some((0, s)) => (SLOT_B, s.wrapping_add(1)),
-            Some((_, s)) => (0, s.wrapping_add(1)),
-            None => (0, 0),
-        };
         // Starting over keeps the same place: the other record stays intact meanwhile.
-        let (base, seq) = match &self.job {
-            Some(j) => (j.base, j.seq),
-            None => (base, seq),
-        };
-        self.job = Some(Job {
-            base,
-            seq,
-            next: 0,
-            crc: CRC16_INIT,
-        });
+        if !self.busy {
+            (self.base, self.seq) = match (self.has_last, self.last_base) {
+                (true, 0) => (SLOT_B as u8, self.last_seq.wrapping_add(1)),
+                (true, _) => (0, self.last_seq.wrapping_add(1)),
+                (false, _) => (0, 0),
+            };
+        }
+        self.busy = true;
+        self.next = 0;
+        self.crc = CRC16_INIT;
     }
 
     /// Whether a save is in progress.
     pub const fn busy(&self) -> bool {
-        self.job.is_some()
+        self.busy
     }
 
     /// Do the next piece of the save: skip the bytes that already hold their value and start
     /// at most one write. `tables` is read as it is now; the CRC covers the bytes as written,
     /// so a record is always self-consistent. True when the save is complete.
     pub fn work(&mut self, e: &mut impl Eeprom, tables: impl Fn(usize) -> u8) -> bool {
-        let Some(job) = self.job.as_mut() else {
+        if !self.busy {
             return false;
-        };
-        while job.next < RECORD_LEN {
+        }
+        while self.next < RECORD_LEN as u8 {
             if !e.ready() {
                 return false;
             }
-            let i = job.next;
-            let body = RECORD_LEN - 2;
+            let i = self.next;
+            let [hi, lo] = self.crc.to_be_bytes();
             let v = match i {
                 0 => MAGIC,
                 1 => VERSION,
-                2 => job.seq,
-                _ if i < body => tables(usize::from(i - 3)),
-                _ => *job
-                    .crc
-                    .to_be_bytes()
-                    .get(usize::from(i - body))
-                    .unwrap_or(&0),
+                2 => self.seq,
+                BODY => hi,
+                _ if i > BODY => lo,
+                _ => tables(usize::from(i.wrapping_sub(3))),
             };
-            if i < body {
-                job.crc = crc16_update(job.crc, v);
+            if i < BODY {
+                self.crc = crc16_update(self.crc, v);
             }
-            job.next += 1;
-            if e.read(job.base + i) != v {
-                e.write(job.base + i, v);
+            self.next = i.wrapping_add(1);
+            let addr = u16::from(self.base).wrapping_add(u16::from(i));
+            if e.read(addr) != v {
+                e.write(addr, v);
                 return false;
             }
         }
-        self.last = Some((job.base, job.seq));
-        self.job = None;
+        (self.has_last, self.last_base, self.last_seq) = (true, self.base, self.seq);
+        self.busy = false;
         true
     }
 }
