@@ -177,7 +177,7 @@ impl Link {
     /// Finish a reply of type `t` and sequence number `seq` whose `len` payload bytes were
     /// written with [`payload_mut`](Self::payload_mut): the header and CRC around them, COBS
     /// in place; its bytes (to send between two delimiters).
-    #[inline(never)]
+    // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn send(&mut self, t: u8, seq: u8, len: u8) -> &[u8] {
         self.len = 0;
         self.overflow = false;

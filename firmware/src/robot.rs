@@ -95,7 +95,7 @@ impl<B: Brain> Robot<B> {
 
     /// Load the tables from EEPROM (or keep the defaults and say why), straight from the
     /// record into the brain.
-    #[inline(never)]
+    // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn restore(&mut self, e: &mut impl Eeprom) {
         let (src, loaded) = store::find(e);
         // One loop for both cases (the defaults are all zero).
@@ -150,7 +150,7 @@ impl<B: Brain> Robot<B> {
     /// One control step: buttons, advice, the brain, from the readings and the IR payload
     /// heard since the last step (if any). The board drives wheels and lights from the
     /// output and transmits its payload.
-    #[inline(never)]
+    // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn control_step(&mut self, r: &Readings, payload: Option<Payload>) -> &Output {
         let (held, pressed) = self.buttons.feed(r.buttons);
         if pressed & button::LEARN != 0 {
@@ -225,7 +225,7 @@ impl<B: Brain> Robot<B> {
     /// frame in RAM; push no byte until the reply has gone. The replies are those of the
     /// codec's robot side (`Receiver::push_request`, `Request::parse`, `Receiver::encode`),
     /// byte for byte.
-    #[inline(never)]
+    // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn receive<'r>(&mut self, link: &'r mut Link, byte: u8) -> Option<&'r [u8]> {
         let f = link.take(byte)?;
         let answer = self.obey(link, &f);
@@ -344,7 +344,7 @@ impl<B: Brain> Robot<B> {
 
     /// Let a save in progress write its next byte (call it often; it returns at once while
     /// the EEPROM is busy).
-    #[inline(never)]
+    // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn eeprom_work(&mut self, e: &mut impl Eeprom) {
         if self.saver.busy() {
             let (a, f) = (
