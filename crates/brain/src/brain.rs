@@ -436,15 +436,22 @@ impl ChaserBrain {
         let targets = cfg.targets;
         let chasable =
             |c: &&IrChannel| in_mask(targets, c.carrier) && !in_mask(self.captured, c.carrier);
-        // Keep the locked target while it stays in view; otherwise lock on to the loudest.
-        let locked = channels
-            .iter()
-            .filter(chasable)
-            .find(|c| c.carrier == self.lock);
-        let chosen = match locked {
-            Some(c) => Some(c),
-            None => channels.iter().filter(chasable).max_by_key(|c| loudness(c)),
-        };
+        // Keep the locked target while it stays in view; otherwise lock on to the loudest
+        // (the last of equally loud ones, as `max_by_key` picks). One pass over the
+        // channels: smaller code on an 8-bit chip than a search and then a maximum.
+        let mut loudest: Option<(&IrChannel, u64)> = None;
+        let mut locked = None;
+        for c in channels.iter().filter(chasable) {
+            if c.carrier == self.lock {
+                locked = Some(c);
+                break;
+            }
+            let l = loudness(c);
+            if loudest.is_none_or(|(_, m)| l >= m) {
+                loudest = Some((c, l));
+            }
+        }
+        let chosen = locked.or(loudest.map(|(c, _)| c));
         let target = match chosen {
             Some(c) => {
                 if c.carrier != self.lock {
