@@ -54,21 +54,57 @@ impl XorShift32 {
         if n == 0 {
             return 0;
         }
-        // Largest multiple of n that fits in 0..=65535 (as a u32 so 65536 is representable).
-        let span = 65_536_u32;
-        let limit = span.saturating_sub(span.checked_rem(u32::from(n)).unwrap_or(0));
-        let mut draw = u32::from(self.next_u16());
+        // Draws from the largest multiple of n that fits in 0..=65535 on are rejected: from
+        // 65536 − (65536 mod n), none when n divides 65536. All in 16-bit arithmetic (an
+        // 8-bit chip's 32-bit division is slow and large): 65536 mod n is
+        // ((65535 mod n) + 1) mod n, and 65535 mod n + 1 ≤ n fits.
+        let rem = (u16::MAX.checked_rem(n).unwrap_or(0).wrapping_add(1))
+            .checked_rem(n)
+            .unwrap_or(0);
+        let reject_from = 0_u16.wrapping_sub(rem);
+        let rejected = |d: u16| rem != 0 && d >= reject_from;
+        let mut draw = self.next_u16();
         let mut tries = 0_u8;
-        while draw >= limit && tries < 4 {
-            draw = u32::from(self.next_u16());
+        while rejected(draw) && tries < 4 {
+            draw = self.next_u16();
             tries = tries.saturating_add(1);
         }
-        draw.checked_rem(u32::from(n)).unwrap_or(0) as u16
+        draw.checked_rem(n).unwrap_or(0)
     }
 }
 
 #[cfg(test)]
 mod tests {
+    /// `below` as it was written first, in 32-bit arithmetic: the 16-bit one must equal it.
+    fn below_u32(rng: &mut super::XorShift32, n: u16) -> u16 {
+        if n == 0 {
+            return 0;
+        }
+        let span = 65_536_u32;
+        let limit = span - span % u32::from(n);
+        let mut draw = u32::from(rng.next_u16());
+        let mut tries = 0_u8;
+        while draw >= limit && tries < 4 {
+            draw = u32::from(rng.next_u16());
+            tries += 1;
+        }
+        (draw % u32::from(n)) as u16
+    }
+
+    #[test]
+    fn below_in_16_bits_is_below_in_32() {
+        for n in 0..=u16::MAX {
+            let (mut a, mut b) = (
+                super::XorShift32::new(u32::from(n) | 1),
+                super::XorShift32::new(u32::from(n) | 1),
+            );
+            for _ in 0..8 {
+                assert_eq!(a.below(n), below_u32(&mut b, n), "n = {n}");
+            }
+            assert_eq!(a, b);
+        }
+    }
+
     use super::*;
 
     /// Golden outputs: renew them only if the generator is changed on purpose
