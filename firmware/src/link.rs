@@ -11,8 +11,7 @@
 
 use teachbots_brain::Q_MAX;
 use teachbots_link::wire::{
-    CRC16_INIT, ErrorCode, HEADER_LEN, MAX_COBS, MAX_PAYLOAD, TABLE_IMAGE_LEN,
-    cobs_encode_in_place, crc16_update, ty,
+    CRC16_INIT, ErrorCode, HEADER_LEN, MAX_COBS, MAX_PAYLOAD, TABLE_IMAGE_LEN, ty,
 };
 
 /// An intact frame received: its type, sequence number and payload length (the payload is
@@ -28,10 +27,25 @@ pub struct Incoming {
 }
 
 /// The link's receive-and-reply buffer.
+///
+/// A frame is decoded as its bytes arrive: COBS undone and the CRC run one byte at a time,
+/// so the delimiter that ends it leaves only the checks of its length and CRC to do (and
+/// the answer): a control step that coincides with the end of a long frame stays short.
 #[derive(Clone, Debug)]
 pub struct Link {
+    /// The decoded bytes (at most as many as were received).
     buf: [u8; MAX_COBS],
+    /// Encoded bytes received since the last delimiter.
     len: u8,
+    /// Decoded bytes in `buf`.
+    out: u8,
+    /// Data bytes still to come in the current COBS block (0: the next byte is a code).
+    block_left: u8,
+    /// The current block's code (0 before the first).
+    code: u8,
+    /// The CRC of the decoded bytes so far, XOR its initial value (so that an empty link is
+    /// all zero and lives in `.bss`, not in flash-initialised `.data`).
+    crc: u16,
     overflow: bool,
 }
 
@@ -43,7 +57,28 @@ impl Default for Link {
 
 /// The CRC-16 of the link over `bytes`.
 fn crc(bytes: &[u8]) -> u16 {
-    bytes.iter().fold(CRC16_INIT, |c, &b| crc16_update(c, b))
+    // The update inlined here: a reply's CRC over a table frame is the longest piece of work
+    // a request adds to a control step.
+    bytes.iter().fold(CRC16_INIT, |c, &b| update(c, b))
+}
+
+/// The link's CRC-16 (poly `0x1021`, no reflection: `teachbots_link::wire::crc16_update`)
+/// after one more byte, a byte at a time instead of a bit at a time: the same values (tested
+/// against the codec's on every CRC and byte), about a quarter of the cycles on an 8-bit
+/// chip, so that checking and answering a whole table frame fits in a control step's 2 ms.
+///
+/// With `x = (crc >> 8) ^ byte` and then `x ^= x >> 4`, the eight shifts of the bitwise
+/// form come to `(crc << 8) ^ (x << 12) ^ (x << 5) ^ x`.
+pub fn crc16_update(crc: u16, byte: u8) -> u16 {
+    update(crc, byte)
+}
+
+#[inline(always)]
+fn update(crc: u16, byte: u8) -> u16 {
+    let mut x = (crc >> 8) as u8 ^ byte;
+    x ^= x >> 4;
+    let x = u16::from(x);
+    (crc << 8) ^ (x << 12) ^ (x << 5) ^ x
 }
 
 /// The payload length of each request type and reply type (as `wire::payload_len`), None
@@ -78,6 +113,10 @@ impl Link {
         Self {
             buf: [0; MAX_COBS],
             len: 0,
+            out: 0,
+            block_left: 0,
+            code: 0,
+            crc: 0,
             overflow: false,
         }
     }
@@ -88,34 +127,27 @@ impl Link {
     /// the next frame either way; the frame's payload stays readable until the next byte.
     pub fn take(&mut self, byte: u8) -> Option<Incoming> {
         if byte != 0 {
-            match self.buf.get_mut(usize::from(self.len)) {
-                Some(slot) if !self.overflow => {
-                    *slot = byte;
-                    self.len = self.len.wrapping_add(1);
-                }
-                _ => self.overflow = true,
+            if self.len < MAX_COBS as u8 {
+                self.len = self.len.wrapping_add(1);
+                self.decode(byte);
+            } else {
+                self.overflow = true;
             }
             return None;
         }
-        let (len, overflow) = (self.len, self.overflow);
-        self.len = 0;
-        self.overflow = false;
-        if overflow || len == 0 {
+        let (len, n, left, crc) = (self.len, self.out, self.block_left, self.crc);
+        self.restart();
+        // Nothing, too long, or the last block cut short (COBS broken): no frame.
+        if self.overflow || len == 0 || left != 0 {
+            self.overflow = false;
             return None;
         }
-        let n = self.decode_in_place(usize::from(len))?;
-        // type, seq, len, payload, crc (2).
-        let body_len = n.checked_sub(2)?;
-        let plen = body_len.checked_sub(HEADER_LEN)?;
-        let (body, stored) = self.buf.get(..n)?.split_at_checked(body_len)?;
-        let [t, seq, declared] = *body.get(..HEADER_LEN)? else {
-            return None;
-        };
-        let [c0, c1] = *stored else {
-            return None;
-        };
-        let plen = u8::try_from(plen).ok()?;
-        if declared != plen || crc(body) != u16::from_be_bytes([c0, c1]) {
+        // type, seq, len, payload, crc (2). The CRC of the bytes and their CRC (big-endian)
+        // is 0 exactly when the CRC matches (this CRC has no final XOR); `crc` holds it XOR
+        // the initial value.
+        let plen = n.checked_sub(2 + HEADER_LEN as u8)?;
+        let [t, seq, declared] = *self.buf.first_chunk::<HEADER_LEN>()?;
+        if declared != plen || crc != CRC16_INIT {
             return None;
         }
         Some(Incoming {
@@ -125,30 +157,63 @@ impl Link {
         })
     }
 
-    /// COBS-decode the first `len` bytes in place (`cobs_decode_in_place`'s result for
-    /// bytes with no zero among them, as the receiver holds them: the one way such bytes
-    /// fail is a block that runs past the end); the decoded length.
-    fn decode_in_place(&mut self, len: usize) -> Option<usize> {
-        let (mut at, mut out) = (0_usize, 0_usize);
-        while at < len {
-            let code = usize::from(*self.buf.get(at)?);
-            let end = at.wrapping_add(code);
-            if end > len {
-                return None;
+    /// Undo COBS on one encoded byte: a code byte starts a block (and, after a block of
+    /// fewer than 254 bytes, stands for the zero that ended it); a data byte is kept.
+    fn decode(&mut self, byte: u8) {
+        if self.block_left == 0 {
+            if self.code != 0 && self.code != 0xFF {
+                self.keep(0);
             }
-            at = at.wrapping_add(1);
-            // The write position never passes the read position.
-            while at < end {
-                let b = *self.buf.get(at)?;
-                *self.buf.get_mut(out)? = b;
-                (at, out) = (at.wrapping_add(1), out.wrapping_add(1));
-            }
-            if code != 0xFF && at < len {
-                *self.buf.get_mut(out)? = 0;
-                out = out.wrapping_add(1);
+            self.code = byte;
+            self.block_left = byte.wrapping_sub(1);
+        } else {
+            self.block_left = self.block_left.wrapping_sub(1);
+            self.keep(byte);
+        }
+    }
+
+    fn keep(&mut self, b: u8) {
+        if let Some(slot) = self.buf.get_mut(usize::from(self.out)) {
+            *slot = b;
+            self.out = self.out.wrapping_add(1);
+        }
+        self.crc = crc16_update(self.crc ^ CRC16_INIT, b) ^ CRC16_INIT;
+    }
+
+    /// Ready for the next frame (the bytes decoded stay readable).
+    fn restart(&mut self) {
+        self.len = 0;
+        self.out = 0;
+        self.block_left = 0;
+        self.code = 0;
+        self.crc = 0;
+    }
+
+    /// COBS-encode the raw frame in `buf[1..=n]` in place into `buf[..=n]`, as
+    /// `cobs_encode_in_place` does (frames are shorter than 254 bytes, so every byte stays
+    /// where it is and only the code bytes are written, each where a zero was, or at 0); the
+    /// encoded length `n + 1` (0 if `n` does not fit).
+    fn encode_in_place(&mut self, n: usize) -> usize {
+        let Some(data) = self.buf.get_mut(..=n) else {
+            return 0;
+        };
+        let mut code_at = 0_usize;
+        let mut code = 1_u8;
+        for at in 1..data.len() {
+            let b = data.get(at).copied().unwrap_or(1);
+            if b == 0 {
+                if let Some(c) = data.get_mut(code_at) {
+                    *c = code;
+                }
+                (code_at, code) = (at, 1);
+            } else {
+                code = code.wrapping_add(1);
             }
         }
-        Some(out)
+        if let Some(c) = data.get_mut(code_at) {
+            *c = code;
+        }
+        data.len()
     }
 
     /// Payload byte `i` of the frame just taken (0 past the buffer).
@@ -179,7 +244,7 @@ impl Link {
     /// in place; its bytes (to send between two delimiters).
     // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
     pub fn send(&mut self, t: u8, seq: u8, len: u8) -> &[u8] {
-        self.len = 0;
+        self.restart();
         self.overflow = false;
         // The raw frame at buf[1..]: type, seq, len, payload, CRC; then COBS in place.
         let len = len.min(MAX_PAYLOAD as u8);
@@ -191,7 +256,7 @@ impl Link {
         if let Some([hi, lo]) = self.buf.get_mut(end..end.wrapping_add(2)) {
             [*hi, *lo] = c.to_be_bytes();
         }
-        let n = cobs_encode_in_place(&mut self.buf, end.wrapping_add(1)).unwrap_or(0);
+        let n = self.encode_in_place(end.wrapping_add(1));
         self.buf.get(..n).unwrap_or(&[])
     }
 }
@@ -200,10 +265,48 @@ impl Link {
 mod tests {
     use super::*;
     use teachbots_brain::XorShift32;
-    use teachbots_link::wire::cobs_decode_in_place;
+    use teachbots_link::wire::{cobs_decode_in_place, cobs_encode_in_place};
 
-    /// The in-place decoder gives what the codec's does, on every run of non-zero bytes (a
-    /// receiver holds no zero): the same bytes, or a failure for both.
+    /// The in-place encoder gives what the codec's does, on frames of every length with
+    /// zeros anywhere.
+    #[test]
+    fn cobs_encoding_is_the_codecs() {
+        let mut rng = XorShift32::new(7);
+        for _ in 0..100_000 {
+            let n = (rng.next_u32() % MAX_COBS as u32) as usize;
+            let mut link = Link::new();
+            for b in link.buf[1..=n].iter_mut() {
+                let r = rng.next_u32();
+                *b = if r.is_multiple_of(4) {
+                    0
+                } else {
+                    (r >> 8) as u8
+                };
+            }
+            let mut want = link.buf;
+            let w = cobs_encode_in_place(&mut want, n);
+            let got = link.encode_in_place(n);
+            assert_eq!(Some(got), w);
+            assert_eq!(link.buf[..got], want[..got]);
+        }
+    }
+
+    /// The byte-wise CRC is the codec's bitwise one, for every CRC value and every byte.
+    #[test]
+    fn the_crc_is_the_codecs() {
+        for crc in 0..=u16::MAX {
+            for b in 0..=u8::MAX {
+                assert_eq!(
+                    crc16_update(crc, b),
+                    teachbots_link::wire::crc16_update(crc, b),
+                    "{crc:#06x} {b:#04x}"
+                );
+            }
+        }
+    }
+
+    /// The decoder gives what the codec's does on every run of non-zero bytes (a receiver
+    /// sees no zero inside a frame): the same bytes, or a failure for both.
     #[test]
     fn cobs_decoding_is_the_codecs() {
         let mut rng = XorShift32::new(99);
@@ -221,14 +324,16 @@ mod tests {
                 })
                 .collect();
             let mut link = Link::new();
-            link.buf[..len].copy_from_slice(&bytes);
-            let mut want = bytes.clone();
-            let w = cobs_decode_in_place(&mut want).ok();
-            let got = link.decode_in_place(len);
-            assert_eq!(got, w, "{bytes:02x?}");
-            if let Some(n) = got {
-                assert_eq!(link.buf[..n], want[..n]);
+            for &b in &bytes {
+                link.len += 1;
+                link.decode(b);
             }
+            let got = (link.block_left == 0).then(|| link.buf[..usize::from(link.out)].to_vec());
+            let mut want = bytes.clone();
+            let w = cobs_decode_in_place(&mut want)
+                .ok()
+                .map(|n| want[..n].to_vec());
+            assert_eq!(got, w, "{bytes:02x?}");
         }
     }
 }

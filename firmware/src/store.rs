@@ -20,7 +20,9 @@
 //! leaves that record with a bad CRC and the other, older one intact.
 
 use teachbots_brain::Q_MAX;
-use teachbots_link::wire::{CRC16_INIT, TABLE_IMAGE_LEN, TableImage, TableSource, crc16_update};
+use teachbots_link::wire::{CRC16_INIT, TABLE_IMAGE_LEN, TableImage, TableSource};
+
+use crate::link::crc16_update;
 
 /// The record's magic byte.
 pub const MAGIC: u8 = 0x54;

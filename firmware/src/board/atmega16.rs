@@ -71,14 +71,16 @@ pub fn init(id: u8) {
     p.CPU.mcucr().write(|w| unsafe { w.bits(0x40) });
 }
 
-/// One ADC conversion (AVCC reference, clk/64 = 125 kHz): 10 bits, or the top 8 if `top`.
+/// One ADC conversion (AVCC reference): 10 bits at clk/64 = 125 kHz, or the top 8 if `top` at
+/// clk/32 = 250 kHz (the datasheet allows a clock above 200 kHz when fewer than 10 bits are
+/// needed; the distance sensors' 8-bit readings then take half the time, 52 µs each).
 fn adc(ch: u8, top: bool) -> u16 {
     let p = dp();
-    let adlar = if top { 0x20 } else { 0 };
+    let (adlar, adcsra) = if top { (0x20, 0xC5) } else { (0, 0xC6) };
     p.ADC
         .admux()
         .write(|w| unsafe { w.bits(0x40 | adlar | ch) });
-    p.ADC.adcsra().write(|w| unsafe { w.bits(0xC6) });
+    p.ADC.adcsra().write(|w| unsafe { w.bits(adcsra) });
     while p.ADC.adcsra().read().bits() & 0x40 != 0 {}
     let v = p.ADC.adc().read().bits();
     if top { v >> 8 } else { v }
