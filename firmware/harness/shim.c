@@ -29,6 +29,10 @@ typedef struct tb_sim {
 	int sp_half; // SPH written, SPL not yet: the stack pointer is half old, half new
 	uint32_t time_pc; int timing; uint16_t time_sp; uint64_t time_t0; // a function timed
 	uint64_t time_n, time_sum, time_max; // its calls: how many, cycles in all, the most
+	// The control step as a whole: from the tick interrupt's first instruction to the next
+	// `sleep` the core executes (tb_time_tick).
+	uint32_t tick_pc; int ticking; uint64_t tick_t0, tick_n, tick_sum, tick_max;
+	uint16_t tick_step; uint8_t tick_step0; // a byte the step changes, and its value at the start
 	uint64_t *profile; // cycles spent at each flash word while profiling is on (NULL: off)
 	uint32_t profile_words;
 	int profiling;
@@ -99,6 +103,18 @@ tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
 void tb_time(tb_sim *s, uint32_t pc) {
 	s->time_pc = pc; s->timing = 0; s->time_n = s->time_sum = s->time_max = 0;
 }
+// Time each control step from the first instruction of the interrupt vector at byte address
+// `pc` (the tick's; 0: none) to the next `sleep` instruction: the interrupt, the main loop's
+// work after it and any interrupt taken meanwhile, up to the core going to sleep. Only the
+// intervals in which the byte at `step` (the step counter's low byte) changed count: a timer
+// interrupt that runs no control step (the ATmega328P's every other 16 ms) is not a step.
+void tb_time_tick(tb_sim *s, uint32_t pc, uint16_t step) {
+	s->tick_pc = pc; s->tick_step = step; s->ticking = 0;
+	s->tick_n = s->tick_sum = s->tick_max = 0;
+}
+void tb_ticked(tb_sim *s, uint64_t *n, uint64_t *sum, uint64_t *max) {
+	*n = s->tick_n; *sum = s->tick_sum; *max = s->tick_max;
+}
 // The calls timed so far: how many, their cycles in all, the most.
 void tb_timed(tb_sim *s, uint64_t *n, uint64_t *sum, uint64_t *max) {
 	*n = s->time_n; *sum = s->time_sum; *max = s->time_max;
@@ -164,7 +180,7 @@ static avr_cycle_count_t feed_uart(avr_t *avr, avr_cycle_count_t when, void *par
 int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 	avr_t *avr = s->avr;
 	avr_cycle_count_t end = avr->cycle + cycles;
-	if (s->lean && !s->time_pc && !s->profiling) {
+	if (s->lean && !s->time_pc && !s->tick_pc && !s->profiling) {
 		// The same instructions and cycles, without the stack watch.
 		while (avr->cycle < end) {
 			if (addr && avr->data[addr] == value) return 0;
@@ -186,6 +202,18 @@ int tb_run(tb_sim *s, uint64_t cycles, uint16_t addr, uint8_t value) {
 		}
 		uint16_t op = pc + 1 < avr->flashend ? avr->flash[pc] | (avr->flash[pc + 1] << 8) : 0;
 		avr_cycle_count_t c0 = avr->cycle;
+		if (s->tick_pc && !s->ticking && pc == s->tick_pc) {
+			s->ticking = 1; s->tick_t0 = c0; s->tick_step0 = avr->data[s->tick_step];
+		}
+		if (s->ticking && op == 0x9588) { // sleep: the step is done
+			uint64_t dt = c0 - s->tick_t0;
+			s->ticking = 0;
+			if (avr->data[s->tick_step] != s->tick_step0) {
+				s->tick_n++;
+				s->tick_sum += dt;
+				if (dt > s->tick_max) s->tick_max = dt;
+			}
+		}
 		int st = avr_run(avr);
 		if (s->profiling && pc / 2 < s->profile_words) s->profile[pc / 2] += avr->cycle - c0;
 		if ((op & 0xF800) == 0xB800) {
@@ -320,6 +348,8 @@ int tb_eeprom(tb_sim *s, int write, uint16_t offset, uint8_t *buf, uint32_t len)
 // only when its value changes, so each driven pin is raised through the other level.
 void tb_reset(tb_sim *s) {
 	avr_reset(s->avr);
+	// A step or call cut short by the reset is not timed (it would run on into the boot).
+	s->ticking = 0; s->timing = 0;
 	s->avr->sleep = no_sleep; // the reset puts simavr's own sleep (a real usleep) back
 	apply_level_poll(s); // and the level polling on
 	for (int i = 0; i < 8; i++) {

@@ -41,6 +41,8 @@ unsafe extern "C" {
     fn tb_profile_clear(s: *mut TbSim);
     fn tb_time(s: *mut TbSim, pc: u32);
     fn tb_timed(s: *mut TbSim, n: *mut u64, sum: *mut u64, max: *mut u64);
+    fn tb_time_tick(s: *mut TbSim, pc: u32, step: u16);
+    fn tb_ticked(s: *mut TbSim, n: *mut u64, sum: *mut u64, max: *mut u64);
     fn tb_profile_take(s: *mut TbSim, buf: *mut u64, words: u32) -> u32;
     fn tb_watch_595(s: *mut TbSim, port: c_char, data: u8, latch: u8, clock: u8);
     fn tb_595(s: *mut TbSim) -> u8;
@@ -205,6 +207,22 @@ impl Sim {
     pub fn timed(&self) -> (u64, u64, u64) {
         let (mut n, mut sum, mut max) = (0, 0, 0);
         unsafe { tb_timed(self.raw, &mut n, &mut sum, &mut max) };
+        (n, sum.checked_div(n).unwrap_or(0), max)
+    }
+
+    /// Time every control step from now on: from the first instruction of the interrupt
+    /// vector at byte address `pc` (the control tick's) to the next `sleep` instruction (the
+    /// interrupt, the main loop's work and any interrupt taken meanwhile). Only intervals in
+    /// which the SRAM byte at `step` (the step counter's low byte) changed count: a timer
+    /// interrupt that runs no step is not timed as one.
+    pub fn time_tick(&mut self, pc: u32, step: u16) {
+        unsafe { tb_time_tick(self.raw, pc, step) }
+    }
+
+    /// The control steps timed: how many, the mean and the most cycles.
+    pub fn ticked(&self) -> (u64, u64, u64) {
+        let (mut n, mut sum, mut max) = (0, 0, 0);
+        unsafe { tb_ticked(self.raw, &mut n, &mut sum, &mut max) };
         (n, sum.checked_div(n).unwrap_or(0), max)
     }
 

@@ -35,6 +35,8 @@ pub struct Board {
     flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
+    /// The control tick's interrupt vector (timer 2's compare match).
+    pub tick_vector: &'static str,
 }
 
 const BOARDS: [Board; 2] = [
@@ -46,6 +48,7 @@ const BOARDS: [Board; 2] = [
         sram: 1_024,
         flash_bar: 16_384,
         flash_goal: 8_192,
+        tick_vector: "__vector_3",
     },
     Board {
         name: "atmega328p",
@@ -55,11 +58,18 @@ const BOARDS: [Board; 2] = [
         sram: 2_048,
         flash_bar: 32_768,
         flash_goal: 32_768,
+        tick_vector: "__vector_7",
     },
 ];
 
-/// Bar and goal for the cycles of one control step.
+/// Bar and goal for the cycles of one brain step.
 const CYCLES_BAR: u64 = 8_000;
+/// Bar for the whole control step, tick interrupt to sleep: 2 ms, 16,000 cycles at the
+/// ATmega16's 8 MHz (the ATmega328P's 16 MHz: 32,000; its ADC conversions take as long in
+/// time, twice the cycles).
+fn tick_bar(b: &Board) -> u64 {
+    u64::from(b.freq) / 500
+}
 const CYCLES_GOAL: u64 = 3_000;
 /// The byte the SRAM is painted with before the first instruction.
 pub const PAINT: u8 = 0xA5;
@@ -136,6 +146,27 @@ fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mu
     }
 }
 
+/// The cycle bars of a program's own run: its brain steps and its whole control steps.
+fn program_cycles(b: &Board, what: &str, run: &program::Run, failures: &mut Vec<String>) {
+    let name = b.name;
+    if run.steps.0 == 0 || run.ticks.0 == 0 {
+        failures.push(format!("{name} {what}: no steps timed"));
+    }
+    if run.steps.2 > CYCLES_BAR {
+        failures.push(format!(
+            "{name} {what}: step_cycles_max = {} > {CYCLES_BAR} (bar)",
+            run.steps.2
+        ));
+    }
+    if run.ticks.2 > tick_bar(b) {
+        failures.push(format!(
+            "{name} {what}: tick_cycles_max = {} > {} (bar: 2 ms)",
+            run.ticks.2,
+            tick_bar(b)
+        ));
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     let a = args()?;
     let mut rows = Vec::new();
@@ -169,11 +200,13 @@ fn main() -> anyhow::Result<()> {
             program::chaser(b, &chaser_elf).with_context(|| format!("{name}: chaser program"))?;
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
+        program_cycles(b, "chaser", &run, &mut failures);
         let (t_text, t_data, t_bss) = elf::sizes(&target_elf)?;
         let (t_flash, t_ram) = (t_text + t_data, t_data + t_bss);
         let t_run =
             program::target(b, &target_elf).with_context(|| format!("{name}: target program"))?;
         budget(b, "target", t_flash, t_ram, t_run.stack, &mut failures);
+        program_cycles(b, "target", &t_run, &mut failures);
         let d = probe::differential(b, &a.dir, a.steps, a.seed, a.profile.as_deref())
             .with_context(|| format!("{name}: differential test"))?;
         let mut means = serde_json::Map::new();
@@ -229,9 +262,15 @@ fn main() -> anyhow::Result<()> {
             failures.push(format!("{name}: diff_steps = {} < 10000", d.steps));
         }
         if !a.json {
-            for (what, (n, mean, max)) in [("chaser", run.steps), ("target", t_run.steps)] {
+            for (what, r) in [("chaser", &run), ("target", &t_run)] {
+                let (n, mean, max) = r.steps;
                 println!(
-                    "{name}: the {what} program's own brain steps on simavr (interrupts included): {n} steps, cycles mean {mean}, max {max}"
+                    "{name}: the {what} program's own brain steps on simavr (interrupts included): {n} steps, cycles mean {mean}, max {max} (bar {CYCLES_BAR})"
+                );
+                let (n, mean, max) = r.ticks;
+                println!(
+                    "{name}: the {what} program's whole control steps, tick interrupt to sleep: {n} steps, cycles mean {mean}, max {max} (bar {}: 2 ms)",
+                    tick_bar(b)
                 );
             }
             println!(
@@ -272,6 +311,15 @@ fn main() -> anyhow::Result<()> {
             "stack_peak_bytes": stack,
             "cycles_mean": means,
             "cycles_max": maxes,
+            "step_cycles_mean": run.steps.1,
+            "step_cycles_max": run.steps.2,
+            "tick_cycles_mean": run.ticks.1,
+            "tick_cycles_max": run.ticks.2,
+            "target_flash_bytes": t_flash,
+            "target_ram_static_bytes": t_ram,
+            "target_stack_peak_bytes": t_run.stack,
+            "target_tick_cycles_mean": t_run.ticks.1,
+            "target_tick_cycles_max": t_run.ticks.2,
             "diff_steps": d.steps,
             "diff_mismatches": d.mismatches,
         }));

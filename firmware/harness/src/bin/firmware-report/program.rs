@@ -21,6 +21,10 @@ pub struct Run {
     /// The brain's steps in the program itself (`Brain::step`): how many, mean and most
     /// cycles (timer and UART interrupts taken meanwhile included).
     pub steps: (u64, u64, u64),
+    /// The whole control steps, from the tick interrupt's entry to sleep (the ADC
+    /// conversions, the buttons, the brain, the outputs, the UART and EEPROM work): how many,
+    /// mean and most cycles.
+    pub ticks: (u64, u64, u64),
 }
 
 /// A program on the simulator, with the addresses the test reads.
@@ -51,6 +55,11 @@ impl Program {
             .find(|(_, n)| n.ends_with("as teachbots_firmware::brains::Brain>::step"))
             .context("no Brain::step in the program")?;
         sim.time_function(step_fn.0);
+        // Time the whole control step: the tick interrupt's entry to sleep.
+        let tick = elf::address(&syms, b.tick_vector)
+            .with_context(|| format!("no tick interrupt {} in the program", b.tick_vector))?;
+        let step_at = elf::address(&syms, "TEACHBOTS_STEP")?;
+        sim.time_tick(u32::from(tick), step_at);
         // Released buttons and silent tone detectors read high (active low, pull-ups).
         let (inputs, learn): (&[(char, u8)], _) = if b.name == "atmega16" {
             (
@@ -223,6 +232,7 @@ impl Program {
         Run {
             stack: peak.max(u32::from(ramend - min_sp)),
             steps: self.sim.timed(),
+            ticks: self.sim.ticked(),
         }
     }
 }
