@@ -24,9 +24,17 @@ pub trait Brain {
     const ID: u8;
     /// The mode the remote's learn button sets.
     const LEARN: Mode;
-    /// The target channel the robot's receivers hear in these readings (a target senses
+    /// The target's strengths in these readings, if the receivers hear it (a target senses
     /// no target).
-    fn sense(r: &Readings) -> Option<IrChannel>;
+    fn strengths(r: &Readings) -> Option<[u32; 3]>;
+    /// The target channel the robot's receivers hear in these readings.
+    fn sense(r: &Readings) -> Option<IrChannel> {
+        Some(IrChannel {
+            carrier: cal::TARGET_CARRIER,
+            strength: Self::strengths(r)?,
+            payload: None,
+        })
+    }
     /// The mode now.
     fn mode(&self) -> Mode;
     /// Set the mode.
@@ -61,8 +69,8 @@ impl Brain for ChaserBrain {
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
 
-    fn sense(r: &Readings) -> Option<IrChannel> {
-        inputs::target_channel(r, &cal::MODEL)
+    fn strengths(r: &Readings) -> Option<[u32; 3]> {
+        inputs::target_strengths(r, &cal::MODEL)
     }
 
     fn mode(&self) -> Mode {
@@ -105,8 +113,8 @@ impl Brain for TeachChaser {
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
 
-    fn sense(r: &Readings) -> Option<IrChannel> {
-        ChaserBrain::sense(r)
+    fn strengths(r: &Readings) -> Option<[u32; 3]> {
+        ChaserBrain::strengths(r)
     }
     fn mode(&self) -> Mode {
         self.0.mode
@@ -149,7 +157,7 @@ impl Brain for TargetBrain {
         learn_follow: false,
     };
 
-    fn sense(_: &Readings) -> Option<IrChannel> {
+    fn strengths(_: &Readings) -> Option<[u32; 3]> {
         None
     }
 

@@ -38,7 +38,16 @@ pub mod button {
 /// The target as the brain hears it: at most one IR channel, on [`cal::TARGET_CARRIER`]
 /// (the receivers' filters pass only that carrier; the real robot decodes no payload).
 pub fn target_channel(r: &Readings, model: &SensorModel) -> Option<IrChannel> {
-    let strength = match model {
+    Some(IrChannel {
+        carrier: cal::TARGET_CARRIER,
+        strength: target_strengths(r, model)?,
+        payload: None,
+    })
+}
+
+/// The strengths of [`target_channel`], if the receivers hear the target.
+pub fn target_strengths(r: &Readings, model: &SensorModel) -> Option<[u32; 3]> {
+    Some(match model {
         SensorModel::Pair(_) => {
             let floor = |m: u16| if m < cal::PAIR_FLOOR { 0 } else { u32::from(m) };
             let (a, b) = (floor(r.magnitude[0]), floor(r.magnitude[1]));
@@ -48,12 +57,26 @@ pub fn target_channel(r: &Readings, model: &SensorModel) -> Option<IrChannel> {
             [a, b, 0]
         }
         SensorModel::Tones(_) => tone_strengths(r.tones, r.magnitude[0])?,
-    };
-    Some(IrChannel {
-        carrier: cal::TARGET_CARRIER,
-        strength,
-        payload: None,
     })
+}
+
+/// [`heard`] from the target's strengths (if heard), written into `ch` in place (no
+/// channel passed by value: smaller code on an 8-bit chip); the number of channels, 0 or 1.
+pub fn hear(ch: &mut IrChannel, target: Option<[u32; 3]>, payload: Option<Payload>) -> usize {
+    match (target, payload) {
+        (Some(s), p) => {
+            ch.carrier = cal::TARGET_CARRIER;
+            ch.strength = s;
+            ch.payload = p.filter(|p| p.from == cal::TARGET_CARRIER);
+        }
+        (None, Some(p)) => {
+            ch.carrier = p.from;
+            ch.strength = [0; 3];
+            ch.payload = Some(p);
+        }
+        (None, None) => return 0,
+    }
+    1
 }
 
 /// The channel the brain hears: the target channel (if the receivers hear one) with the
@@ -147,15 +170,13 @@ impl Debounce {
 
 /// The teacher's action held on the remote: the first of right, left, forward, stop held.
 pub fn held_action(buttons: u8) -> Option<FollowAction> {
-    [
-        (button::RIGHT, FollowAction::TurnRight),
-        (button::LEFT, FollowAction::TurnLeft),
-        (button::FORWARD, FollowAction::Forward),
-        (button::STOP, FollowAction::Stop),
-    ]
-    .into_iter()
-    .find(|(b, _)| buttons & b != 0)
-    .map(|(_, a)| a)
+    // The four action buttons are bits 0..=3 in the order of the actions' indices, so the
+    // lowest one held is the action (8 trailing zeros, no button: no action).
+    const _: () = assert!(button::RIGHT == 1 << FollowAction::TurnRight as u8);
+    const _: () = assert!(button::LEFT == 1 << FollowAction::TurnLeft as u8);
+    const _: () = assert!(button::FORWARD == 1 << FollowAction::Forward as u8);
+    const _: () = assert!(button::STOP == 1 << FollowAction::Stop as u8);
+    FollowAction::from_index((buttons & 0x0F).trailing_zeros() as usize)
 }
 
 #[cfg(test)]
@@ -196,6 +217,34 @@ mod tests {
             (cal::TARGET_CARRIER, [900, 0, 0])
         );
         assert_eq!(raw(&r, &model).ir.channels(), &[ch]);
+    }
+
+    /// The in-place channel is the one `heard` gives, for every case of strengths and
+    /// payload.
+    #[test]
+    fn hear_in_place_is_heard() {
+        let mut rng = teachbots_brain::XorShift32::new(5);
+        for model in [SensorModel::Pair(cal::PAIR), SensorModel::Tones(cal::TONES)] {
+            for _ in 0..20_000 {
+                let r = Readings {
+                    magnitude: [rng.below(20) * 50, rng.below(12)],
+                    tones: rng.below(8) as u8,
+                    ..Readings::default()
+                };
+                let payload = (rng.below(3) > 0).then(|| Payload {
+                    from: rng.below(8) as u8,
+                    captive: rng.below(20) as u8,
+                });
+                let want = heard(target_channel(&r, &model), payload);
+                let mut ch = IrChannel {
+                    carrier: 9,
+                    strength: [7; 3],
+                    payload: None,
+                };
+                let n = hear(&mut ch, target_strengths(&r, &model), payload);
+                assert_eq!(want, (n == 1).then_some(ch), "{r:?} {payload:?}");
+            }
+        }
     }
 
     #[test]

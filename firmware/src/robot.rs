@@ -11,7 +11,8 @@
 
 use teachbots_brain::Q_MAX;
 use teachbots_brain::{
-    Behaviour, FollowAction, Lights, Mode, MotorCommand, NO_ID, Output, Payload, Report, XorShift32,
+    Behaviour, FollowAction, IrChannel, Lights, Mode, MotorCommand, NO_ID, Output, Payload, Report,
+    XorShift32,
 };
 use teachbots_link::wire::{
     ErrorCode, NONE, PROTOCOL_VERSION, StateReport, TABLE_IMAGE_LEN, TableImage, TableSource, ty,
@@ -165,11 +166,17 @@ impl<B: Brain> Robot<B> {
         // A button held on the remote is the teacher's advice; else the link's advice.
         let advice = inputs::held_action(held).or(self.advice);
         // One channel, not a whole 8-channel `Raw`: the robot's receivers hear one carrier.
-        let heard = inputs::heard(B::sense(r), payload);
+        let mut ch = IrChannel {
+            carrier: NO_ID,
+            strength: [0; 3],
+            payload: None,
+        };
+        let n = inputs::hear(&mut ch, B::strengths(r), payload);
+        let heard = core::slice::from_ref(&ch).get(..n).unwrap_or(&[]);
         let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
         let out = self
             .brain
-            .step(&mut self.rng, now_ms, &r.distance, heard.as_slice(), advice);
+            .step(&mut self.rng, now_ms, &r.distance, heard, advice);
         // A reward means a table update (which may have left the value as it was).
         self.dirty |= out.report.reward.is_some();
         if self.learning() {
