@@ -174,11 +174,12 @@ impl<B: Brain> Robot<B> {
         let n = inputs::hear(&mut ch, B::strengths(r), payload);
         let heard = core::slice::from_ref(&ch).get(..n).unwrap_or(&[]);
         let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
-        let out = self
+        // Straight into `last` (no output staged and copied).
+        self.last = self
             .brain
             .step(&mut self.rng, now_ms, &r.distance, heard, advice);
         // A reward means a table update (which may have left the value as it was).
-        self.dirty |= out.report.reward.is_some();
+        self.dirty |= self.last.report.reward.is_some();
         if self.learning() {
             self.save_in = self.save_in.saturating_sub(1);
             if self.save_in == 0 && self.dirty {
@@ -187,7 +188,6 @@ impl<B: Brain> Robot<B> {
                 self.save_in = cal::SAVE_EVERY_STEPS;
             }
         }
-        self.last = out;
         self.steps = self.steps.wrapping_add(1);
         &self.last
     }
@@ -327,9 +327,11 @@ impl<B: Brain> Robot<B> {
                 let hold_ms = u16::from_be_bytes([link.arg(1), link.arg(2)]);
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
+                // (hold > 0, so ceil(hold / 32) − 1 = (hold − 1) / 32.)
+                const _: () = assert!(cal::STEP_MS == 32);
                 self.advice_until = (hold_ms > 0).then(|| {
-                    let n = hold_ms.div_ceil(cal::STEP_MS as u16);
-                    self.steps.wrapping_add(u32::from(n).saturating_sub(1))
+                    self.steps
+                        .wrapping_add(u32::from(hold_ms.wrapping_sub(1) >> 5))
                 });
                 Answer::Ack
             }
