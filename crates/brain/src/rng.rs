@@ -31,6 +31,8 @@ impl XorShift32 {
     }
 
     /// The next 32-bit output.
+    // Out of line on the AVR: its 32-bit shifts are long there, and it has several callers.
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn next_u32(&mut self) -> u32 {
         let mut x = self.state;
         x ^= x << 13;
@@ -63,12 +65,16 @@ impl XorShift32 {
             .unwrap_or(0);
         let reject_from = 0_u16.wrapping_sub(rem);
         let rejected = |d: u16| rem != 0 && d >= reject_from;
-        let mut draw = self.next_u16();
+        // One draw site (an 8-bit chip inlines the generator once): a draw, and up to four
+        // more while rejected.
         let mut tries = 0_u8;
-        while rejected(draw) && tries < 4 {
-            draw = self.next_u16();
+        let draw = loop {
+            let d = self.next_u16();
+            if !rejected(d) || tries >= 4 {
+                break d;
+            }
             tries = tries.saturating_add(1);
-        }
+        };
         draw.checked_rem(n).unwrap_or(0)
     }
 }
