@@ -20,3 +20,4 @@ pub mod probe;
 pub mod report;
 pub mod robot;
 pub mod store;
+pub mod wheels;

@@ -12,19 +12,7 @@ mod atmega328p;
 #[cfg(feature = "atmega328p")]
 pub use atmega328p::*;
 
-use teachbots_brain::MotorCommand;
-use teachbots_firmware::cal;
-
-/// A wheel's PWM compare value and direction (true = backwards) for a speed in percent.
-pub fn wheel(v: i8) -> (u8, bool) {
-    let duty = u16::from(v.unsigned_abs().min(100)) * cal::PWM_FULL / 100;
-    (duty.min(255) as u8, v < 0)
-}
-
-/// Both wheels.
-pub fn wheels(m: MotorCommand) -> ((u8, bool), (u8, bool)) {
-    (wheel(m.left), wheel(m.right))
-}
+pub use teachbots_firmware::wheels::wheels;
 
 /// Sleep (idle: timers and the UART keep running) unless `wake` already holds; an interrupt
 /// that makes it hold cannot slip in between the check and the sleep, because `sei` takes

@@ -1,0 +1,295 @@
+//! [`AvrChip`]: a robot program's ELF on simavr, one of the [`Chip`]s of processor in the
+//! loop (split from `pil.rs`).
+
+use super::*;
+
+/// A robot program's ELF on simavr.
+#[derive(Debug)]
+pub struct AvrChip {
+    sim: Sim,
+    board: Board,
+    elf: PathBuf,
+    step_at: u16,
+    ir_at: u16,
+    report_at: u16,
+    /// The next control step the chip will run.
+    next: u32,
+    /// Cycles of two control steps: no step within them is a fault.
+    patience: u64,
+    /// Bytes the program sent on its UART, not taken yet.
+    sent: Vec<u8>,
+}
+
+impl AvrChip {
+    /// Load `elf` on simavr for its board, with this EEPROM (None: erased, a new chip), and
+    /// run it to its first control step.
+    pub fn load(elf_path: &Path, eeprom: Option<&MemEeprom>) -> anyhow::Result<Self> {
+        let board = Board::of_elf(elf_path)?;
+        let syms = elf::symbols(elf_path)?;
+        let sim = Sim::load(board.name(), elf_path, board.freq())?;
+        let at = |name: &str| {
+            elf::address(&syms, name).with_context(|| {
+                format!(
+                    "{}: not a teachbots robot program (no {name})",
+                    elf_path.display()
+                )
+            })
+        };
+        let mut c = Self {
+            sim,
+            board,
+            elf: elf_path.to_path_buf(),
+            step_at: at("TEACHBOTS_STEP")?,
+            ir_at: at("TEACHBOTS_IR")?,
+            report_at: at("TEACHBOTS_REPORT")?,
+            next: 0,
+            patience: u64::from(board.freq()) * 64 / 1000,
+            sent: Vec::new(),
+        };
+        if let Some(e) = eeprom {
+            c.sim.set_eeprom(0, &e.0);
+        }
+        // No stack watch in the loop (the report measures the stack on its own runs).
+        c.sim.lean(true);
+        // The buttons right and left are on INT0/INT1's pins (PD2, PD3), and the program
+        // enables no external interrupt: a held button need not be polled every cycle.
+        c.sim.level_poll(false);
+        if board == Board::Atmega328p {
+            // Lights and direction pins through a 74HC595 on D11 (data), D12 (latch), D13
+            // (clock) = PB3, PB4, PB5.
+            c.sim.watch_595('B', 3, 4, 5);
+        }
+        c.drive(&Readings::default());
+        c.boot()?;
+        Ok(c)
+    }
+
+    /// Run the start-up code (it sets the step marker to "no step yet", `u32::MAX`) and the
+    /// program's set-up, until its UART receives (bytes sent before that are lost, as on a
+    /// robot being switched on).
+    fn boot(&mut self) -> anyhow::Result<()> {
+        self.sim.poke(self.step_at, &[0; 4]);
+        let ucsrb = self.board.ucsrb();
+        self.sim.poke(ucsrb, &[0]);
+        let started = self
+            .sim
+            .run_until(self.step_at, 0xFF, self.patience)
+            .and_then(|()| self.sim.run_until(ucsrb, 0x98, self.patience));
+        started.map_err(|e| anyhow::anyhow!("{}: did not start ({e:?})", self.elf.display()))?;
+        self.stop_carrier();
+        self.next = 0;
+        Ok(())
+    }
+
+    /// Stop the IR carrier's timer, which the set-up just started (its clock select to 0, as
+    /// a write by the program would).
+    ///
+    /// The carrier (Timer 0 in CTC mode, a compare every 72 cycles on the ATmega16, 144 on
+    /// the ATmega328P, toggling OC0A there) is a square wave that nothing in the simulated
+    /// world listens to: the world hears the payload from the IR mailbox and the target's
+    /// strength from its own model. The program never reads Timer 0 back and enables none of
+    /// its interrupts, so without it the program runs the same instructions on the same
+    /// cycles. Simulated, its events cost more than the program: with them the ATmega328P's
+    /// loop took 3.1× the host instructions (callgrind, `bench firmware`). The E3 arm's test (`tests/e3.rs`, the AVR chaser bit for bit with
+    /// the host build) checks that the chip decides the same.
+    fn stop_carrier(&mut self) {
+        let at = self.board.carrier_clock();
+        let v = self.sim.peek(at, 1)[0];
+        self.sim.io_write(at, v & !0x07);
+    }
+
+    /// The board.
+    pub fn board(&self) -> Board {
+        self.board
+    }
+
+    /// The simulator.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The simulator, mutably.
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
+    /// Reset the chip (SRAM and EEPROM keep their contents): it boots again.
+    pub fn reset(&mut self) -> anyhow::Result<()> {
+        self.sent.extend(self.sim.uart_take());
+        self.sim.reset();
+        self.boot()
+    }
+
+    /// The latest control step's number (`u32::MAX` before the first).
+    pub fn step_number(&self) -> u32 {
+        u32::from_le_bytes(
+            self.sim
+                .peek(self.step_at, 4)
+                .try_into()
+                .unwrap_or([0xFF; 4]),
+        )
+    }
+
+    /// Set the pins and the ADC to these readings.
+    fn drive(&mut self, r: &Readings) {
+        for (ch, &d) in (0_u8..).zip(r.distance.iter()) {
+            // The program reads the top 8 bits of the 10-bit conversion.
+            self.sim.adc(ch, millivolts(u16::from(d) << 2));
+        }
+        self.sim.adc(4, millivolts(r.magnitude[0]));
+        let fired = |i: u8| r.tones & (1 << i) != 0;
+        match self.board {
+            Board::Atmega16 => {
+                self.sim.adc(5, millivolts(r.magnitude[1]));
+                for i in 0..3 {
+                    // Active-low detector outputs on PB0–PB2.
+                    self.sim.pin('B', i, !fired(i));
+                }
+            }
+            Board::Atmega328p => {
+                // Active-low detector outputs on A5–A7, read through the ADC; in the tone
+                // model A5 is the left detector, else the right receiver.
+                let detector = |on: bool| if on { 0 } else { 5000 };
+                if self.tones_image() {
+                    self.sim.adc(5, detector(fired(0)));
+                } else {
+                    self.sim.adc(5, millivolts(r.magnitude[1]));
+                }
+                self.sim.adc(6, detector(fired(1)));
+                self.sim.adc(7, detector(fired(2)));
+            }
+        }
+        for (i, (port, bit)) in self.board.buttons().into_iter().enumerate() {
+            self.sim.pin(port, bit, r.buttons & (1 << i) == 0);
+        }
+    }
+
+    fn tones_image(&self) -> bool {
+        self.mailbox().is_some_and(|m| m.tones)
+    }
+
+    /// The wheels and lights as the pins show them.
+    fn pins(&self) -> (MotorCommand, Lights) {
+        let (a, b) = self.board.ocr1();
+        let (left, right) = (self.sim.peek(a, 1)[0], self.sim.peek(b, 1)[0]);
+        let (lights, lb, rb) = match self.board {
+            Board::Atmega16 => {
+                let c = self.sim.peek(0x35, 1)[0];
+                let d = self.sim.peek(0x32, 1)[0];
+                (c & 0x3F, d & 0x40 != 0, d & 0x80 != 0)
+            }
+            Board::Atmega328p => {
+                let q = self.sim.shift_register();
+                (q & 0x3F, q & 0x40 != 0, q & 0x80 != 0)
+            }
+        };
+        (
+            MotorCommand {
+                left: wheel_speed(left, lb),
+                right: wheel_speed(right, rb),
+            },
+            Lights(lights),
+        )
+    }
+}
+
+impl Chip for AvrChip {
+    fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
+        self.drive(r);
+        if let Some(p) = heard {
+            // As a receiver driver: sender and captive first, then the flag.
+            self.sim
+                .poke(self.ir_at + ir::RX_FROM as u16, &[p.from, p.captive]);
+            self.sim.poke(self.ir_at + ir::RX_FLAG as u16, &[1]);
+        }
+        let want = self.next;
+        let low = (want & 0xFF) as u8;
+        match self.sim.run_until(self.step_at, low, self.patience) {
+            Ok(()) => {}
+            Err(crate::Stop::Timeout) => bail!(
+                "{}: the program ran no control step {want} within {} ms (pc {:#x})",
+                self.elf.display(),
+                self.patience * 1000 / u64::from(self.board.freq()),
+                self.sim.pc()
+            ),
+            Err(crate::Stop::Crashed(pc)) => {
+                bail!("{}: the core stopped at pc {pc:#x}", self.elf.display())
+            }
+        }
+        self.sent.extend(self.sim.uart_take());
+        self.next = want.wrapping_add(1);
+        let (motor, lights) = self.pins();
+        let tx = self.sim.peek(self.ir_at, ir::LEN as u16);
+        let m = self.mailbox().with_context(|| {
+            format!("{}: the report mailbox does not decode", self.elf.display())
+        })?;
+        Ok(Output {
+            motor,
+            lights,
+            payload: Payload {
+                from: tx[ir::TX_FROM],
+                captive: tx[ir::TX_CAPTIVE],
+            },
+            report: m.report,
+        })
+    }
+
+    fn mailbox(&self) -> Option<report::Decoded> {
+        let b = self.sim.peek(self.report_at, report::LEN as u16);
+        report::decode(&b.try_into().ok()?)
+    }
+
+    fn tables(&self) -> TableImage {
+        if self.step_number() == u32::MAX {
+            // No step yet, so no report mailbox: the tables it restores at power-on.
+            return MemEeprom(self.eeprom()).restored_tables();
+        }
+        let mut img = TableImage::EMPTY;
+        if let Some(m) = self.mailbox() {
+            let a = self.sim.peek(m.avoid_at, 48);
+            let f = self.sim.peek(m.follow_at, 36);
+            img.avoid.as_flattened_mut().copy_from_slice(&a);
+            img.follow.as_flattened_mut().copy_from_slice(&f);
+        }
+        img
+    }
+
+    fn load(&mut self, img: &TableImage) -> anyhow::Result<()> {
+        let e = MemEeprom::with_tables(img);
+        self.sim.set_eeprom(0, &e.0);
+        self.reset()
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{} on simavr ({} at {} MHz)",
+            self.elf.display(),
+            self.board.name(),
+            self.board.freq() / 1_000_000
+        )
+    }
+
+    fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
+        let e = self.sim.eeprom(0, u32::from(store::EEPROM_BYTES));
+        Ok(Box::new(Self::load(&self.elf, Some(&MemEeprom(e)))?))
+    }
+
+    fn eeprom(&self) -> Vec<u8> {
+        self.sim.eeprom(0, u32::from(store::EEPROM_BYTES))
+    }
+
+    fn cycles(&self) -> u64 {
+        self.sim.cycle()
+    }
+
+    /// Delivered at the program's line rate while it runs.
+    fn uart_send(&mut self, bytes: &[u8]) {
+        self.sim.uart_send(bytes);
+    }
+
+    fn uart_take(&mut self) -> Vec<u8> {
+        let mut v = std::mem::take(&mut self.sent);
+        v.extend(self.sim.uart_take());
+        v
+    }
+}
