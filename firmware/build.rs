@@ -1,4 +1,5 @@
-//! On the AVR target: link avr-libc's and libgcc's hand-written assembly for 32-bit division,
+//! On the AVR target: relax the link (short calls and jumps), and link avr-libc's and
+//! libgcc's hand-written assembly for 32-bit division,
 //! `memcpy` and `memset` instead of compiler-builtins' generic Rust versions (1.1 KB for the
 //! division alone, against libgcc's 82 bytes). compiler-builtins defines these symbols weak,
 //! so the objects given here on the command line take their place.
@@ -29,6 +30,10 @@ fn main() {
     } else {
         "atmega328p"
     };
+    // Linker relaxation (avr-gcc's -mrelax): a `call` or `jmp` whose target is in reach
+    // becomes an `rcall` or `rjmp`, two bytes instead of four (measured: the atmega16 chaser
+    // 96 B smaller). The report's end-to-end run and differential test check the images.
+    println!("cargo:rustc-link-arg=-Wl,--relax");
     let out = std::env::var("OUT_DIR").expect("OUT_DIR");
     let dir = Path::new(&out);
     let mmcu = format!("-mmcu={mcu}");

@@ -31,8 +31,11 @@ pub struct Board {
     ram_bar: u32,
     /// The chip's own SRAM.
     sram: u32,
-    /// Bar: flash.
+    /// Bar: the chaser program's flash.
     flash_bar: u32,
+    /// Bar: the target program's flash (on the atmega16 the ATmega8535's 8 KiB, which it
+    /// meets; the chaser's bar stays 16 KiB until it meets the goal too).
+    target_flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
     /// The control tick's interrupt vector (timer 2's compare match).
@@ -47,6 +50,7 @@ const BOARDS: [Board; 2] = [
         ram_bar: 512,
         sram: 1_024,
         flash_bar: 16_384,
+        target_flash_bar: 8_192,
         flash_goal: 8_192,
         tick_vector: "__vector_3",
     },
@@ -57,6 +61,7 @@ const BOARDS: [Board; 2] = [
         ram_bar: 2_048,
         sram: 2_048,
         flash_bar: 32_768,
+        target_flash_bar: 32_768,
         flash_goal: 32_768,
         tick_vector: "__vector_7",
     },
@@ -130,10 +135,14 @@ fn stats(v: &[u64]) -> (u64, u64) {
 /// The budget checks of one program: flash and RAM against the board's bars.
 fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mut Vec<String>) {
     let name = b.name;
-    if flash > b.flash_bar {
+    let flash_bar = if what == "target" {
+        b.target_flash_bar
+    } else {
+        b.flash_bar
+    };
+    if flash > flash_bar {
         failures.push(format!(
-            "{name} {what}: flash_bytes = {flash} > {} (bar)",
-            b.flash_bar
+            "{name} {what}: flash_bytes = {flash} > {flash_bar} (bar)"
         ));
     }
     for (limit, why) in [(b.ram_bar, "bar"), (b.sram, "the chip's SRAM")] {
@@ -282,7 +291,8 @@ fn main() -> anyhow::Result<()> {
                 b.ram_bar
             );
             println!(
-                "{name}: target program: flash {t_flash} B (goal {}: margin {}), static RAM {t_ram} B, stack peak {} B, RAM in use {} of {} B",
+                "{name}: target program: flash {t_flash} B (bar {}, goal {}: margin {}), static RAM {t_ram} B, stack peak {} B, RAM in use {} of {} B",
+                b.target_flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(t_flash),
                 t_run.stack,
