@@ -67,14 +67,25 @@ static void uart_xoff(struct avr_irq_t *irq, uint32_t value, void *param) {
 }
 
 // Load `elf` on a new `mcu` at `freq` Hz; NULL if the core or the file is not found.
-tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq) {
+// A new simavr core `mcu` with `elf` loaded, or NULL and why in `*why` (1: the ELF cannot be
+// read, 2: no such core, 3: the image is larger than the core's flash, `sizes` = image and
+// flash bytes), instead of simavr's abort() on an image that does not fit.
+tb_sim *tb_new(const char *mcu, const char *elf, uint32_t freq, int *why, uint32_t *sizes) {
 	avr_global_logger_set(to_stderr);
 	elf_firmware_t fw;
 	memset(&fw, 0, sizeof fw);
-	if (elf_read_firmware(elf, &fw) != 0) return NULL;
+	*why = 0;
+	if (elf_read_firmware(elf, &fw) != 0) { *why = 1; return NULL; }
 	avr_t *avr = avr_make_mcu_by_name(mcu);
-	if (!avr) return NULL;
+	if (!avr) { free(fw.flash); *why = 2; return NULL; }
 	avr_init(avr);
+	if (fw.flashsize > avr->flashend + 1) {
+		sizes[0] = fw.flashsize; sizes[1] = avr->flashend + 1;
+		free(fw.flash);
+		avr_terminate(avr);
+		*why = 3;
+		return NULL;
+	}
 	avr->log = LOG_NONE;
 	fw.frequency = freq;
 	strncpy(fw.mmcu, mcu, sizeof fw.mmcu - 1);
@@ -261,11 +272,22 @@ uint16_t tb_ramend(tb_sim *s) { return s->avr->ramend; }
 uint32_t tb_pc(tb_sim *s) { return s->avr->pc; }
 uint16_t tb_sp(tb_sim *s) { return s->avr->data[R_SPL] | (s->avr->data[R_SPH] << 8); }
 
-void tb_peek(tb_sim *s, uint16_t addr, uint8_t *buf, uint16_t len) {
-	memcpy(buf, s->avr->data + addr, len);
+// Bytes of the data space (registers, I/O, SRAM: 0..=ramend) from `addr`, at most `len`,
+// never past its end; how many.
+static uint16_t in_data(tb_sim *s, uint16_t addr, uint16_t len) {
+	uint32_t size = (uint32_t)s->avr->ramend + 1;
+	if (addr >= size) return 0;
+	return (uint32_t)addr + len > size ? (uint16_t)(size - addr) : len;
 }
-void tb_poke(tb_sim *s, uint16_t addr, const uint8_t *buf, uint16_t len) {
-	memcpy(s->avr->data + addr, buf, len);
+uint16_t tb_peek(tb_sim *s, uint16_t addr, uint8_t *buf, uint16_t len) {
+	uint16_t n = in_data(s, addr, len);
+	memcpy(buf, s->avr->data + addr, n);
+	return n;
+}
+uint16_t tb_poke(tb_sim *s, uint16_t addr, const uint8_t *buf, uint16_t len) {
+	uint16_t n = in_data(s, addr, len);
+	memcpy(s->avr->data + addr, buf, n);
+	return n;
 }
 
 // Queue bytes for UART0's input; returns how many were queued.

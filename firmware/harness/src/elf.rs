@@ -17,6 +17,29 @@ fn tool(name: &str, args: &[&str]) -> anyhow::Result<String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
+/// Refuse a file that is not a 32-bit little-endian ELF for the AVR (`e_machine` 83), with
+/// a message naming it.
+pub fn check_avr(elf: &Path) -> anyhow::Result<()> {
+    use std::io::Read as _;
+    let mut head = Vec::with_capacity(20);
+    std::fs::File::open(elf)
+        .and_then(|f| f.take(20).read_to_end(&mut head))
+        .with_context(|| format!("cannot read {}", elf.display()))?;
+    if head.len() < 20 || head[..4] != *b"\x7fELF" {
+        bail!("{} is not an ELF file", elf.display());
+    }
+    let machine = u16::from_le_bytes([head[18], head[19]]);
+    if head[4] != 1 || head[5] != 1 || machine != 83 {
+        bail!(
+            "{} is not an AVR image (ELF class {}, byte order {}, machine {machine}; an AVR image is 1, 1, 83)",
+            elf.display(),
+            head[4],
+            head[5]
+        );
+    }
+    Ok(())
+}
+
 /// Data-space addresses of the ELF's symbols (SRAM symbols have the 0x800000 offset
 /// removed), by name.
 pub fn symbols(elf: &Path) -> anyhow::Result<BTreeMap<String, (u32, u32)>> {

@@ -10,6 +10,7 @@ pub mod arm;
 pub mod elf;
 pub mod pil;
 
+use anyhow::bail;
 use std::ffi::{CString, c_char};
 use std::path::Path;
 
@@ -19,7 +20,13 @@ struct TbSim {
 }
 
 unsafe extern "C" {
-    fn tb_new(mcu: *const c_char, elf: *const c_char, freq: u32) -> *mut TbSim;
+    fn tb_new(
+        mcu: *const c_char,
+        elf: *const c_char,
+        freq: u32,
+        why: *mut i32,
+        sizes: *mut u32,
+    ) -> *mut TbSim;
     fn tb_free(s: *mut TbSim);
     fn tb_run(s: *mut TbSim, cycles: u64, addr: u16, value: u8) -> i32;
     fn tb_cycle(s: *mut TbSim) -> u64;
@@ -27,8 +34,8 @@ unsafe extern "C" {
     fn tb_min_sp(s: *mut TbSim, pc: *mut u32) -> u16;
     fn tb_sp(s: *mut TbSim) -> u16;
     fn tb_pc(s: *mut TbSim) -> u32;
-    fn tb_peek(s: *mut TbSim, addr: u16, buf: *mut u8, len: u16);
-    fn tb_poke(s: *mut TbSim, addr: u16, buf: *const u8, len: u16);
+    fn tb_peek(s: *mut TbSim, addr: u16, buf: *mut u8, len: u16) -> u16;
+    fn tb_poke(s: *mut TbSim, addr: u16, buf: *const u8, len: u16) -> u16;
     fn tb_uart_send(s: *mut TbSim, buf: *const u8, len: u32) -> u32;
     fn tb_uart_pending(s: *mut TbSim) -> u32;
     fn tb_uart_baud(s: *mut TbSim, baud: u32);
@@ -63,6 +70,8 @@ pub enum Stop {
 /// One simulated AVR.
 pub struct Sim {
     raw: *mut TbSim,
+    /// Bytes for UART0 that did not fit its input queue, dropped.
+    dropped: u64,
 }
 
 // SAFETY: a simavr instance belongs to no thread (no thread-local state, no callbacks into
@@ -78,17 +87,30 @@ impl std::fmt::Debug for Sim {
 
 impl Sim {
     /// `elf` on a new `mcu` (a simavr core name: `atmega16`, `atmega328p`, …) at `freq` Hz.
+    ///
+    /// A file that is not an AVR ELF, an unknown core and an image larger than the core's
+    /// flash are refused with an error (simavr itself would abort the process on the last).
     pub fn load(mcu: &str, elf: &Path, freq: u32) -> anyhow::Result<Self> {
+        elf::check_avr(elf)?;
         let m = CString::new(mcu)?;
         let e = CString::new(elf.to_string_lossy().as_bytes())?;
-        // SAFETY: both strings live for the call; a null result is handled.
-        let raw = unsafe { tb_new(m.as_ptr(), e.as_ptr(), freq) };
-        anyhow::ensure!(
-            !raw.is_null(),
-            "simavr cannot load {} on core {mcu}",
-            elf.display()
-        );
-        Ok(Self { raw })
+        let (mut why, mut sizes) = (0, [0_u32; 2]);
+        // SAFETY: both strings and the out-parameters live for the call; a null result is
+        // handled.
+        let raw = unsafe { tb_new(m.as_ptr(), e.as_ptr(), freq, &mut why, sizes.as_mut_ptr()) };
+        if raw.is_null() {
+            let path = elf.display();
+            match why {
+                2 => bail!("simavr has no core {mcu}"),
+                3 => bail!(
+                    "{path}: the image takes {} bytes of flash, more than core {mcu}'s {}",
+                    sizes[0],
+                    sizes[1]
+                ),
+                _ => bail!("simavr cannot read {path} as an ELF image"),
+            }
+        }
+        Ok(Self { raw, dropped: 0 })
     }
 
     /// Run `cycles` cycles.
@@ -137,23 +159,38 @@ impl Sim {
         unsafe { tb_pc(self.raw) }
     }
 
-    /// Bytes of the data space (registers, I/O, SRAM) from `addr`.
+    /// Bytes of the data space (registers, I/O, SRAM) from `addr`: `len` of them, or fewer
+    /// where the chip's data space ends (none past it).
     pub fn peek(&self, addr: u16, len: u16) -> Vec<u8> {
         let mut v = vec![0; usize::from(len)];
-        unsafe { tb_peek(self.raw, addr, v.as_mut_ptr(), len) };
+        // SAFETY: the buffer holds `len` bytes; the shim reads only inside the data space.
+        let n = unsafe { tb_peek(self.raw, addr, v.as_mut_ptr(), len) };
+        v.truncate(usize::from(n));
         v
     }
 
-    /// Write bytes into the data space at `addr`.
-    pub fn poke(&mut self, addr: u16, bytes: &[u8]) {
-        let len = u16::try_from(bytes.len()).expect("fewer than 64 KiB");
-        unsafe { tb_poke(self.raw, addr, bytes.as_ptr(), len) };
+    /// Write bytes into the data space at `addr`; how many were written (none past the
+    /// chip's data space).
+    pub fn poke(&mut self, addr: u16, bytes: &[u8]) -> usize {
+        let len = u16::try_from(bytes.len()).unwrap_or(u16::MAX);
+        // SAFETY: `len` bytes of `bytes` are read; the shim writes only inside the data space.
+        usize::from(unsafe { tb_poke(self.raw, addr, bytes.as_ptr(), len) })
     }
 
-    /// Queue bytes for UART0's receiver (delivered at the baud rate the firmware set).
-    pub fn uart_send(&mut self, bytes: &[u8]) {
-        let n = unsafe { tb_uart_send(self.raw, bytes.as_ptr(), bytes.len() as u32) };
-        assert_eq!(n as usize, bytes.len(), "UART input queue full");
+    /// Queue bytes for UART0's receiver (delivered at the baud rate the firmware set); how
+    /// many were queued. Bytes that do not fit the queue (4,096 bytes) are dropped, as a
+    /// UART overrun drops them, and counted ([`uart_dropped`](Self::uart_dropped)).
+    pub fn uart_send(&mut self, bytes: &[u8]) -> usize {
+        let len = u32::try_from(bytes.len()).unwrap_or(u32::MAX);
+        // SAFETY: `len` bytes of `bytes` are read.
+        let n = unsafe { tb_uart_send(self.raw, bytes.as_ptr(), len) } as usize;
+        self.dropped += (bytes.len() - n) as u64;
+        n
+    }
+
+    /// Bytes for UART0 dropped so far because its input queue was full.
+    pub fn uart_dropped(&self) -> u64 {
+        self.dropped
     }
 
     /// The line's rate for bytes into UART0 (8N1; 9600 baud unless set).
