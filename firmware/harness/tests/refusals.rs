@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use teachbots_simavr::Sim;
+use teachbots_simavr::pil::AvrChip;
 
 fn image(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -84,4 +85,20 @@ fn what_is_not_an_avr_elf_is_refused() {
         Sim::load("atmega9999", &image("atmega16.elf"), 8_000_000).unwrap_err()
     );
     assert!(msg.contains("no core atmega9999"), "{msg}");
+}
+
+#[test]
+fn the_target_image_is_refused_in_the_chasers_slot() {
+    for board in ["atmega16", "atmega328p"] {
+        let e = AvrChip::load(&image(&format!("{board}-target.elf")), None).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("the target's program (robot ID 4)"), "{msg}");
+        assert!(
+            msg.contains("cannot take a chaser's controller slot"),
+            "{msg}"
+        );
+        // The chaser's own images load.
+        AvrChip::load(&image(&format!("{board}.elf")), None).unwrap();
+        AvrChip::load(&image(&format!("{board}-teach.elf")), None).unwrap();
+    }
 }

@@ -22,7 +22,9 @@ pub struct AvrChip {
 
 impl AvrChip {
     /// Load `elf` on simavr for its board, with this EEPROM (None: erased, a new chip), and
-    /// run it to its first control step.
+    /// run it to its first control step. The chip takes a chaser's slot: an image whose
+    /// program is another robot's (the target's, read from the ID it transmits after boot) is
+    /// refused with a message.
     pub fn load(elf_path: &Path, eeprom: Option<&MemEeprom>) -> anyhow::Result<Self> {
         let board = Board::of_elf(elf_path)?;
         let syms = elf::symbols(elf_path)?;
@@ -61,6 +63,21 @@ impl AvrChip {
         }
         c.drive(&Readings::default());
         c.boot()?;
+        // The program publishes its own ID (its payload's sender) before its set-up.
+        let id = c.sim.peek(c.ir_at + ir::TX_FROM as u16, 1).first().copied();
+        if id != Some(CHASER_ID) {
+            let who = match id {
+                Some(cal::TARGET_ID) => {
+                    format!("the target's program (robot ID {})", cal::TARGET_ID)
+                }
+                Some(i) => format!("the program of robot ID {i}"),
+                None => "no robot program".to_string(),
+            };
+            bail!(
+                "{}: {who}, not the chaser's (ID {CHASER_ID}): it cannot take a chaser's controller slot",
+                elf_path.display()
+            );
+        }
         Ok(c)
     }
 
