@@ -190,10 +190,11 @@ fn main() -> anyhow::Result<()> {
             .find(|b| b.name == name)
             .with_context(|| format!("unknown board {name}"))?;
         let elf_of = |what: &str| a.dir.join(format!("{name}{what}.elf"));
-        let (chaser_elf, target_elf) = (elf_of(""), elf_of("-target"));
+        let (chaser_elf, target_elf, tones_elf) = (elf_of(""), elf_of("-target"), elf_of("-tones"));
         for p in [
             &chaser_elf,
             &target_elf,
+            &tones_elf,
             &elf_of("-probe"),
             &elf_of("-probe-robot"),
         ] {
@@ -205,8 +206,8 @@ fn main() -> anyhow::Result<()> {
         }
         let (text, data, bss) = elf::sizes(&chaser_elf)?;
         let (flash, ram) = (text + data, data + bss);
-        let run =
-            program::chaser(b, &chaser_elf).with_context(|| format!("{name}: chaser program"))?;
+        let run = program::chaser(b, &chaser_elf, false)
+            .with_context(|| format!("{name}: chaser program"))?;
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
         program_cycles(b, "chaser", &run, &mut failures);
@@ -216,6 +217,21 @@ fn main() -> anyhow::Result<()> {
             program::target(b, &target_elf).with_context(|| format!("{name}: target program"))?;
         budget(b, "target", t_flash, t_ram, t_run.stack, &mut failures);
         program_cycles(b, "target", &t_run, &mut failures);
+        // The chaser built with the tone detectors (the paper's real locator): the chaser's
+        // bars.
+        let (n_text, n_data, n_bss) = elf::sizes(&tones_elf)?;
+        let (n_flash, n_ram) = (n_text + n_data, n_data + n_bss);
+        let n_run = program::chaser(b, &tones_elf, true)
+            .with_context(|| format!("{name}: chaser program with the tone detectors"))?;
+        budget(
+            b,
+            "tones chaser",
+            n_flash,
+            n_ram,
+            n_run.stack,
+            &mut failures,
+        );
+        program_cycles(b, "tones chaser", &n_run, &mut failures);
         let d = probe::differential(b, &a.dir, a.steps, a.seed, a.profile.as_deref())
             .with_context(|| format!("{name}: differential test"))?;
         let mut means = serde_json::Map::new();
@@ -299,6 +315,18 @@ fn main() -> anyhow::Result<()> {
                 t_ram + t_run.stack,
                 b.ram_bar
             );
+            println!(
+                "{name}: chaser program with the tone detectors: flash {n_flash} B (bar {}, goal {}: margin {}), static RAM {n_ram} B, stack peak {} B, RAM in use {} of {} B; whole control steps: {} steps, cycles mean {}, max {}",
+                b.flash_bar,
+                b.flash_goal,
+                i64::from(b.flash_goal) - i64::from(n_flash),
+                n_run.stack,
+                n_ram + n_run.stack,
+                b.ram_bar,
+                n_run.ticks.0,
+                n_run.ticks.1,
+                n_run.ticks.2
+            );
             let [(robot_peak, robot_free), (generic_peak, generic_free)] = d.stacks[..] else {
                 bail!("two probe images");
             };
@@ -330,6 +358,11 @@ fn main() -> anyhow::Result<()> {
             "target_stack_peak_bytes": t_run.stack,
             "target_tick_cycles_mean": t_run.ticks.1,
             "target_tick_cycles_max": t_run.ticks.2,
+            "tones_flash_bytes": n_flash,
+            "tones_ram_static_bytes": n_ram,
+            "tones_stack_peak_bytes": n_run.stack,
+            "tones_tick_cycles_mean": n_run.ticks.1,
+            "tones_tick_cycles_max": n_run.ticks.2,
             "diff_steps": d.steps,
             "diff_mismatches": d.mismatches,
         }));

@@ -252,8 +252,28 @@ fn mv(counts: u32) -> u32 {
     teachbots_simavr::pil::millivolts(counts.min(1023) as u16)
 }
 
-/// The chaser's program end to end.
-pub fn chaser(b: &Board, elf: &Path) -> anyhow::Result<Run> {
+/// The target straight ahead as the receivers hear it: the receiver pair's two magnitudes
+/// at `counts` (10-bit ADC counts), or with the tone detectors (`tones`) the middle one
+/// firing and the averaged magnitude at `counts`.
+fn ahead(p: &mut Program, b: &Board, tones: bool, counts: u32) {
+    p.sim.adc(4, mv(counts));
+    if !tones {
+        p.sim.adc(5, mv(counts));
+    } else if b.name == "atmega16" {
+        // PB0–PB2, active low.
+        p.sim.pin('B', 0, true);
+        p.sim.pin('B', 1, false);
+        p.sim.pin('B', 2, true);
+    } else {
+        // ATmega328P: A5–A7 through the ADC, firing below half scale.
+        p.sim.adc(5, 5000);
+        p.sim.adc(6, 0);
+        p.sim.adc(7, 5000);
+    }
+}
+
+/// The chaser's program end to end (`tones`: an image built with the tone detectors).
+pub fn chaser(b: &Board, elf: &Path, tones: bool) -> anyhow::Result<Run> {
     let mut p = Program::load(b, elf)?;
     p.check_tick()?;
     let i = p.hello(1)?;
@@ -267,10 +287,12 @@ pub fn chaser(b: &Board, elf: &Path) -> anyhow::Result<Run> {
         "the payload to transmit: {:?}",
         p.mailbox()
     );
-    // A target straight ahead (both receivers), the learn button pressed, then advice.
-    for (ch, v) in [(0, 300), (1, 300), (2, 300), (3, 300), (4, 2200), (5, 2200)] {
-        p.sim.adc(ch, v);
+    // A target straight ahead (both receivers, or the middle tone detector), the learn
+    // button pressed, then advice.
+    for ch in 0..4 {
+        p.sim.adc(ch, 300);
     }
+    ahead(&mut p, b, tones, 450);
     p.press_learn()?;
     let s = p.state(2)?;
     ensure!(
@@ -295,10 +317,12 @@ pub fn chaser(b: &Board, elf: &Path) -> anyhow::Result<Run> {
         matches!(set, Message::Ack { of: 2, .. }),
         "set-mode: {set:?}"
     );
-    // The target 25 cm straight ahead (K = 32 400: 52 counts each): the goal state, held for
-    // the capture time (2 s): captured, the capture light on, and the payload names it.
-    p.sim.adc(4, mv(52));
-    p.sim.adc(5, mv(52));
+    // The target 25 cm straight ahead (K = 32 400: 52 counts each; with the tone detectors
+    // the middle one and a magnitude of 300 counts, between too far and too close): the goal
+    // state, held for the capture time (2 s): captured, the capture light on, and the
+    // payload names it.
+    let goal = if tones { 300 } else { 52 };
+    ahead(&mut p, b, tones, goal);
     p.run_ms(2500)?;
     let s = p.state(5)?;
     ensure!(
@@ -314,8 +338,7 @@ pub fn chaser(b: &Board, elf: &Path) -> anyhow::Result<Run> {
     p.tables_survive(img, img)?;
     // Fresh from the reset: the target in view again, and its payload says it was captured
     // (by another chaser): this chaser leaves it alone (avoids) and takes the payload.
-    p.sim.adc(4, mv(52));
-    p.sim.adc(5, mv(52));
+    ahead(&mut p, b, tones, goal);
     p.run_ms(200)?;
     ensure!(
         p.state(30)?.behaviour == Behaviour::Follow,
