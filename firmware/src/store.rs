@@ -77,25 +77,25 @@ const BODY: u8 = RECORD_LEN as u8 - 2;
 
 fn check(e: &mut impl Eeprom, base: u16) -> Slot {
     let mut crc = CRC16_INIT;
-    let (mut erased, mut ok, mut seq, mut stored) = (true, true, 0_u8, 0_u16);
-    // One pass over the record's bytes, each checked for what its place must hold.
+    let (mut erased, mut ok, mut seq) = (true, true, 0_u8);
+    // One pass over the record's bytes, each checked for what its place must hold. The CRC
+    // runs over the stored CRC too: the result is 0 exactly when the stored CRC is the
+    // body's (this CRC has no final XOR).
     for i in 0..RECORD_LEN as u8 {
         let b = e.read(base.wrapping_add(u16::from(i)));
         erased &= b == 0xFF;
+        crc = crc16_update(crc, b);
         match i {
             0 => ok &= b == MAGIC,
             1 => ok &= b == VERSION,
             2 => seq = b,
-            BODY.. => stored = stored << 8 | u16::from(b),
+            BODY.. => {}
             _ => ok &= b <= Q_MAX,
-        }
-        if i < BODY {
-            crc = crc16_update(crc, b);
         }
     }
     if erased {
         Slot::Erased
-    } else if ok && crc == stored {
+    } else if ok && crc == 0 {
         Slot::Intact { seq }
     } else {
         Slot::Bad
