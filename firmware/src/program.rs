@@ -13,20 +13,22 @@
 //!   protocol has one request outstanding at a time).
 
 use teachbots_firmware::brains::Brain;
+use teachbots_firmware::inputs::Readings;
+use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
-use teachbots_link::wire::Receiver;
 
 use crate::board;
 use crate::shared::{self, RX, TX};
 
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,
 /// used by the main loop only (never by an interrupt).
-pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Receiver) -> ! {
+pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
     let mut eeprom = board::Eeprom::take();
     robot.restore(&mut eeprom);
     shared::ir_publish(robot.last().payload);
     board::init(B::ID);
     let mut ticks_done = shared::ticks();
+    let mut readings = Readings::default();
     unsafe { avr_device::interrupt::enable() };
     loop {
         // Received bytes: only while no reply is being sent (the protocol has one request
@@ -42,7 +44,7 @@ pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Receiver) -> ! {
         let now = shared::ticks();
         if now != ticks_done {
             ticks_done = now;
-            let readings = board::read();
+            board::read(&mut readings);
             let out = robot.control_step(&readings, shared::ir_heard());
             board::output(out.motor, out.lights);
             shared::ir_publish(out.payload);

@@ -31,10 +31,15 @@ pub struct Board {
     ram_bar: u32,
     /// The chip's own SRAM.
     sram: u32,
-    /// Bar: flash.
+    /// Bar: the chaser program's flash.
     flash_bar: u32,
+    /// Bar: the target program's flash (on the atmega16 the ATmega8535's 8 KiB, which it
+    /// meets; the chaser's bar stays 16 KiB until it meets the goal too).
+    target_flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
+    /// The control tick's interrupt vector (timer 2's compare match).
+    pub tick_vector: &'static str,
 }
 
 const BOARDS: [Board; 2] = [
@@ -45,7 +50,9 @@ const BOARDS: [Board; 2] = [
         ram_bar: 512,
         sram: 1_024,
         flash_bar: 16_384,
+        target_flash_bar: 8_192,
         flash_goal: 8_192,
+        tick_vector: "__vector_3",
     },
     Board {
         name: "atmega328p",
@@ -54,12 +61,20 @@ const BOARDS: [Board; 2] = [
         ram_bar: 2_048,
         sram: 2_048,
         flash_bar: 32_768,
+        target_flash_bar: 32_768,
         flash_goal: 32_768,
+        tick_vector: "__vector_7",
     },
 ];
 
-/// Bar and goal for the cycles of one control step.
+/// Bar and goal for the cycles of one brain step.
 const CYCLES_BAR: u64 = 8_000;
+/// Bar for the whole control step, tick interrupt to sleep: 2 ms, 16,000 cycles at the
+/// ATmega16's 8 MHz (the ATmega328P's 16 MHz: 32,000; its ADC conversions take as long in
+/// time, twice the cycles).
+fn tick_bar(b: &Board) -> u64 {
+    u64::from(b.freq) / 500
+}
 const CYCLES_GOAL: u64 = 3_000;
 /// The byte the SRAM is painted with before the first instruction.
 pub const PAINT: u8 = 0xA5;
@@ -120,10 +135,14 @@ fn stats(v: &[u64]) -> (u64, u64) {
 /// The budget checks of one program: flash and RAM against the board's bars.
 fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mut Vec<String>) {
     let name = b.name;
-    if flash > b.flash_bar {
+    let flash_bar = if what == "target" {
+        b.target_flash_bar
+    } else {
+        b.flash_bar
+    };
+    if flash > flash_bar {
         failures.push(format!(
-            "{name} {what}: flash_bytes = {flash} > {} (bar)",
-            b.flash_bar
+            "{name} {what}: flash_bytes = {flash} > {flash_bar} (bar)"
         ));
     }
     for (limit, why) in [(b.ram_bar, "bar"), (b.sram, "the chip's SRAM")] {
@@ -133,6 +152,27 @@ fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mu
                 ram + stack
             ));
         }
+    }
+}
+
+/// The cycle bars of a program's own run: its brain steps and its whole control steps.
+fn program_cycles(b: &Board, what: &str, run: &program::Run, failures: &mut Vec<String>) {
+    let name = b.name;
+    if run.steps.0 == 0 || run.ticks.0 == 0 {
+        failures.push(format!("{name} {what}: no steps timed"));
+    }
+    if run.steps.2 > CYCLES_BAR {
+        failures.push(format!(
+            "{name} {what}: step_cycles_max = {} > {CYCLES_BAR} (bar)",
+            run.steps.2
+        ));
+    }
+    if run.ticks.2 > tick_bar(b) {
+        failures.push(format!(
+            "{name} {what}: tick_cycles_max = {} > {} (bar: 2 ms)",
+            run.ticks.2,
+            tick_bar(b)
+        ));
     }
 }
 
@@ -150,10 +190,11 @@ fn main() -> anyhow::Result<()> {
             .find(|b| b.name == name)
             .with_context(|| format!("unknown board {name}"))?;
         let elf_of = |what: &str| a.dir.join(format!("{name}{what}.elf"));
-        let (chaser_elf, target_elf) = (elf_of(""), elf_of("-target"));
+        let (chaser_elf, target_elf, tones_elf) = (elf_of(""), elf_of("-target"), elf_of("-tones"));
         for p in [
             &chaser_elf,
             &target_elf,
+            &tones_elf,
             &elf_of("-probe"),
             &elf_of("-probe-robot"),
         ] {
@@ -165,15 +206,32 @@ fn main() -> anyhow::Result<()> {
         }
         let (text, data, bss) = elf::sizes(&chaser_elf)?;
         let (flash, ram) = (text + data, data + bss);
-        let run =
-            program::chaser(b, &chaser_elf).with_context(|| format!("{name}: chaser program"))?;
+        let run = program::chaser(b, &chaser_elf, false)
+            .with_context(|| format!("{name}: chaser program"))?;
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
+        program_cycles(b, "chaser", &run, &mut failures);
         let (t_text, t_data, t_bss) = elf::sizes(&target_elf)?;
         let (t_flash, t_ram) = (t_text + t_data, t_data + t_bss);
         let t_run =
             program::target(b, &target_elf).with_context(|| format!("{name}: target program"))?;
         budget(b, "target", t_flash, t_ram, t_run.stack, &mut failures);
+        program_cycles(b, "target", &t_run, &mut failures);
+        // The chaser built with the tone detectors (the paper's real locator): the chaser's
+        // bars.
+        let (n_text, n_data, n_bss) = elf::sizes(&tones_elf)?;
+        let (n_flash, n_ram) = (n_text + n_data, n_data + n_bss);
+        let n_run = program::chaser(b, &tones_elf, true)
+            .with_context(|| format!("{name}: chaser program with the tone detectors"))?;
+        budget(
+            b,
+            "tones chaser",
+            n_flash,
+            n_ram,
+            n_run.stack,
+            &mut failures,
+        );
+        program_cycles(b, "tones chaser", &n_run, &mut failures);
         let d = probe::differential(b, &a.dir, a.steps, a.seed, a.profile.as_deref())
             .with_context(|| format!("{name}: differential test"))?;
         let mut means = serde_json::Map::new();
@@ -229,9 +287,15 @@ fn main() -> anyhow::Result<()> {
             failures.push(format!("{name}: diff_steps = {} < 10000", d.steps));
         }
         if !a.json {
-            for (what, (n, mean, max)) in [("chaser", run.steps), ("target", t_run.steps)] {
+            for (what, r) in [("chaser", &run), ("target", &t_run)] {
+                let (n, mean, max) = r.steps;
                 println!(
-                    "{name}: the {what} program's own brain steps on simavr (interrupts included): {n} steps, cycles mean {mean}, max {max}"
+                    "{name}: the {what} program's own brain steps on simavr (interrupts included): {n} steps, cycles mean {mean}, max {max} (bar {CYCLES_BAR})"
+                );
+                let (n, mean, max) = r.ticks;
+                println!(
+                    "{name}: the {what} program's whole control steps, tick interrupt to sleep: {n} steps, cycles mean {mean}, max {max} (bar {}: 2 ms)",
+                    tick_bar(b)
                 );
             }
             println!(
@@ -243,12 +307,25 @@ fn main() -> anyhow::Result<()> {
                 b.ram_bar
             );
             println!(
-                "{name}: target program: flash {t_flash} B (goal {}: margin {}), static RAM {t_ram} B, stack peak {} B, RAM in use {} of {} B",
+                "{name}: target program: flash {t_flash} B (bar {}, goal {}: margin {}), static RAM {t_ram} B, stack peak {} B, RAM in use {} of {} B",
+                b.target_flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(t_flash),
                 t_run.stack,
                 t_ram + t_run.stack,
                 b.ram_bar
+            );
+            println!(
+                "{name}: chaser program with the tone detectors: flash {n_flash} B (bar {}, goal {}: margin {}), static RAM {n_ram} B, stack peak {} B, RAM in use {} of {} B; whole control steps: {} steps, cycles mean {}, max {}",
+                b.flash_bar,
+                b.flash_goal,
+                i64::from(b.flash_goal) - i64::from(n_flash),
+                n_run.stack,
+                n_ram + n_run.stack,
+                b.ram_bar,
+                n_run.ticks.0,
+                n_run.ticks.1,
+                n_run.ticks.2
             );
             let [(robot_peak, robot_free), (generic_peak, generic_free)] = d.stacks[..] else {
                 bail!("two probe images");
@@ -272,6 +349,20 @@ fn main() -> anyhow::Result<()> {
             "stack_peak_bytes": stack,
             "cycles_mean": means,
             "cycles_max": maxes,
+            "step_cycles_mean": run.steps.1,
+            "step_cycles_max": run.steps.2,
+            "tick_cycles_mean": run.ticks.1,
+            "tick_cycles_max": run.ticks.2,
+            "target_flash_bytes": t_flash,
+            "target_ram_static_bytes": t_ram,
+            "target_stack_peak_bytes": t_run.stack,
+            "target_tick_cycles_mean": t_run.ticks.1,
+            "target_tick_cycles_max": t_run.ticks.2,
+            "tones_flash_bytes": n_flash,
+            "tones_ram_static_bytes": n_ram,
+            "tones_stack_peak_bytes": n_run.stack,
+            "tones_tick_cycles_mean": n_run.ticks.1,
+            "tones_tick_cycles_max": n_run.ticks.2,
             "diff_steps": d.steps,
             "diff_mismatches": d.mismatches,
         }));
