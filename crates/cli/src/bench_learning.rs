@@ -184,3 +184,21 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::parse_seeds;
+
+    #[test]
+    fn seeds_parse_as_a_range_or_one_seed_and_bad_ones_say_why() {
+        assert_eq!(parse_seeds("1..=20"), Ok((1, 20)));
+        assert_eq!(parse_seeds(" 7 "), Ok((7, 7)));
+        assert!(parse_seeds("5..=2").unwrap_err().contains("above the last"));
+        assert!(parse_seeds("1..20").unwrap_err().contains("A..=B"));
+        assert!(
+            parse_seeds("0..=10000")
+                .unwrap_err()
+                .contains("at most 10,000")
+        );
+    }
+}

@@ -62,18 +62,37 @@ fn shards_merge_to_the_unsharded_report() {
         "E4 unfinished: learned {unfinished} of 6, expert {expert_unfinished} of 6; times {}",
         s["e4"]["first_six_s"]
     );
-    // The merge is compared on rows that carry times: at least 4 of the 6 learned trials and
-    // 5 of the expert's must finish. The learned tables' E4 varies much with the run's seed
-    // (200 trials of full-length E1/E3 tables over run seeds 1..=10: 1 % to 28 % unfinished);
-    // this run's short learning leaves 2 of 6 unfinished since the one seed scheme.
+    // The merge is compared on rows that carry times: at least 5 of the 6 learned trials and
+    // 5 of the expert's must finish (before the progress reward, giving way and escape this
+    // run's short learning left 2 of 6 unfinished).
     assert!(
-        unfinished <= 2 && expert_unfinished <= 1,
+        unfinished <= 1 && expert_unfinished <= 1,
         "too few trials finish for the comparison to mean something: {}",
         s["e4"]
     );
     // E1's and E2's yardstick is in the report, the summary and the figures.
     let md = std::fs::read_to_string(whole.join("report.md")).unwrap();
-    assert!(md.contains("yardstick of E1 and E2") && md.contains("Why E2's cumulative reward"));
+    assert!(md.contains("yardstick of E1 and E2") && md.contains("What E2's reward is made of"));
+    // E4's yardsticks and verdict (issue 19): the hand-written tables on the same placements,
+    // the unfinished trials by cause, the verdict against Table I, E2's greedy test rewards.
+    assert!(md.contains("| hand-written tables |") && md.contains("**Against Table I: "));
+    assert!(s["e4"]["hand_tables"]["mean_s"].is_number(), "{}", s["e4"]);
+    let causes = &s["e4"]["causes"];
+    let counted: u64 = ["pile_up", "stuck", "never_heard", "other"]
+        .iter()
+        .map(|k| causes[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(
+        counted, unfinished,
+        "every unfinished trial has one cause: {causes}"
+    );
+    assert!(
+        s["e4"]["verdict"]
+            .as_str()
+            .unwrap()
+            .starts_with("**Against Table I")
+    );
+    assert_eq!(s["e2"]["test_reward_per_min"].as_array().unwrap().len(), 4);
     assert!(s["avoid_yardstick"]["e2"]["hand_contacts_per_min"].is_array());
     for f in ["e2_reward_per_min.png", "e2_punishments.png"] {
         assert!(merged.join("figures").join(f).is_file(), "{f}");

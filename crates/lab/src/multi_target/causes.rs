@@ -208,3 +208,17 @@ impl StepHooks for Watch {
         w.all_captured()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn causes_are_counted_each_in_its_own_field() {
+        let c =
+            CauseCounts::of([Cause::PileUp, Cause::Stuck, Cause::PileUp, Cause::Other].into_iter());
+        assert_eq!((c.pile_up, c.stuck, c.never_heard, c.other), (2, 1, 0, 1));
+        assert_eq!(c.total(), 4);
+        assert_eq!(Cause::NeverHeard.name(), "never_heard");
+    }
+}
