@@ -13,7 +13,7 @@
 use std::time::Instant;
 
 use serde_json::json;
-use teachbots_sim::{Scenario, World, bench};
+use teachbots_sim::{Scenario, Until, World, bench};
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Command {
@@ -76,13 +76,9 @@ fn once(s: &Scenario, steps: u64, rep: u32, parallel: bool) -> anyhow::Result<Fi
     let mut w = World::new(s)?;
     w.set_parallel(parallel);
     w.reset_trial(rep)?;
-    for _ in 0..steps / 20 {
-        w.step(); // warm-up
-    }
+    w.run(Until::Steps(steps / 20), ())?; // warm-up
     let t = Instant::now();
-    for _ in 0..steps {
-        w.step();
-    }
+    w.run(Until::Steps(steps), ())?;
     let secs = t.elapsed().as_secs_f64();
     std::hint::black_box(w.pose_hash());
     Ok(Figure {

@@ -7,7 +7,7 @@ use anyhow::Context as _;
 use serde_json::json;
 use teachbots_lab::sections::LabSections;
 use teachbots_sim::pace::{MAX_SPEED, MIN_SPEED};
-use teachbots_sim::{Kind, Pacer, Scenario, World, render};
+use teachbots_sim::{Kind, Observe, Pacer, Scenario, Until, World, render};
 
 use crate::num;
 
@@ -41,7 +41,6 @@ pub struct Args {
 
 struct Checked {
     scenario: Scenario,
-    steps: u64,
     args: Args,
 }
 
@@ -54,13 +53,7 @@ fn validate(a: Args) -> anyhow::Result<Checked> {
     // a run does not use them, but a mistake in them is this file's mistake, so it is refused
     // here as the lab would refuse it (file, line and field), not found later by `teach`.
     LabSections::of(&scenario)?;
-    let step_ms = f64::from(scenario.physics.control_step_ms);
-    let steps = (a.seconds * 1000.0 / step_ms).ceil() as u64;
-    Ok(Checked {
-        scenario,
-        steps,
-        args: a,
-    })
+    Ok(Checked { scenario, args: a })
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -72,15 +65,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let pacer = c.args.pace.map(|s| Pacer::new(world.time_ms(), s));
     let mut all_captured_ms = None;
-    for _ in 0..c.steps {
-        world.step();
-        if all_captured_ms.is_none() && world.all_captured() {
-            all_captured_ms = Some(world.time_ms());
-        }
-        if let Some(p) = &pacer {
-            p.wait(world.time_ms());
-        }
-    }
+    world.run(
+        Until::Seconds(c.args.seconds),
+        Observe(|w: &World| {
+            if all_captured_ms.is_none() && w.all_captured() {
+                all_captured_ms = Some(w.time_ms());
+            }
+            if let Some(p) = &pacer {
+                p.wait(w.time_ms());
+            }
+        }),
+    )?;
     let wall = start.elapsed().as_secs_f64();
     let out = &c.args.out;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{Behaviour, FollowReward, FollowRule, FollowState, MotorCommand};
-use teachbots_sim::{Kind, Scenario, SimError, World};
+use teachbots_sim::{Kind, Observe, Scenario, SimError, StepHooks, Until, World};
 
 use crate::follow::{Arm, TeachResult, TeacherKind, teach};
 use crate::settings::{Part, Settings, with_seed};
@@ -59,37 +59,40 @@ pub fn stop_test(base: &Scenario, seed: u64, stops: u32) -> Result<(f64, f64), S
             },
         )?;
         w.set_advice(chaser, Some(FollowAction::Forward))?;
-        let mut guard = 0;
-        loop {
-            w.step();
-            let o = w.robots()[chaser].output().copied();
-            let too_close = o.is_some_and(|o| {
-                o.report.behaviour == Behaviour::Follow
-                    && FollowState::from_index(o.report.state.into()).is_too_close()
-            });
-            if too_close || guard > 2000 {
-                break;
-            }
-            guard += 1;
-        }
+        // Forward until the chaser is too close (at most 2,002 steps), then stop for 2 s.
+        w.run(Until::Steps(2002), TooClose(chaser))?;
         w.set_advice(chaser, Some(FollowAction::Stop))?;
         let mut last = w.robots()[chaser].output().map(|o| o.report.state);
-        for _ in 0..(2000 / w.step_ms()) {
-            w.step();
-            let Some(o) = w.robots()[chaser].output().copied() else {
-                continue;
-            };
-            if Some(o.report.state) != last {
-                flips += 1;
-            }
-            last = Some(o.report.state);
-            if o.report.reward.is_some_and(|r| r < 0) {
-                punished += 1;
-            }
-        }
+        w.run(
+            Until::Seconds(2.0),
+            Observe(|w: &World| {
+                let Some(o) = w.robots()[chaser].output().copied() else {
+                    return;
+                };
+                if Some(o.report.state) != last {
+                    flips += 1;
+                }
+                last = Some(o.report.state);
+                if o.report.reward.is_some_and(|r| r < 0) {
+                    punished += 1;
+                }
+            }),
+        )?;
     }
     let n = f64::from(stops.max(1));
     Ok((f64::from(flips) / n, f64::from(punished) / n))
+}
+
+/// Finished when the chaser reports its follow state too close.
+struct TooClose(usize);
+
+impl StepHooks for TooClose {
+    fn finished(&self, w: &World) -> bool {
+        w.robots()[self.0].output().is_some_and(|o| {
+            o.report.behaviour == Behaviour::Follow
+                && FollowState::from_index(o.report.state.into()).is_too_close()
+        })
+    }
 }
 
 /// One E5 comparison: a measure under the paper's fix and with the fix switched off.

@@ -8,7 +8,7 @@ use teachbots_brain::{
     XorShift32,
 };
 use teachbots_sim::rng::{Stream, seed32_for};
-use teachbots_sim::{Scenario, SimError, World};
+use teachbots_sim::{Scenario, SimError, StepHooks, Until, World};
 
 use crate::settings::with_seed;
 
@@ -46,17 +46,17 @@ pub fn train_avoidance(
     learners: &[usize],
     seconds: f64,
 ) -> Result<AvoidanceRun, SimError> {
-    train_avoidance_observed(world, learners, seconds, &mut |_| {})
+    train_avoidance_observed(world, learners, seconds, ())
 }
 
-/// [`train_avoidance`], calling `post_step` with the world after every step (as ARGoS's loop
-/// functions' PostStep): for measures of the learning the run does not keep itself (the
+/// [`train_avoidance`] with `hooks` around every step, after the run's own record (as ARGoS's
+/// loop functions): for measures of the learning the run does not keep itself (the
 /// yardstick's count of punishments by cause).
 pub fn train_avoidance_observed(
     world: &mut World,
     learners: &[usize],
     seconds: f64,
-    post_step: &mut dyn FnMut(&World),
+    hooks: impl StepHooks,
 ) -> Result<AvoidanceRun, SimError> {
     let root = world.scenario().seed;
     for &i in learners {
@@ -69,31 +69,8 @@ pub fn train_avoidance_observed(
             },
         )?;
     }
-    let step_ms = u64::from(world.step_ms());
-    let steps = (seconds * 1000.0 / step_ms as f64).round() as u64;
-    let per_second = (1000 / step_ms).max(1);
-    let mut sums = vec![0_i64; learners.len()];
-    let mut rewards: Vec<RewardRecord> = learners
-        .iter()
-        .map(|&i| RewardRecord {
-            id: world.robots()[i].id(),
-            points: vec![(0.0, 0)],
-        })
-        .collect();
-    for n in 1..=steps {
-        world.step();
-        post_step(world);
-        for (k, &i) in learners.iter().enumerate() {
-            if let Some(r) = world.robots()[i].output().and_then(|o| o.report.reward) {
-                sums[k] += i64::from(r);
-            }
-            if n % per_second == 0 {
-                rewards[k]
-                    .points
-                    .push((world.time_ms() as f64 / 1000.0, sums[k]));
-            }
-        }
-    }
+    let mut record = RewardTally::new(world, learners);
+    world.run(Until::Seconds(seconds), (&mut record, hooks))?;
     let tables = learners
         .iter()
         .map(|&i| (i, *world.robots()[i].avoid_table()))
@@ -107,9 +84,81 @@ pub fn train_avoidance_observed(
         .collect();
     Ok(AvoidanceRun {
         tables,
-        rewards,
+        rewards: record.rewards,
         contacts,
     })
+}
+
+/// The learning run's own record: each learner's cumulative reward, one point per second.
+struct RewardTally<'a> {
+    learners: &'a [usize],
+    per_second: u64,
+    sums: Vec<i64>,
+    rewards: Vec<RewardRecord>,
+}
+
+impl<'a> RewardTally<'a> {
+    fn new(world: &World, learners: &'a [usize]) -> Self {
+        Self {
+            learners,
+            per_second: u64::from((1000 / world.step_ms()).max(1)),
+            sums: vec![0; learners.len()],
+            rewards: learners
+                .iter()
+                .map(|&i| RewardRecord {
+                    id: world.robots()[i].id(),
+                    points: vec![(0.0, 0)],
+                })
+                .collect(),
+        }
+    }
+}
+
+impl StepHooks for RewardTally<'_> {
+    fn post_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        let second = world.steps() % self.per_second == 0;
+        for (k, &i) in self.learners.iter().enumerate() {
+            if let Some(r) = world.robots()[i].output().and_then(|o| o.report.reward) {
+                self.sums[k] += i64::from(r);
+            }
+            if second {
+                self.rewards[k]
+                    .points
+                    .push((world.time_ms() as f64 / 1000.0, self.sums[k]));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The avoidance reward each robot's segments earn in a run where nothing learns (a test):
+/// the segments are replayed from the reports ([`Segments`]).
+pub(crate) struct TestReward {
+    learners: Vec<usize>,
+    segments: Segments,
+    /// Each robot's summed reward.
+    pub(crate) sums: Vec<i64>,
+}
+
+impl TestReward {
+    pub(crate) fn new(cfg: &Config, learners: &[usize]) -> Self {
+        Self {
+            learners: learners.to_vec(),
+            segments: Segments::new(cfg, learners.len()),
+            sums: vec![0; learners.len()],
+        }
+    }
+}
+
+impl StepHooks for TestReward {
+    fn post_step(&mut self, w: &mut World) -> Result<(), SimError> {
+        for (k, r) in self.sums.iter_mut().enumerate() {
+            if let Some(out) = w.robots()[self.learners[k]].output() {
+                *r += self.segments.step(k, &out.report).map_or(0, i64::from);
+            }
+        }
+        Ok(())
+    }
 }
 
 /// E1/E2 result.
@@ -153,17 +202,8 @@ pub fn avoidance(
     let learning_collisions_per_min = run.contacts.iter().map(|&c| per_min(c, learn_s)).collect();
     // Test: a fresh start from the same poses, tables learned, nothing learning.
     w.reset_trial(1)?;
-    let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
-    let mut segments = Segments::new(w.config(), learners.len());
-    let mut reward = vec![0_i64; learners.len()];
-    for _ in 0..steps {
-        w.step();
-        for (k, r) in reward.iter_mut().enumerate() {
-            if let Some(out) = w.robots()[learners[k]].output() {
-                *r += segments.step(k, &out.report).map_or(0, i64::from);
-            }
-        }
-    }
+    let mut reward = TestReward::new(w.config(), &learners);
+    w.run(Until::Seconds(test_s), &mut reward)?;
     let collisions_per_min = learners
         .iter()
         .map(|&i| per_min(w.robots()[i].contacts(), test_s))
@@ -183,6 +223,7 @@ pub fn avoidance(
                 .map(|r| r.to_vec())
                 .collect(),
             test_reward_per_min: reward
+                .sums
                 .iter()
                 .map(|&r| r as f64 * 60.0 / test_s.max(1e-9))
                 .collect(),

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{Behaviour, FollowState, FollowTable};
-use teachbots_sim::{Kind, Scenario, SimError, World};
+use teachbots_sim::{Kind, Observe, Scenario, SimError, Until, World};
 
 use crate::lesson::{Lesson, Pupil, SimPupil, Tally, first_of, initial_follow, states_like_expert};
 use crate::settings::with_seed;
@@ -249,22 +249,23 @@ pub fn follow_test_with<E: From<SimError>>(
     }
     let avoid = *w.robots()[chaser].avoid_table();
     w.set_tables(chaser, avoid, Some(*table))?;
-    let steps = (secs * 1000.0 / f64::from(w.step_ms())).round() as u64;
     let (mut goal, mut view) = (0_u64, 0_u64);
-    for _ in 0..steps {
-        w.step();
-        if let Some(o) = w.robots()[chaser].output() {
-            if o.report.behaviour == Behaviour::Follow {
-                view += 1;
-                if FollowState::from_index(o.report.state.into()).is_goal() {
-                    goal += 1;
+    let ran = w.run(
+        Until::Seconds(secs),
+        Observe(|w: &World| {
+            if let Some(o) = w.robots()[chaser].output() {
+                if o.report.behaviour == Behaviour::Follow {
+                    view += 1;
+                    if FollowState::from_index(o.report.state.into()).is_goal() {
+                        goal += 1;
+                    }
                 }
             }
-        }
-    }
+        }),
+    )?;
     let target = first_of(&w, Kind::Target);
     let gap = target.map(|t| mean_gap(&w, chaser, t)).unwrap_or(f64::NAN);
-    let n = steps.max(1) as f64;
+    let n = ran.steps.max(1) as f64;
     Ok((
         FollowTest {
             seconds: secs,

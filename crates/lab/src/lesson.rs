@@ -26,7 +26,7 @@ use teachbots_brain::{
     Behaviour, FollowAction, FollowState, FollowTable, Lights, Mode, Output, QTable, XorShift32,
 };
 use teachbots_sim::rng::{Stream, seed32_for};
-use teachbots_sim::{Kind, Scenario, SimError, StepHooks, World};
+use teachbots_sim::{Kind, Scenario, SimError, StepHooks, Until, World};
 
 use crate::teacher::Teacher;
 use crate::trainer::{Trainer, TrainingTarget};
@@ -421,7 +421,7 @@ impl Pupil for SimPupil {
             trainer: &mut self.trainer,
             button,
         };
-        self.world.step_with(&mut hands)?;
+        self.world.run(Until::Steps(1), &mut hands)?;
         let r = &self.world.robots()[self.chaser];
         Ok(Seen {
             t_ms: self.world.time_ms(),

@@ -41,6 +41,6 @@ pub use geom::{Shape, Vec2};
 pub use pace::Pacer;
 pub use scenario::{Kind, RobotSpec, Scenario, ScenarioError};
 pub use world::{
-    Brain, Capture, ControlInput, Controller, ExternalController, Pose, Robot, SimError, StepHooks,
-    World,
+    Brain, Capture, ControlInput, Controller, ExternalController, Observe, Pose, Ran, Robot,
+    SimError, StepHooks, Until, World,
 };

@@ -1,7 +1,9 @@
 use teachbots_brain::{
     AvoidTable, Behaviour, FollowTable, Lights, Mode, MotorCommand, Output, Payload, Report,
 };
-use teachbots_sim::{ControlInput, Controller, ExternalController, Scenario, StepHooks, World};
+use teachbots_sim::{
+    ControlInput, Controller, ExternalController, Observe, Scenario, StepHooks, Until, World,
+};
 
 /// An external controller that drives straight on and announces a capture it never made.
 #[derive(Clone, Debug)]
@@ -75,7 +77,7 @@ fn an_external_controller_drives_the_robot_and_is_heard() {
     assert!(matches!(old, Controller::Onboard(_)));
     assert!(w.robots()[chaser].brain().is_none(), "no shadow brain");
     let start = w.robots()[chaser].position();
-    w.run_for_ms(1000);
+    w.run(Until::Seconds(1.0), ()).unwrap();
     let r = &w.robots()[chaser];
     assert!(
         (r.position() - start).len() > 3.0,
@@ -123,6 +125,37 @@ fn step_hooks_run_before_and_after_each_step() {
     let s = Scenario::builtin("open").unwrap();
     let mut w = World::new(&s).unwrap();
     let mut h = Count { pre: 0, post: 0 };
-    assert_eq!(w.run_with(&mut h, 1000).unwrap(), 10);
+    let ran = w.run(Until::Steps(1000), &mut h).unwrap();
+    assert_eq!((ran.steps, ran.finished), (10, true));
     assert_eq!((h.pre, h.post), (10, 10));
+    // Composed hooks: both run, either ends the run; an observer sees every step.
+    let mut seen = 0;
+    let ran = w
+        .run(
+            Until::Seconds(2.0),
+            (Count { pre: 10, post: 10 }, Observe(|_: &World| seen += 1)),
+        )
+        .unwrap();
+    assert_eq!((ran.steps, ran.finished, seen), (1, true, 1));
+}
+
+/// A duration in seconds becomes steps by one rule: to the nearest millisecond, then up to
+/// whole control steps.
+#[test]
+fn seconds_round_up_to_whole_steps() {
+    let s = Scenario::builtin("open").unwrap();
+    let mut w = World::new(&s).unwrap();
+    assert_eq!(w.step_ms(), 32);
+    assert_eq!(w.steps_for(300.0), 9_375);
+    assert_eq!(w.steps_for(0.032), 1);
+    assert_eq!(w.steps_for(0.033), 2);
+    assert_eq!(w.steps_for(0.0324), 1, "to the nearest millisecond first");
+    assert_eq!(w.steps_for(0.0), 0);
+    assert_eq!(w.steps_for(-1.0), 0);
+    assert_eq!(w.steps_for(f64::NAN), 0);
+    let ran = w.run(Until::Seconds(1.0), ()).unwrap();
+    assert_eq!((ran.steps, w.time_ms(), ran.finished), (32, 1024, false));
+    // Until::Finished stops at its limit when targets remain.
+    let ran = w.run(Until::Finished(0.1), ()).unwrap();
+    assert_eq!((ran.steps, ran.finished), (4, false));
 }

@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidTable, FollowTable};
-use teachbots_sim::{Kind, Scenario, SimError, World, tables};
+use teachbots_sim::{Kind, Scenario, SimError, Until, World, tables};
 
 use crate::expert::ExpertChaser;
 use crate::stats::{Summary, summarize};
@@ -128,10 +128,8 @@ pub fn capture_run(
         ExpertChaser::install(w)?;
     }
     w.reset_trial(trial)?;
-    let limit_ms = (limit_s * 1000.0) as u64;
-    let max_steps = limit_ms.div_ceil(u64::from(w.step_ms()));
     let mut watch = Watch::new(w);
-    w.run_with(&mut watch, max_steps)?;
+    w.run(Until::Finished(limit_s), &mut watch)?;
     let done = w.all_captured();
     let mut targets: Vec<u8> = w.captures().iter().map(|c| c.target).collect();
     targets.sort_unstable();

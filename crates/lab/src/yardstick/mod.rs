@@ -24,9 +24,9 @@
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable};
 use teachbots_sim::geom::{self, Vec2};
-use teachbots_sim::{Scenario, SimError, World, tables};
+use teachbots_sim::{Scenario, SimError, StepHooks, Until, World, tables};
 
-use crate::avoidance::{self, Segments};
+use crate::avoidance::{self, Segments, TestReward};
 use crate::experiments::AvoidResult;
 
 mod report;
@@ -313,6 +313,13 @@ impl Tally {
     }
 }
 
+impl StepHooks for Tally {
+    fn post_step(&mut self, w: &mut World) -> Result<(), SimError> {
+        self.observe(w);
+        Ok(())
+    }
+}
+
 fn table_of(rows: &[[u8; 3]]) -> AvoidTable {
     let mut r = [[0; 3]; 16];
     for (a, b) in r.iter_mut().zip(rows) {
@@ -335,23 +342,15 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
         w.set_mode(i, Mode::TEST)?;
     }
     w.reset_trial(trial)?;
-    let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
-    let mut segments = Segments::new(&s.brain, tables.len());
-    let mut reward = vec![0_i64; tables.len()];
-    for _ in 0..steps {
-        w.step();
-        for (k, r) in reward.iter_mut().enumerate() {
-            if let Some(out) = w.robots()[k].output() {
-                *r += segments.step(k, &out.report).map_or(0, i64::from);
-            }
-        }
-    }
+    let robots: Vec<usize> = (0..tables.len()).collect();
+    let mut reward = TestReward::new(&s.brain, &robots);
+    w.run(Until::Seconds(test_s), &mut reward)?;
     let per_min = 60.0 / test_s.max(1e-9);
     Ok(Test {
         contacts: (0..tables.len())
             .map(|i| f64::from(w.robots()[i].contacts()) * per_min)
             .collect(),
-        reward: reward.iter().map(|&r| r as f64 * per_min).collect(),
+        reward: reward.sums.iter().map(|&r| r as f64 * per_min).collect(),
     })
 }
 
@@ -370,9 +369,7 @@ pub fn avoidance(
     let mut tally = Tally::new(&s, learners.len());
     let mut w = World::new(&s)?;
     let again =
-        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, &mut |w| {
-            tally.observe(w)
-        })?;
+        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, &mut tally)?;
     let same_run = again.tables.len() == learned.tables.len()
         && again
             .tables

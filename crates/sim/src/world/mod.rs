@@ -39,7 +39,7 @@ pub mod robot;
 pub mod statics;
 
 pub use controller::{Brain, ControlInput, Controller, ExternalController};
-pub use hooks::StepHooks;
+pub use hooks::{Observe, Ran, StepHooks, Until};
 use params::{Params, params};
 use robot::Wheel;
 pub use robot::{Capture, Pose, Robot};
@@ -290,14 +290,6 @@ impl World {
         // The controllers step in the same pass as their robot's IR frame.
         self.sense_and_control();
         self.control()
-    }
-
-    /// Step until `ms` of simulated time have passed.
-    pub fn run_for_ms(&mut self, ms: u64) {
-        let end = self.time_ms() + ms;
-        while self.time_ms() < end {
-            self.step();
-        }
     }
 }
 
