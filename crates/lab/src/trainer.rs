@@ -191,10 +191,7 @@ impl Trainer {
             let p = cp + teachbots_sim::geom::unit(ch + bearing) * d;
             let m = r + 2.0;
             let in_arena = p.x > lo.x + m && p.y > lo.y + m && p.x < hi.x - m && p.y < hi.y - m;
-            let clear = world
-                .statics()
-                .iter()
-                .all(|s| (s.closest(p) - p).len() > m && !s.blocks(cp, p));
+            let clear = world.free_at(p, 2.0) && world.statics().iter().all(|s| !s.blocks(cp, p));
             let apart = world
                 .robots()
                 .iter()

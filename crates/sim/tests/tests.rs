@@ -18,6 +18,8 @@ mod ir;
 mod output;
 /// Four chasers crowding one target at a wall: giving way resolves the deadlock.
 mod pile_up;
+/// Random placement and placing by hand keep out of obstacles.
+mod placement;
 /// Scenario files: a mistake is refused with file, line and field.
 mod scenario_errors;
 /// ARGoS-style scenario tests: following in follow-training, captures in multi-target.

@@ -69,6 +69,18 @@ pub enum SimError {
     /// The robot is not a chaser.
     #[error("robot {0} is not a chaser")]
     NotAChaser(usize),
+    /// A pose given by hand that no robot can take.
+    #[error(
+        "cannot put robot {index} at ({x} cm, {y} cm): its body would overlap a wall, a box or a cylinder, or stand inside one or outside the arena"
+    )]
+    NotFree {
+        /// Robot index.
+        index: usize,
+        /// x, cm.
+        x: f64,
+        /// y, cm.
+        y: f64,
+    },
 }
 
 /// Worlds with at least this many robots run their per-robot sense and control work on

@@ -104,6 +104,26 @@ pub fn box_corners(center: [f64; 2], size: [f64; 2], angle_deg: f64) -> [Vec2; 4
     [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| c + Vec2::new(x, y).rotate(r))
 }
 
+/// Whether `p` is inside a solid obstacle of the scenario (a box or a cylinder) or outside its
+/// arena: a spot no robot's centre can be at. (A box is four segments among the static
+/// shapes, and a segment has no inside, so the shapes alone cannot tell.)
+pub(crate) fn in_solid(s: &Scenario, p: Vec2) -> bool {
+    let (w, h) = (s.world.width, s.world.height);
+    if !(p.x > 0.0 && p.y > 0.0 && p.x < w && p.y < h) {
+        return true;
+    }
+    let in_box = |b: &crate::scenario::spec::BoxSpec| {
+        let c = box_corners(b.center, b.size, b.angle_deg);
+        // Counter-clockwise corners: inside is left of every edge.
+        (0..4).all(|i| (c[(i + 1) % 4] - c[i]).cross(p - c[i]) > 0.0)
+    };
+    s.world.boxes.iter().any(in_box)
+        || s.world
+            .cylinder
+            .iter()
+            .any(|c| (p - Vec2::new(c.center[0], c.center[1])).len_sq() < c.radius * c.radius)
+}
+
 /// Whether `p` is inside a cylinder (segments have no inside).
 pub(crate) fn inside(s: &Shape, p: Vec2) -> bool {
     match *s {
