@@ -193,11 +193,25 @@ pub fn avoidance(
     test_s: f64,
     seed: u64,
 ) -> Result<(AvoidResult, World), SimError> {
+    avoidance_observed(open, robots, learn_s, test_s, seed, ())
+}
+
+/// [`avoidance`] with `hooks` around every step of the learning (not of the test): the
+/// yardstick's observer rides along on the one learning run
+/// ([`crate::yardstick::measured`]).
+pub fn avoidance_observed(
+    open: &Scenario,
+    robots: usize,
+    learn_s: f64,
+    test_s: f64,
+    seed: u64,
+    hooks: impl StepHooks,
+) -> Result<(AvoidResult, World), SimError> {
     let mut s = with_seed(open, seed);
     s.robots.truncate(robots);
     let mut w = World::new(&s)?;
     let learners: Vec<usize> = (0..s.robots.len()).collect();
-    let run = train_avoidance(&mut w, &learners, learn_s)?;
+    let run = train_avoidance_observed(&mut w, &learners, learn_s, hooks)?;
     let per_min = |c: u32, secs: f64| f64::from(c) * 60.0 / secs.max(1e-9);
     let learning_collisions_per_min = run.contacts.iter().map(|&c| per_min(c, learn_s)).collect();
     // Test: a fresh start from the same poses, tables learned, nothing learning.

@@ -104,10 +104,23 @@ impl LearningRow {
 pub fn learning_row(arenas: &Arenas, set: &Settings, seed: u64) -> Result<LearningRow, LabError> {
     let part = |p: Part| p.seed(seed);
     let set = set.clone().taught_in(&arenas.follow_training)?;
-    let (e1, _) = experiments::avoidance(&arenas.open, 1, set.e1_learn_s, 180.0, part(Part::E1))?;
-    let y1 = yardstick::avoidance(&arenas.open, &e1, part(Part::E1), yardstick::TRIALS)?;
-    let (e2, _) = experiments::avoidance(&arenas.open, 4, set.e2_learn_s, 60.0, part(Part::E2))?;
-    let y2 = yardstick::avoidance(&arenas.open, &e2, part(Part::E2), yardstick::TRIALS)?;
+    let trials = yardstick::TRIALS;
+    let (e1, _, y1) = yardstick::measured(
+        &arenas.open,
+        1,
+        set.e1_learn_s,
+        180.0,
+        part(Part::E1),
+        trials,
+    )?;
+    let (e2, _, y2) = yardstick::measured(
+        &arenas.open,
+        4,
+        set.e2_learn_s,
+        60.0,
+        part(Part::E2),
+        trials,
+    )?;
     let arm = Arm {
         scenario: &arenas.follow_training,
         teacher: TeacherKind::Scripted,

@@ -23,6 +23,7 @@ use crate::multi_target::Cause;
 use crate::plot::{self, Series};
 use crate::progress::Progress;
 use crate::settings::{Part, with_seed};
+use crate::yardstick::TRIALS;
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
@@ -188,7 +189,8 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     };
 
     say("E1: avoidance, 1 robot");
-    let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(Part::E1))?;
+    let (e1, e1_track, y1) =
+        crate::yardstick::measured(&open, 1, set.e1_learn_s, 180.0, seed(Part::E1), TRIALS)?;
     write_png_bytes(
         &out.join("figures/e1_track.png"),
         &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
@@ -203,7 +205,8 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     )?;
 
     say("E2: avoidance, 4 robots");
-    let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(Part::E2))?;
+    let (e2, e2_track, y2) =
+        crate::yardstick::measured(&open, 4, set.e2_learn_s, 60.0, seed(Part::E2), TRIALS)?;
     write_png_bytes(
         &out.join("figures/e2_tracks.png"),
         &render::png(&e2_track, 900).map_err(|e| file_err(out, e))?,
@@ -228,8 +231,9 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
         &series,
     )?;
 
-    say("E1, E2 yardstick: the hand-written avoidance table, same seeds and poses");
-    let yardstick = crate::yardstick::run(&open, &e1, &e2, (seed(Part::E1), seed(Part::E2)))?;
+    // E1's and E2's yardsticks were measured on their learning runs (an observer rode along)
+    // and by tests of both tables, the hand-written one with the same seeds and poses.
+    let yardstick = crate::yardstick::Yardsticks { e1: y1, e2: y2 };
     crate::yardstick::figures(&yardstick, &out.join("figures"))?;
 
     say("E3: follow, taught");

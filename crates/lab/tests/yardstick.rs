@@ -9,10 +9,15 @@ use teachbots_sim::Scenario;
 fn the_yardstick_replays_the_learning_and_tests_both_tables_alike() {
     let open = Scenario::builtin("open").unwrap();
     for (robots, seed) in [(1, 11_u64), (4, 12)] {
-        let (learned, _) = avoidance(&open, robots, 90.0, 30.0, seed).unwrap();
-        let y = yardstick::avoidance(&open, &learned, seed, 3).unwrap();
-        // The same run: the same tables, the brain's rewards replayed exactly.
-        assert!(y.same_run, "{robots} robot(s): another run");
+        let (learned, _, y) = yardstick::measured(&open, robots, 90.0, 30.0, seed, 3).unwrap();
+        // The observer rode along: the result is the experiment's own.
+        let (alone, _) = avoidance(&open, robots, 90.0, 30.0, seed).unwrap();
+        assert_eq!(
+            learned.tables, alone.tables,
+            "{robots} robot(s): the observer changed the run"
+        );
+        assert_eq!(learned.collisions_per_min, alone.collisions_per_min);
+        // The brain's rewards replayed exactly.
         assert_eq!(y.replica_mismatches, 0);
         // The report's test is trial 1 of the same seed: the learned tables' figure is E1's/E2's.
         assert_eq!(y.learned_test_per_min, learned.collisions_per_min);

@@ -6,9 +6,8 @@
 //! * **Contacts.** Both tables drive the report's test (trial 1 of the run's seed: E1's and
 //!   E2's own figure for the learned tables) and [`TRIALS`] trials in all (the same fixed
 //!   poses, other noise streams), so the comparison is not one minute's luck.
-//! * **Punishments by cause.** The learning is run again with the same seed — the simulator is
-//!   deterministic, so it is the same run, reward for reward (a test checks it against E2's
-//!   record) — with an observer on every step ([`avoidance::train_avoidance_observed`]). Each `−2`
+//! * **Punishments by cause.** An observer rides along on E1's and E2's one learning run, a
+//!   hook after every step ([`Observer`], [`measured`]). Each `−2`
 //!   is sorted by what caused it: a turn while the front stayed clear, or a front sensor on,
 //!   and then whether the thing its rays see nearest (weighted by the sensor's response
 //!   `max·(c/(x+c))²`) is a wall or obstacle or another robot. A robot that drove forward into
@@ -106,10 +105,7 @@ pub struct AvoidYardstick {
     pub punishments_per_min: Vec<[u32; 3]>,
     /// Reward per minute of learning, per robot.
     pub reward_per_min: Vec<Vec<i64>>,
-    /// Whether the learning run again ended with the experiment's tables (it must: the same
-    /// seed, a deterministic simulator).
-    pub same_run: bool,
-    /// Robot-steps of that run where the replayed segments' reward differed from the brain's
+    /// Robot-steps of the learning run where the replayed segments' reward differed from the brain's
     /// (must be 0).
     pub replica_mismatches: u32,
     /// Per robot, of the 12 states with a front sensor on, those whose learned row ends with
@@ -313,13 +309,6 @@ impl Tally {
     }
 }
 
-impl StepHooks for Tally {
-    fn post_step(&mut self, w: &mut World) -> Result<(), SimError> {
-        self.observe(w);
-        Ok(())
-    }
-}
-
 fn table_of(rows: &[[u8; 3]]) -> AvoidTable {
     let mut r = [[0; 3]; 16];
     for (a, b) in r.iter_mut().zip(rows) {
@@ -354,30 +343,58 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
     })
 }
 
-/// The yardstick of an avoidance experiment run in `open` with root seed `seed` (E1:
-/// `robots = 1`, E2: 4), given its result.
+/// The observer of a learning run, the yardstick's hook on E1's or E2's one learning run
+/// ([`avoidance::avoidance_observed`]): it sorts each reward as it is given.
+pub struct Observer(Tally);
+
+impl Observer {
+    /// The observer of `robots` robots learning in `open`.
+    pub fn new(open: &Scenario, robots: usize) -> Self {
+        Self(Tally::new(open, robots.min(open.robots.len())))
+    }
+}
+
+impl StepHooks for Observer {
+    fn post_step(&mut self, w: &mut World) -> Result<(), SimError> {
+        self.0.observe(w);
+        Ok(())
+    }
+}
+
+/// An avoidance experiment (E1: `robots = 1`, E2: 4) run in `open` with root seed `seed`, as
+/// [`avoidance::avoidance`] runs it, with its yardstick measured on the same run: the
+/// punishments by cause observed while it learns, then both tables' tests over `trials` trials.
+pub fn measured(
+    open: &Scenario,
+    robots: usize,
+    learn_s: f64,
+    test_s: f64,
+    seed: u64,
+    trials: u32,
+) -> Result<(AvoidResult, World, AvoidYardstick), SimError> {
+    let mut observer = Observer::new(open, robots);
+    let (learned, world) =
+        avoidance::avoidance_observed(open, robots, learn_s, test_s, seed, &mut observer)?;
+    let y = avoidance(open, &learned, observer, seed, trials)?;
+    Ok((learned, world, y))
+}
+
+/// The yardstick of an avoidance experiment run in `open` with root seed `seed`, given its
+/// result and the observer that rode along on its learning.
 pub fn avoidance(
     open: &Scenario,
     learned: &AvoidResult,
+    observed: Observer,
     seed: u64,
     trials: u32,
 ) -> Result<AvoidYardstick, SimError> {
     let mut s = open.clone();
     s.seed = seed;
     s.robots.truncate(learned.robots);
-    let learners: Vec<usize> = (0..s.robots.len()).collect();
-    let mut tally = Tally::new(&s, learners.len());
-    let mut w = World::new(&s)?;
-    let again =
-        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, &mut tally)?;
-    let same_run = again.tables.len() == learned.tables.len()
-        && again
-            .tables
-            .iter()
-            .zip(&learned.tables)
-            .all(|((_, t), rows)| t.rows().as_slice() == rows.as_slice());
+    let robots = s.robots.len();
+    let tally = observed.0;
     let learned_tables: Vec<AvoidTable> = learned.tables.iter().map(|t| table_of(t)).collect();
-    let hand = vec![tables::hand_avoid_table(); learners.len()];
+    let hand = vec![tables::hand_avoid_table(); robots];
     let mut runs = [Vec::new(), Vec::new()];
     for (run, t) in runs.iter_mut().zip([&learned_tables, &hand]) {
         for trial in 1..=trials.max(1) {
@@ -385,12 +402,12 @@ pub fn avoidance(
         }
     }
     let mean = |v: &[Test], f: fn(&Test) -> &Vec<f64>| -> Vec<f64> {
-        (0..learners.len())
+        (0..robots)
             .map(|i| v.iter().map(|t| f(t)[i]).sum::<f64>() / v.len() as f64)
             .collect()
     };
     Ok(AvoidYardstick {
-        robots: learners.len(),
+        robots,
         test_s: learned.test_s,
         trials: trials.max(1),
         learned_test_per_min: runs[0][0].contacts.clone(),
@@ -402,7 +419,6 @@ pub fn avoidance(
         punishments: tally.per_robot,
         punishments_per_min: tally.per_min,
         reward_per_min: tally.reward_per_min,
-        same_run,
         replica_mismatches: tally.mismatches,
         front_rows_tied: learned_tables
             .iter()
@@ -413,19 +429,6 @@ pub fn avoidance(
                     .count() as u32
             })
             .collect(),
-    })
-}
-
-/// Both yardsticks, for E1 and E2 as `reproduce` ran them.
-pub fn run(
-    open: &Scenario,
-    e1: &AvoidResult,
-    e2: &AvoidResult,
-    seeds: (u64, u64),
-) -> Result<Yardsticks, SimError> {
-    Ok(Yardsticks {
-        e1: avoidance(open, e1, seeds.0, TRIALS)?,
-        e2: avoidance(open, e2, seeds.1, TRIALS)?,
     })
 }
 
