@@ -100,3 +100,34 @@ fn sensors_see_robots_and_noise_is_bounded() {
         "noise varies the reading"
     );
 }
+
+/// `World::sightings` splits what a sensor sees by what its rays hit first, and with
+/// noise off its mean over the rays is the reading itself.
+#[test]
+fn sightings_split_walls_from_robots() {
+    let mut s = scenario_with(
+        &[
+            (Kind::Target, 4, [100.0, 100.0, 0.0]),
+            (Kind::Target, 5, [100.0, 118.0, 0.0]),
+        ],
+        true,
+    );
+    s.world.wall.push(WallSpec {
+        from: [112.0, 20.0],
+        to: [112.0, 110.0],
+    });
+    let w = world(&s);
+    let seen = w.sightings(0).unwrap();
+    let raw = w.robots()[0].raw().distance;
+    let rays = f64::from(s.sensors.rays);
+    for (k, sight) in seen.iter().enumerate() {
+        let mean = (sight.statics + sight.robots) / rays;
+        assert_eq!((mean + 0.5) as u8, raw[k], "sensor {k}: {sight:?}");
+    }
+    // Ahead: the wall, not the robot on the left.
+    assert!(seen[0].statics > 0.0 && seen[1].statics > 0.0, "{seen:?}");
+    assert_eq!(seen[1].robots, 0.0, "{seen:?}");
+    // The left sensor sees the robot beside it.
+    assert!(seen[2].robots > 0.0, "{seen:?}");
+    assert!(w.sightings(9).is_err());
+}

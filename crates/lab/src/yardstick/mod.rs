@@ -22,7 +22,6 @@
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable};
-use teachbots_sim::geom::{self, Vec2};
 use teachbots_sim::{Scenario, SimError, StepHooks, Until, World, tables};
 
 use crate::avoidance::{self, Segments, TestReward};
@@ -131,11 +130,6 @@ enum Cause {
 
 /// The observer of a learning run: sorts each reward as it is given.
 struct Tally {
-    radius: f64,
-    range: f64,
-    scale: f64,
-    /// Ray directions of the two front sensors in the robot's frame.
-    rays: [Vec<Vec2>; 2],
     per_robot: Vec<Punishments>,
     per_min: Vec<[u32; 3]>,
     reward_per_min: Vec<Vec<i64>>,
@@ -149,27 +143,7 @@ struct Tally {
 
 impl Tally {
     fn new(s: &Scenario, robots: usize) -> Self {
-        let ds = &s.sensors;
-        let offsets: Vec<f64> = (0..ds.rays)
-            .map(|k| {
-                if ds.rays == 1 {
-                    0.0
-                } else {
-                    -ds.aperture_deg * 0.5 + ds.aperture_deg * f64::from(k) / f64::from(ds.rays - 1)
-                }
-            })
-            .collect();
-        let dirs = |a: f64| -> Vec<Vec2> {
-            offsets
-                .iter()
-                .map(|o| geom::unit((a + o).to_radians()))
-                .collect()
-        };
         Self {
-            radius: s.body.radius,
-            range: ds.range,
-            scale: ds.scale,
-            rays: [dirs(ds.angles_deg[0]), dirs(ds.angles_deg[1])],
             per_robot: vec![Punishments::default(); robots],
             per_min: Vec::new(),
             reward_per_min: vec![Vec::new(); robots],
@@ -180,42 +154,20 @@ impl Tally {
         }
     }
 
-    /// What the front sensors that are on in `to` see nearest, by their summed response.
+    /// What the front sensors that are on in `to` see nearest, by their summed response (the
+    /// simulator's own rays: [`World::sightings`]).
     fn cause(&self, w: &World, k: usize, to: AvoidState) -> Cause {
-        let me = &w.robots()[k];
-        let (pos, heading) = (me.position(), me.heading_vec());
+        let Ok(seen) = w.sightings(k) else {
+            return Cause::Unseen;
+        };
         let (mut from_static, mut from_robot) = (0.0, 0.0);
-        for (s, rays) in self.rays.iter().enumerate() {
-            let bit = [AvoidState::FRONT_LEFT, AvoidState::FRONT_RIGHT][s];
-            if to.index() & usize::from(bit) == 0 {
-                continue;
-            }
-            for &r in rays {
-                let d = heading.rotate(r);
-                let o = pos + d * self.radius;
-                let wall = w
-                    .statics()
-                    .iter()
-                    .filter_map(|sh| sh.ray(o, d, self.range))
-                    .fold(f64::INFINITY, f64::min);
-                let robot = w
-                    .robots()
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| j != k)
-                    .filter_map(|(_, r)| {
-                        geom::ray_circle(o, d, r.position(), self.radius, self.range)
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                let t = wall.min(robot);
-                if t.is_finite() {
-                    let response = (self.scale / (t + self.scale)).powi(2);
-                    if robot < wall {
-                        from_robot += response;
-                    } else {
-                        from_static += response;
-                    }
-                }
+        for (s, bit) in [AvoidState::FRONT_LEFT, AvoidState::FRONT_RIGHT]
+            .into_iter()
+            .enumerate()
+        {
+            if to.index() & usize::from(bit) != 0 {
+                from_static += seen[s].statics;
+                from_robot += seen[s].robots;
             }
         }
         if from_robot == 0.0 && from_static == 0.0 {

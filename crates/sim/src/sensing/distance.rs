@@ -247,3 +247,68 @@ fn clip_to_disk(a: Vec2, b: Vec2, r: f64) -> (Vec2, Vec2) {
     }
     (a + e * t0, a + e * t1)
 }
+
+/// What one distance sensor's rays see, split by what they hit: the summed responses (the
+/// reading before noise, rounding and the mean over rays) of the rays whose nearest hit is a
+/// static shape (a wall, a box edge, a cylinder) and of those whose nearest hit is another
+/// robot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sighting {
+    /// Summed response of the rays that hit a static shape first.
+    pub statics: f64,
+    /// Summed response of the rays that hit another robot first.
+    pub robots: f64,
+}
+
+impl crate::World {
+    /// What each of robot `i`'s four distance sensors sees now, by what its rays hit first
+    /// (sensor order as `teachbots_brain::AvoidState`'s bits: front-left, front-right, left,
+    /// right): the sensors' own rays, from the same points of the rim in the same directions,
+    /// against every shape and robot (no culling: for measures, not for the step).
+    pub fn sightings(&self, i: usize) -> Result<[Sighting; 4], crate::SimError> {
+        let me = self.robot(i)?;
+        let p = &*self.p;
+        let (pos, dir) = (me.pos, me.dir);
+        let nr = p.rays.len().min(16);
+        let mut out = [Sighting::default(); 4];
+        for (s, sight) in out.iter_mut().enumerate() {
+            let (d, o) = &p.ray_frames[s];
+            for k in 0..nr {
+                let (mut t, mut robot) = (p.ds_range, None);
+                for sh in self.statics.iter() {
+                    let hit = match *sh {
+                        Shape::Segment { a, b } => geom::ray_segment(
+                            o[k],
+                            d[k],
+                            to_robot(a - pos, dir),
+                            to_robot(b - pos, dir),
+                            t,
+                        ),
+                        Shape::Circle { c, r } => {
+                            geom::ray_circle(o[k], d[k], to_robot(c - pos, dir), r, t)
+                        }
+                    };
+                    if let Some(h) = hit {
+                        (t, robot) = (h, Some(false));
+                    }
+                }
+                for (j, other) in self.robots.iter().enumerate() {
+                    if j == i {
+                        continue;
+                    }
+                    let c = to_robot(other.pos - pos, dir);
+                    if let Some(h) = geom::ray_circle(o[k], d[k], c, p.radius, t) {
+                        (t, robot) = (h, Some(true));
+                    }
+                }
+                let r = distance_response(t, p.ds_c, p.ds_max);
+                match robot {
+                    Some(true) => sight.robots += r,
+                    Some(false) => sight.statics += r,
+                    None => {}
+                }
+            }
+        }
+        Ok(out)
+    }
+}
