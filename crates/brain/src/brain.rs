@@ -278,10 +278,22 @@ impl Segment {
     /// state, and held for fewer than `hold_steps` steps so far (so an action is held for at
     /// most `hold_steps` control steps).
     fn continues(&self, behaviour: Behaviour, state: u8, hold_steps: u8) -> bool {
-        self.behaviour == behaviour
-            && self.state == state
-            && self.held_for.saturating_add(1) < hold_steps
+        segment_continues(
+            self.behaviour == behaviour && self.state == state,
+            self.held_for,
+            hold_steps,
+        )
     }
+}
+
+/// The rule that cuts segments: a segment whose action has been held for `held_for` control
+/// steps after the step that chose it goes on in a step where its behaviour and state are
+/// unchanged (`same`) while it has been held fewer than `hold_steps` steps in all; otherwise
+/// the step is a decision point. Exported so that a measure replaying a brain's segments from
+/// its reports (the lab's test rewards) cuts them by this very rule.
+#[inline]
+pub fn segment_continues(same: bool, held_for: u8, hold_steps: u8) -> bool {
+    same && held_for.saturating_add(1) < hold_steps
 }
 
 /// The avoidance half, shared by chasers and targets.

@@ -2,6 +2,7 @@
 //! with the learned tables (paper Figs. 10–12).
 
 use serde::{Deserialize, Serialize};
+use teachbots_brain::brain::segment_continues;
 use teachbots_brain::state::avoid_reward;
 use teachbots_brain::{
     AvoidAction, AvoidReward, AvoidState, AvoidTable, Behaviour, Config, Mode, QTable, Report,
@@ -246,17 +247,17 @@ pub fn avoidance_observed(
     ))
 }
 
-/// An avoidance segment as the brain holds it: its state, action and length so far.
+/// An avoidance segment as the brain holds it: its state, its action, and the control steps
+/// the action has been held after the step that chose it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Seg {
     pub(crate) state: u8,
     pub(crate) action: u8,
-    pub(crate) dwell: u8,
+    pub(crate) held_for: u8,
 }
 
-/// The brain's segments, replayed from its reports: a segment goes on while the state stays
-/// and it has lasted fewer than `hold_steps` steps (the brain's `Prev::continues`); when it
-/// ends, it earns `avoid_reward(the brain's reward, its state, its action, the state reached)`.
+/// The brain's segments, replayed from its reports and cut by the brain's own rule
+/// ([`segment_continues`]: a new state, or `hold_steps` steps); when one ends, it earns `avoid_reward(the brain's reward, its state, its action, the state reached)`.
 pub(crate) struct Segments {
     hold_steps: u8,
     reward: AvoidReward,
@@ -281,15 +282,15 @@ impl Segments {
         let hold = self.hold_steps;
         let slot = &mut self.segs[k];
         if let Some(sg) = slot {
-            if sg.state == rep.state && sg.dwell.saturating_add(1) < hold {
-                sg.dwell += 1;
+            if segment_continues(sg.state == rep.state, sg.held_for, hold) {
+                sg.held_for += 1;
                 return None;
             }
         }
         let ended = slot.replace(Seg {
             state: rep.state,
             action: rep.action,
-            dwell: 0,
+            held_for: 0,
         })?;
         let a = AvoidAction::from_index(usize::from(ended.action))?;
         Some(avoid_reward(

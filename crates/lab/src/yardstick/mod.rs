@@ -193,7 +193,7 @@ impl Tally {
             if self.segments.step(k, &rep) != rep.reward {
                 self.mismatches += 1;
             }
-            if self.segments.segs[k].is_some_and(|sg| sg.dwell == 0) {
+            if self.segments.segs[k].is_some_and(|sg| sg.held_for == 0) {
                 let t = w.robots()[k].avoid_table();
                 let (st, a) = (usize::from(rep.state), usize::from(rep.action));
                 let v = t.get(st, a).unwrap_or(0);
