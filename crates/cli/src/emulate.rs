@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context as _, bail};
-use teachbots_brain::{AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Mode, Output};
+use teachbots_brain::{AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Output};
 use teachbots_lab::avoidance::initial_avoid;
 use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, initial_follow};
 use teachbots_lab::sections::LabSections;
@@ -80,28 +80,11 @@ impl ExternalController for Firmware {
     fn control_step(&mut self, input: ControlInput<'_>) -> Output {
         self.0.firmware_step(input.now_ms, input.raw, input.advice)
     }
-    fn reset_episode(&mut self) {
-        self.0.brain_mut().reset_episode();
+    fn brain(&self) -> Option<&ChaserBrain> {
+        Some(self.0.brain())
     }
-    fn interrupt(&mut self) {
-        self.0.brain_mut().interrupt();
-    }
-    fn mode(&self) -> Mode {
-        self.0.brain().mode
-    }
-    fn set_mode(&mut self, mode: Mode) {
-        self.0.brain_mut().mode = mode;
-    }
-    fn avoid_table(&self) -> &AvoidTable {
-        self.0.brain().avoid_table()
-    }
-    fn follow_table(&self) -> Option<&FollowTable> {
-        Some(self.0.brain().follow_table())
-    }
-    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>) {
-        let b = self.0.brain_mut();
-        let f = follow.unwrap_or(*b.follow_table());
-        b.load_tables(avoid, f);
+    fn brain_mut(&mut self) -> Option<&mut ChaserBrain> {
+        Some(self.0.brain_mut())
     }
     fn describe(&self) -> String {
         "the emulated firmware (the brain behind the serial protocol)".into()

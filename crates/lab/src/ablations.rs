@@ -30,12 +30,12 @@ pub fn stop_test(base: &Scenario, seed: u64, stops: u32) -> Result<(f64, f64), S
         .robots
         .iter()
         .position(|r| r.kind == Kind::Chaser)
-        .ok_or(SimError::NotAChaser(0))?;
+        .ok_or(SimError::NoChaser)?;
     let target = s
         .robots
         .iter()
         .position(|r| r.kind == Kind::Target)
-        .ok_or(SimError::NotAChaser(1))?;
+        .ok_or(SimError::NoTarget)?;
     s.robots[target].pose = Some([110.0, y, 0.0]);
     s.robots[chaser].pose = Some([30.0, y, 0.0]);
     let mut w = World::new(&s)?;

@@ -7,8 +7,7 @@
 //! the brain's wheel command. One brain, one output: the robot does and sends what it returns.
 
 use teachbots_brain::{
-    AvoidTable, ChaserBrain, Config, FollowTable, Mode, MotorCommand, NO_ID, Output, Raw,
-    SensorModel, locator,
+    ChaserBrain, Config, MotorCommand, NO_ID, Output, Raw, SensorModel, locator,
 };
 use teachbots_sim::{ControlInput, Controller, ExternalController, Kind, SimError, World};
 
@@ -86,27 +85,11 @@ impl ExternalController for ExpertChaser {
         }
         out
     }
-    fn reset_episode(&mut self) {
-        self.brain.reset_episode();
+    fn brain(&self) -> Option<&ChaserBrain> {
+        Some(&self.brain)
     }
-    fn interrupt(&mut self) {
-        self.brain.interrupt();
-    }
-    fn mode(&self) -> Mode {
-        self.brain.mode
-    }
-    fn set_mode(&mut self, mode: Mode) {
-        self.brain.mode = mode;
-    }
-    fn avoid_table(&self) -> &AvoidTable {
-        self.brain.avoid_table()
-    }
-    fn follow_table(&self) -> Option<&FollowTable> {
-        Some(self.brain.follow_table())
-    }
-    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>) {
-        let f = follow.unwrap_or(*self.brain.follow_table());
-        self.brain.load_tables(avoid, f);
+    fn brain_mut(&mut self) -> Option<&mut ChaserBrain> {
+        Some(&mut self.brain)
     }
     fn describe(&self) -> String {
         "the hand-written expert (proportional steering; the brain perceives and captures)".into()

@@ -197,12 +197,12 @@ pub fn teach_with<E: From<SimError>>(
         w.set_config(cfg);
     }
     if let Some(p) = put {
-        let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NoChaser)?;
         p(&mut w, chaser)?;
     }
     let mut teacher = arm.teacher.make(human, seed);
     let trainer = arm.training.map(|d| Trainer::new(d, seed));
-    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NoChaser)?;
     let table = initial_follow(seed, chaser);
     let mut lesson = Lesson::new(SimPupil::new(w, Some(table), trainer)?);
     lesson.run(teacher.as_mut(), arm.teach_s, arm.stop_at_criterion)?;

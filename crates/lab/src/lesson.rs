@@ -328,7 +328,7 @@ impl SimPupil {
         table: Option<FollowTable>,
         trainer: Option<Trainer>,
     ) -> Result<Self, SimError> {
-        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NoChaser)?;
         let target = first_of(&world, Kind::Target);
         if let Some(t) = table {
             let avoid = *world.robots()[chaser].avoid_table();
@@ -355,7 +355,7 @@ impl SimPupil {
         training: TrainingTarget,
     ) -> Result<Self, SimError> {
         let world = World::new(scenario)?;
-        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NotAChaser(0))?;
+        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NoChaser)?;
         let table = initial_follow(scenario.seed, chaser);
         Self::new(
             world,

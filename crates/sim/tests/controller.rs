@@ -159,3 +159,41 @@ fn seconds_round_up_to_whole_steps() {
     let ran = w.run(Until::Finished(0.1), ()).unwrap();
     assert_eq!((ran.steps, ran.finished), (4, false));
 }
+
+/// A wrapper of a chaser brain states only its step, its description and the brain: mode,
+/// tables and episode resets pass through to the brain by default.
+#[test]
+fn a_brain_wrapper_needs_only_its_step() {
+    #[derive(Clone, Debug)]
+    struct Wrap(teachbots_brain::ChaserBrain);
+    impl ExternalController for Wrap {
+        fn control_step(&mut self, i: ControlInput<'_>) -> Output {
+            self.0.step(i.now_ms, i.raw, i.advice, i.config, i.rng)
+        }
+        fn describe(&self) -> String {
+            "a wrapped brain".into()
+        }
+        fn brain(&self) -> Option<&teachbots_brain::ChaserBrain> {
+            Some(&self.0)
+        }
+        fn brain_mut(&mut self) -> Option<&mut teachbots_brain::ChaserBrain> {
+            Some(&mut self.0)
+        }
+    }
+    let s = Scenario::builtin("multi-target").unwrap();
+    let mut w = World::new(&s).unwrap();
+    let i = (0..w.robots().len())
+        .find(|&i| w.robots()[i].chaser().is_some())
+        .unwrap();
+    let brain = *w.robots()[i].chaser().unwrap();
+    w.set_controller(i, Controller::External(Box::new(Wrap(brain))))
+        .unwrap();
+    let table = teachbots_sim::tables::hand_avoid_table();
+    w.set_tables(i, table, None).unwrap();
+    w.set_mode(i, Mode::TEST).unwrap();
+    let wrap = w.external::<Wrap>(i).unwrap();
+    assert_eq!(wrap.0.avoid_table(), &table);
+    assert_eq!(wrap.0.follow_table(), brain.follow_table(), "follow kept");
+    assert_eq!(w.robots()[i].avoid_table(), &table);
+    w.run(Until::Seconds(1.0), ()).unwrap();
+}

@@ -71,20 +71,14 @@ pub fn multi_target(
     };
     let learned = with_tables(avoid, follow);
     let hand = with_tables(&tables::hand_avoid_table(), &tables::expert_follow_table());
+    // Built once, so that a scenario no world can be built from is refused here with its
+    // own error; each worker thread clones them (sharing their fixed parts).
+    let (learned, hand) = (World::new(&learned)?, World::new(&hand)?);
     let out: Result<Vec<Trial>, SimError> = indices
         .par_iter()
         .map_init(
-            || {
-                (
-                    World::new(&learned),
-                    World::new(&hand),
-                    World::new(&learned),
-                )
-            },
+            || (learned.clone(), hand.clone(), learned.clone()),
             |(wl, wh, we), &i| {
-                let (Ok(wl), Ok(wh), Ok(we)) = (wl.as_mut(), wh.as_mut(), we.as_mut()) else {
-                    return Err(SimError::NotAChaser(usize::MAX));
-                };
                 let learned = capture_run(wl, i, limit_s, Chasers::Learned)?;
                 let hand = capture_run(wh, i, limit_s, Chasers::Learned)?;
                 let expert = capture_run(we, i, limit_s, Chasers::Expert)?;

@@ -57,28 +57,70 @@ pub struct ControlInput<'a> {
 /// The world keeps the last [`Output`] of every robot, whoever computed it: its motor
 /// command drives the wheels at the next step, its payload is what others hear, its report's
 /// `captured` is a capture.
+///
+/// Only [`control_step`](Self::control_step) and [`describe`](Self::describe) are required. A
+/// controller that wraps a [`ChaserBrain`] (the expert, the emulated firmware) says so with
+/// [`brain`](Self::brain) and [`brain_mut`](Self::brain_mut), and every other method passes
+/// through to that brain by default; a controller that stands for something outside (a chip,
+/// a serial line) states its own.
 pub trait ExternalController: Debug + Send + Sync + AsAny + CloneController {
     /// One control step.
     fn control_step(&mut self, input: ControlInput<'_>) -> Output;
-    /// A new trial: forget the episode (captures, lock, the segment in progress), keep the
-    /// tables.
-    fn reset_episode(&mut self);
-    /// The world jumped (a robot was put down elsewhere): a segment in progress ends
-    /// unrewarded ([`ChaserBrain::interrupt`]).
-    fn interrupt(&mut self) {}
-    /// Which tables learn.
-    fn mode(&self) -> Mode;
-    /// Set which tables learn.
-    fn set_mode(&mut self, mode: Mode);
-    /// The avoidance table it acts on (a chip's as last read out).
-    fn avoid_table(&self) -> &AvoidTable;
-    /// The follow table it acts on (None for a target).
-    fn follow_table(&self) -> Option<&FollowTable>;
-    /// Replace the tables (`follow` None: keep it).
-    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>);
     /// A one-line description (`teachbots emulate` prints it).
     fn describe(&self) -> String;
+    /// The chaser brain this controller wraps, if it wraps one (the defaults below pass
+    /// through to it).
+    fn brain(&self) -> Option<&ChaserBrain> {
+        None
+    }
+    /// The wrapped chaser brain, mutably.
+    fn brain_mut(&mut self) -> Option<&mut ChaserBrain> {
+        None
+    }
+    /// A new trial: forget the episode (captures, lock, the segment in progress), keep the
+    /// tables.
+    fn reset_episode(&mut self) {
+        if let Some(b) = self.brain_mut() {
+            b.reset_episode();
+        }
+    }
+    /// The world jumped (a robot was put down elsewhere): a segment in progress ends
+    /// unrewarded ([`ChaserBrain::interrupt`]).
+    fn interrupt(&mut self) {
+        if let Some(b) = self.brain_mut() {
+            b.interrupt();
+        }
+    }
+    /// Which tables learn (without a wrapped brain: none).
+    fn mode(&self) -> Mode {
+        self.brain().map_or(Mode::TEST, |b| b.mode)
+    }
+    /// Set which tables learn.
+    fn set_mode(&mut self, mode: Mode) {
+        if let Some(b) = self.brain_mut() {
+            b.mode = mode;
+        }
+    }
+    /// The avoidance table it acts on (a chip's as last read out; without a wrapped brain
+    /// and unless stated: all zero).
+    fn avoid_table(&self) -> &AvoidTable {
+        self.brain().map_or(&NO_AVOID_TABLE, |b| b.avoid_table())
+    }
+    /// The follow table it acts on (None for a target, or without a wrapped brain).
+    fn follow_table(&self) -> Option<&FollowTable> {
+        self.brain().map(|b| b.follow_table())
+    }
+    /// Replace the tables (`follow` None: keep it).
+    fn load_tables(&mut self, avoid: AvoidTable, follow: Option<FollowTable>) {
+        if let Some(b) = self.brain_mut() {
+            let f = follow.unwrap_or(*b.follow_table());
+            b.load_tables(avoid, f);
+        }
+    }
 }
+
+/// The avoidance table of a controller that has none of its own.
+static NO_AVOID_TABLE: AvoidTable = AvoidTable::zeroed();
 
 /// Reaching an external controller's own type (`World::external_mut::<T>`).
 pub trait AsAny {

@@ -69,6 +69,12 @@ pub enum SimError {
     /// The robot is not a chaser.
     #[error("robot {0} is not a chaser")]
     NotAChaser(usize),
+    /// The scenario has no chaser, and the run needs one.
+    #[error("the scenario has no chaser robot (kind = \"chaser\")")]
+    NoChaser,
+    /// The scenario has no target, and the run needs one.
+    #[error("the scenario has no target robot (kind = \"target\")")]
+    NoTarget,
     /// A pose given by hand that no robot can take.
     #[error(
         "cannot put robot {index} at ({x} cm, {y} cm): its body would overlap a wall, a box or a cylinder, or stand inside one or outside the arena"
