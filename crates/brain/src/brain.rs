@@ -169,6 +169,16 @@ impl Mode {
         learn_avoid: false,
         learn_follow: false,
     };
+    /// Avoidance learns by itself (E1, E2, a target's learning mode); following does not.
+    pub const LEARN_AVOID: Mode = Mode {
+        learn_avoid: true,
+        learn_follow: false,
+    };
+    /// Following learns, taught (the learn button; avoidance does not learn while taught).
+    pub const LEARN_FOLLOW: Mode = Mode {
+        learn_avoid: false,
+        learn_follow: true,
+    };
 }
 
 /// Which behaviour drove the wheels.

@@ -51,13 +51,7 @@ pub fn stop_test(base: &Scenario, seed: u64, stops: u32) -> Result<(f64, f64), S
                 heading: 0.0,
             },
         )?;
-        w.set_mode(
-            chaser,
-            Mode {
-                learn_avoid: false,
-                learn_follow: true,
-            },
-        )?;
+        w.set_mode(chaser, Mode::LEARN_FOLLOW)?;
         w.set_advice(chaser, Some(FollowAction::Forward))?;
         // Forward until the chaser is too close (at most 2,002 steps), then stop for 2 s.
         w.run(Until::Steps(2002), TooClose(chaser))?;

@@ -62,13 +62,7 @@ pub fn train_avoidance_observed(
     let root = world.scenario().seed;
     for &i in learners {
         world.set_tables(i, initial_avoid(root, i), None)?;
-        world.set_mode(
-            i,
-            Mode {
-                learn_avoid: true,
-                learn_follow: false,
-            },
-        )?;
+        world.set_mode(i, Mode::LEARN_AVOID)?;
     }
     let mut record = RewardTally::new(world, learners);
     world.run(Until::Seconds(seconds), (&mut record, hooks))?;

@@ -62,12 +62,6 @@ pub fn once_a_second(t_ms: u64, step_ms: u32) -> bool {
     t_ms % 1000 < u64::from(step_ms)
 }
 
-/// Learning mode for following (avoidance does not learn while taught).
-pub const LEARN_FOLLOW: Mode = Mode {
-    learn_avoid: false,
-    learn_follow: true,
-};
-
 /// What a pupil did in one control step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Seen {
@@ -334,7 +328,7 @@ impl SimPupil {
             let avoid = *world.robots()[chaser].avoid_table();
             world.set_tables(chaser, avoid, Some(t))?;
         }
-        world.set_mode(chaser, LEARN_FOLLOW)?;
+        world.set_mode(chaser, Mode::LEARN_FOLLOW)?;
         Ok(Self {
             world,
             chaser,
@@ -407,7 +401,11 @@ impl Pupil for SimPupil {
         self.world.robots()[self.chaser].mode().learn_follow
     }
     fn set_learning(&mut self, learning: bool) -> Result<(), SimError> {
-        let mode = if learning { LEARN_FOLLOW } else { Mode::TEST };
+        let mode = if learning {
+            Mode::LEARN_FOLLOW
+        } else {
+            Mode::TEST
+        };
         self.world.set_mode(self.chaser, mode)
     }
     fn table(&self) -> Option<FollowTable> {

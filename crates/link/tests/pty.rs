@@ -18,11 +18,6 @@ use teachbots_link::wire::{self, ErrorCode, Frame, Message, Receiver, TableImage
 
 use crate::util::pattern_image;
 
-const LEARN_FOLLOW: Mode = Mode {
-    learn_avoid: false,
-    learn_follow: true,
-};
-
 /// A running emulator; `stop` ends it and hands the emulator back for inspection.
 struct Robot {
     path: String,
@@ -132,7 +127,7 @@ fn load_then_dump_round_trips() {
 fn advise_acts_within_one_control_step() {
     let robot = Robot::start(5, true);
     let mut c = robot.client();
-    c.set_mode(LEARN_FOLLOW).unwrap();
+    c.set_mode(Mode::LEARN_FOLLOW).unwrap();
     // The stand-in chaser starts facing the target: following at once.
     let s = c.state().unwrap();
     assert_eq!(s.behaviour, Behaviour::Follow, "target in view: {s:?}");
@@ -205,7 +200,7 @@ fn advise_acts_within_one_control_step() {
 fn advice_with_a_hold_time_expires() {
     let robot = Robot::start(5, true);
     let mut c = robot.client();
-    c.set_mode(LEARN_FOLLOW).unwrap();
+    c.set_mode(Mode::LEARN_FOLLOW).unwrap();
     let k = c.advise(Some(FollowAction::Stop), 64).unwrap(); // two steps: k+1, k+2
     let deadline = Instant::now() + Duration::from_secs(3);
     while c.state().unwrap().step < k + 5 {

@@ -99,11 +99,6 @@ impl ActionArg {
     }
 }
 
-const LEARN: Mode = Mode {
-    learn_avoid: false,
-    learn_follow: true,
-};
-
 type Port = Client<Box<dyn serialport::SerialPort>>;
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -143,7 +138,7 @@ fn command(c: &mut Port, port: &str, cmd: Cmd) -> anyhow::Result<()> {
         }
         Cmd::Mode { mode } => {
             let m = match mode {
-                ModeArg::Learn => LEARN,
+                ModeArg::Learn => Mode::LEARN_FOLLOW,
                 ModeArg::Test => Mode::TEST,
             };
             let step = c.set_mode(m)?;
@@ -336,7 +331,7 @@ fn keys(bytes: &[u8]) -> Vec<Key> {
             b'd' | b'l' => Key::Advise(Some(FollowAction::TurnRight)),
             b's' | b'j' | b' ' => Key::Advise(Some(FollowAction::Stop)),
             b'n' => Key::Advise(None),
-            b'L' => Key::Mode(LEARN),
+            b'L' => Key::Mode(Mode::LEARN_FOLLOW),
             b'T' => Key::Mode(Mode::TEST),
             b'q' | 3 | 4 => Key::Quit,
             _ => continue,

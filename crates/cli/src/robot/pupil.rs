@@ -33,7 +33,7 @@ use anyhow::{Context as _, bail};
 use teachbots_brain::{
     Behaviour, FollowAction, FollowTable, Lights, Mode, Output, Payload, Report,
 };
-use teachbots_lab::lesson::{LEARN_FOLLOW, Pupil, Seen};
+use teachbots_lab::lesson::{Pupil, Seen};
 use teachbots_link::client::Client;
 use teachbots_link::emu::STEP_MS;
 use teachbots_link::wire::StateReport;
@@ -161,7 +161,11 @@ impl<T: Read + Write> Pupil for LinkPupil<'_, T> {
     }
 
     fn set_learning(&mut self, learning: bool) -> anyhow::Result<()> {
-        let mode = if learning { LEARN_FOLLOW } else { Mode::TEST };
+        let mode = if learning {
+            Mode::LEARN_FOLLOW
+        } else {
+            Mode::TEST
+        };
         self.client.set_mode(mode).context("set-mode")?;
         // From the robot's next step on; the next report says so too.
         self.last.mode = mode;
