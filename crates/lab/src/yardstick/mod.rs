@@ -129,7 +129,7 @@ enum Cause {
 }
 
 /// The observer of a learning run: sorts each reward as it is given.
-struct Tally {
+struct RewardSorter {
     per_robot: Vec<Punishments>,
     per_min: Vec<[u32; 3]>,
     reward_per_min: Vec<Vec<i64>>,
@@ -141,7 +141,7 @@ struct Tally {
     explored: Vec<(bool, bool)>,
 }
 
-impl Tally {
+impl RewardSorter {
     fn new(s: &Scenario, robots: usize) -> Self {
         Self {
             per_robot: vec![Punishments::default(); robots],
@@ -297,12 +297,12 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
 
 /// The observer of a learning run, the yardstick's hook on E1's or E2's one learning run
 /// ([`avoidance::avoidance_observed`]): it sorts each reward as it is given.
-pub struct Observer(Tally);
+pub struct Observer(RewardSorter);
 
 impl Observer {
     /// The observer of `robots` robots learning in `open`.
     pub fn new(open: &Scenario, robots: usize) -> Self {
-        Self(Tally::new(open, robots.min(open.robots.len())))
+        Self(RewardSorter::new(open, robots.min(open.robots.len())))
     }
 }
 
@@ -423,7 +423,7 @@ mod tests {
         // A neighbour 3 cm beyond the front of the body.
         let (s, w) = two((40.0 + 2.0 * 3.7 + 3.0, 75.0));
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Robot
         ));
         // The same robot, pushed against the east wall (x = 150) with the neighbour far away.
@@ -438,13 +438,13 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Static
         ));
         // Nothing within the sensors' range.
         let (s, w) = two((40.0, 20.0));
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Unseen
         ));
     }
