@@ -32,9 +32,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     use std::time::Instant;
 
     use teachbots_lab::follow::TeacherKind;
-    use teachbots_lab::lesson::{Lesson, SimPupil, initial_follow};
+    use teachbots_lab::lesson::{Lesson, PutInSlot, SimPupil};
     use teachbots_lab::sections::LabSections;
-    use teachbots_lab::trainer::Trainer;
     use teachbots_sim::{Scenario, World};
     use teachbots_simavr::pil::ChipController;
 
@@ -57,20 +56,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
         let mut runs = Vec::new();
         for _ in 0..a.repeats {
-            let mut w = World::new(&ft)?;
-            let i = teachbots_lab::lesson::first_of(&w, teachbots_sim::Kind::Chaser)
-                .ok_or_else(|| anyhow::anyhow!("follow-training has no chaser"))?;
-            let r = w.robot(i)?;
-            let (avoid, follow) = (
-                *r.avoid_table(),
-                r.follow_table().copied().unwrap_or_default(),
-            );
-            crate::avr::put_chip(&mut w, i, elf, &avoid, &follow, None)?;
-            let pupil = SimPupil::new(
-                w,
-                Some(initial_follow(seed, i)),
-                Some(Trainer::new(lab.training, seed)),
-            )?;
+            // The lab's recipe, the chip in the chaser's slot with the chaser's own tables.
+            let put = |w: &mut World, i: usize| -> anyhow::Result<()> {
+                let r = w.robot(i)?;
+                let (avoid, follow) = (
+                    *r.avoid_table(),
+                    r.follow_table().copied().unwrap_or_default(),
+                );
+                crate::avr::put_chip(w, i, elf, &avoid, &follow, None).map(drop)
+            };
+            let pupil = SimPupil::recipe(&ft)
+                .training(Some(lab.training))
+                .in_slot(Some(Box::new(put) as PutInSlot<'_, anyhow::Error>))
+                .build()?;
+            let i = pupil.chaser();
             let mut lesson = Lesson::new(pupil);
             let mut teacher = TeacherKind::SimulatedHuman.make(lab.teacher, seed);
             let cycles = |l: &Lesson<SimPupil>| {

@@ -5,10 +5,10 @@ use serde::{Deserialize, Serialize};
 use teachbots_brain::{Behaviour, FollowState, FollowTable};
 use teachbots_sim::{Kind, Observe, Scenario, SimError, Until, World};
 
-use crate::lesson::{Lesson, Pupil, SimPupil, Tally, first_of, initial_follow, states_like_expert};
+use crate::lesson::{Lesson, Pupil, PutInSlot, SimPupil, Tally, first_of, states_like_expert};
 use crate::settings::with_seed;
 use crate::teacher::{HumanParams, Nobody, Scripted, SimulatedHuman, Teacher};
-use crate::trainer::{Trainer, TrainingTarget};
+use crate::trainer::TrainingTarget;
 
 /// Which teacher.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -192,19 +192,14 @@ pub fn teach_with<E: From<SimError>>(
     put: Option<PutController<'_, E>>,
 ) -> Result<(TeachResult, Option<World>), E> {
     let s = with_seed(arm.scenario, seed);
-    let mut w = World::new(&s)?;
-    if let Some(cfg) = arm.config {
-        w.set_config(cfg);
-    }
-    if let Some(p) = put {
-        let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NoChaser)?;
-        p(&mut w, chaser)?;
-    }
+    let pupil = SimPupil::recipe(&s)
+        .training(arm.training)
+        .config(arm.config)
+        .in_slot(put.map(|p| Box::new(p) as PutInSlot<'_, E>))
+        .build()?;
+    let chaser = pupil.chaser();
     let mut teacher = arm.teacher.make(human, seed);
-    let trainer = arm.training.map(|d| Trainer::new(d, seed));
-    let chaser = first_of(&w, Kind::Chaser).ok_or(SimError::NoChaser)?;
-    let table = initial_follow(seed, chaser);
-    let mut lesson = Lesson::new(SimPupil::new(w, Some(table), trainer)?);
+    let mut lesson = Lesson::new(pupil);
     lesson.run(teacher.as_mut(), arm.teach_s, arm.stop_at_criterion)?;
     let step_ms = lesson.pupil().world().step_ms();
     let t = lesson.pupil().table().unwrap_or_else(FollowTable::zeroed);

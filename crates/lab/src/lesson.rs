@@ -338,24 +338,33 @@ impl SimPupil {
     }
 
     /// The pupil of a person's teaching session in a world of `scenario`, as the teaching page
-    /// starts it (and a recorded page session replays): the scenario's first chaser, learning,
-    /// from its small random starting table ([`initial_follow`] of the scenario's seed, the
-    /// session's root); the first target moved by `training` (for a person:
-    /// [`TrainingTarget::for_a_person`](crate::trainer::TrainingTarget::for_a_person)), its
-    /// generator of the same root. Nothing else is drawn: the same scenario and seed give the
-    /// same session, step for step, in the page, the lab and `teachbots report`.
+    /// starts it (and a recorded page session replays): [`SimPupil::recipe`] with the first
+    /// target moved by `training` (for a person:
+    /// [`TrainingTarget::for_a_person`](crate::trainer::TrainingTarget::for_a_person)). Nothing
+    /// else is drawn: the same scenario and seed give the same session, step for step, in the
+    /// page, the lab and `teachbots report`.
     pub fn taught_by_a_person(
         scenario: &Scenario,
         training: TrainingTarget,
     ) -> Result<Self, SimError> {
-        let world = World::new(scenario)?;
-        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NoChaser)?;
-        let table = initial_follow(scenario.seed, chaser);
-        Self::new(
-            world,
-            Some(table),
-            Some(Trainer::new(training, scenario.seed)),
-        )
+        Self::recipe(scenario).training(Some(training)).build()
+    }
+
+    /// The one recipe of a taught pupil in a world of `scenario` (the lab's E3 arms, the
+    /// teaching page, Python's `Lesson`, the chip's bench, the CLI's robot tests): the
+    /// scenario's first chaser, learning, from its small random starting table
+    /// ([`initial_follow`] of the scenario's seed, the session's root, unless a table is
+    /// given); the first target moved by a [`Trainer`] of the same root if a training target
+    /// is given; optionally another brain configuration and a controller put in the chaser's
+    /// slot before the table is loaded into it.
+    pub fn recipe(scenario: &Scenario) -> PupilRecipe<'_, SimError> {
+        PupilRecipe {
+            scenario,
+            table: None,
+            training: None,
+            config: None,
+            slot: None,
+        }
     }
 
     /// The world.
@@ -383,6 +392,64 @@ impl SimPupil {
         self.world.set_advice(self.chaser, None)?;
         self.world.set_mode(self.chaser, Mode::TEST)?;
         Ok(self.world)
+    }
+}
+
+/// What goes in a chaser's slot before the lesson starts: given the world and the chaser's
+/// index, it puts a controller there (an emulated firmware, a simulated chip).
+pub type PutInSlot<'a, E> = Box<dyn FnOnce(&mut World, usize) -> Result<(), E> + 'a>;
+
+/// A taught pupil's recipe ([`SimPupil::recipe`]); `E` is the error a slot's controller can
+/// give.
+pub struct PupilRecipe<'a, E> {
+    scenario: &'a Scenario,
+    table: Option<FollowTable>,
+    training: Option<TrainingTarget>,
+    config: Option<teachbots_brain::Config>,
+    slot: Option<PutInSlot<'a, E>>,
+}
+
+impl<'a, E: From<SimError>> PupilRecipe<'a, E> {
+    /// Start from this follow table instead of the small random one.
+    pub fn table(mut self, table: Option<FollowTable>) -> Self {
+        self.table = table.or(self.table);
+        self
+    }
+    /// Move the first target as this training target does (None: it runs its own brain).
+    pub fn training(mut self, training: Option<TrainingTarget>) -> Self {
+        self.training = training;
+        self
+    }
+    /// Run the world with this brain configuration instead of the scenario's.
+    pub fn config(mut self, config: Option<teachbots_brain::Config>) -> Self {
+        self.config = config;
+        self
+    }
+    /// Put a controller in the chaser's slot (before the starting table is loaded into it;
+    /// None: the chaser keeps its own brain).
+    pub fn in_slot<F>(self, put: Option<PutInSlot<'a, F>>) -> PupilRecipe<'a, F> {
+        PupilRecipe {
+            scenario: self.scenario,
+            table: self.table,
+            training: self.training,
+            config: self.config,
+            slot: put,
+        }
+    }
+    /// The pupil.
+    pub fn build(self) -> Result<SimPupil, E> {
+        let mut world = World::new(self.scenario)?;
+        if let Some(cfg) = self.config {
+            world.set_config(cfg);
+        }
+        let chaser = first_of(&world, Kind::Chaser).ok_or(SimError::NoChaser)?;
+        if let Some(put) = self.slot {
+            put(&mut world, chaser)?;
+        }
+        let seed = self.scenario.seed;
+        let table = self.table.unwrap_or_else(|| initial_follow(seed, chaser));
+        let trainer = self.training.map(|t| Trainer::new(t, seed));
+        Ok(SimPupil::new(world, Some(table), trainer)?)
     }
 }
 

@@ -6,7 +6,9 @@
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 use teachbots_brain::{Behaviour, FollowAction, FollowState, FollowTable, Lights};
-use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, Tally, meets_criterion, states_like_expert};
+use teachbots_lab::lesson::{
+    Lesson, Pupil, PutInSlot, SimPupil, Tally, meets_criterion, states_like_expert,
+};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Teacher;
 use teachbots_lab::trainer::TrainingTarget;
@@ -94,20 +96,20 @@ impl PageLesson {
         if !scenario.robots.iter().any(|r| r.kind == Kind::Chaser) {
             bail!("the scenario has no chaser");
         }
-        let Some(slot) = slot else {
-            let pupil = SimPupil::taught_by_a_person(scenario, training)?;
-            return Ok((Lesson::new(pupil), None));
-        };
-        // As `SimPupil::taught_by_a_person`, with the controller put in the chaser's slot
-        // before the starting table is loaded into it.
-        let mut world = World::new(scenario)?;
-        let chaser = teachbots_lab::lesson::first_of(&world, Kind::Chaser)
-            .ok_or_else(|| anyhow::anyhow!("the scenario has no chaser"))?;
-        let what = (slot.0)(&mut world, chaser)?;
-        let table = teachbots_lab::lesson::initial_follow(scenario.seed, chaser);
-        let trainer = teachbots_lab::trainer::Trainer::new(training, scenario.seed);
-        let pupil = SimPupil::new(world, Some(table), Some(trainer))?;
-        Ok((Lesson::new(pupil), Some(what)))
+        // The lab's recipe, with the controller put in the chaser's slot before the starting
+        // table is loaded into it.
+        let mut what = None;
+        let put = slot.map(|slot| {
+            Box::new(|w: &mut World, chaser: usize| {
+                what = Some((slot.0)(w, chaser)?);
+                Ok(())
+            }) as PutInSlot<'_, anyhow::Error>
+        });
+        let pupil = SimPupil::recipe(scenario)
+            .training(Some(training))
+            .in_slot(put)
+            .build()?;
+        Ok((Lesson::new(pupil), what))
     }
 
     /// The scenario.

@@ -215,10 +215,9 @@ mod tests {
     use teachbots_lab::lesson::{Lesson, SimPupil, initial_follow};
     use teachbots_lab::sections::LabSections;
     use teachbots_lab::teacher::Scripted;
-    use teachbots_lab::trainer::Trainer;
     use teachbots_link::emu::Served;
     use teachbots_link::wire::{Message, Receiver};
-    use teachbots_sim::{Scenario, World};
+    use teachbots_sim::Scenario;
 
     use super::*;
     use crate::emulate::{SimHost, world_host};
@@ -299,9 +298,11 @@ mod tests {
     /// the one the link's connect asked for), then learning.
     fn simulated(s: &Scenario) -> Lesson<SimPupil> {
         let training = LabSections::of(s).unwrap().training.for_a_person();
-        let world = World::new(s).unwrap();
-        let table = Some(start_table(s));
-        let mut p = SimPupil::new(world, table, Some(Trainer::new(training, s.seed))).unwrap();
+        let mut p = SimPupil::recipe(s)
+            .table(Some(start_table(s)))
+            .training(Some(training))
+            .build()
+            .unwrap();
         p.set_learning(false).unwrap();
         p.step(None).unwrap();
         p.step(None).unwrap();
