@@ -24,8 +24,8 @@
 use crate::qtable::QTable;
 use crate::rng::XorShift32;
 use crate::sense::{
-    self, IrChannel, NO_ID, Payload, Percept, Raw, SenseConfig, TargetView, in_mask, loudness,
-    with_id,
+    self, IrChannel, NO_ID, Payload, Percept, Raw, SenseConfig, TargetView, in_mask,
+    loudness_parts, with_id,
 };
 use crate::state::{
     AvoidAction, AvoidReward, AvoidState, FollowAction, FollowReward, FollowState, avoid_reward,
@@ -496,14 +496,14 @@ impl ChaserBrain {
         // Keep the locked target while it stays in view; otherwise lock on to the loudest
         // (the last of equally loud ones, as `max_by_key` picks). One pass over the
         // channels: smaller code on an 8-bit chip than a search and then a maximum.
-        let mut loudest: Option<(&IrChannel, u64)> = None;
+        let mut loudest: Option<(&IrChannel, (u8, u32))> = None;
         let mut locked = None;
         for c in channels.iter().filter(chasable) {
             if c.carrier == self.lock {
                 locked = Some(c);
                 break;
             }
-            let l = loudness(c);
+            let l = loudness_parts(c);
             if loudest.is_none_or(|(_, m)| l >= m) {
                 loudest = Some((c, l));
             }
@@ -530,6 +530,8 @@ impl ChaserBrain {
 
     /// Let go of a target held for `lock_limit_ms` without a capture, and ignore it for
     /// `give_way_ms`; forget a target given way on once that time is over.
+    // Out of line: measured 44 B smaller on the AVR (atmega16 chaser) than inlined.
+    #[inline(never)]
     fn give_way(&mut self, now_ms: u32, cfg: &Config) {
         // Both spans are checked every step and end within 65.5 s, so 16 bits of the clock
         // are enough.

@@ -70,13 +70,17 @@ pub struct Fix {
 /// results as a search in a table of the squares 1..=250, proven for every `x` in
 /// `0..=70 000` and for random and boundary `x` up to `u32::MAX` by the tests.
 pub fn isqrt_floor(x: u32) -> u8 {
+    // Every x from 250² on gives 250, so the search runs on x capped there, in 16 bits
+    // (an 8-bit chip compares two bytes instead of four).
+    let x = x.min(62_500) as u16;
     // Invariant: lo² ≤ x, and hi² > x or hi = 251 (so the answer is in lo..hi).
     let mut lo = 0_u8;
     let mut hi = 251_u16;
-    while hi.saturating_sub(u16::from(lo)) > 1 {
-        let mid = u16::from(lo).saturating_add(hi.saturating_sub(u16::from(lo)) >> 1);
+    while hi.wrapping_sub(u16::from(lo)) > 1 {
+        // lo < hi ≤ 251, so neither the difference nor the sum can wrap.
+        let mid = u16::from(lo).wrapping_add(hi.wrapping_sub(u16::from(lo)) >> 1);
         // mid ≤ 250, so mid² ≤ 62 500 fits u16.
-        if u32::from(mid.wrapping_mul(mid)) <= x {
+        if mid.wrapping_mul(mid) <= x {
             lo = mid as u8;
         } else {
             hi = mid;
@@ -149,32 +153,41 @@ pub fn locate(s1: u32, s2: u32, cal: &LocatorCal) -> Option<Fix> {
         }
         (Some(a), Some(b)) => (a, b),
     };
-    let d = u32::from(cal.half_sep);
-    let d_sq_q4 = d.saturating_mul(d) << FRAC_BITS;
-    let dd_q4 = (l1 / 2).saturating_add(l2 / 2).saturating_sub(d_sq_q4);
+    // No step below can overflow, so the arithmetic wraps (smaller 8-bit code than
+    // saturating): d ≤ 255, so d² fits u16; each half of a u32 is below 2^31, so their sum
+    // fits; |diff| ≤ 2^24, so 100·|diff| < 2^31; 4·d·min(D, 2^20) ≤ 1020·2^20 < 2^31.
+    let d = u16::from(cal.half_sep);
+    let d_sq_q4 = u32::from(d.wrapping_mul(d)) << FRAC_BITS;
+    let dd_q4 = (l1 >> 1).wrapping_add(l2 >> 1).saturating_sub(d_sq_q4);
     let (distance, distance_q4) = distance_from_sq_q4(dd_q4);
     // Keep the difference small enough that ×100 cannot overflow i32.
-    const DIFF_LIMIT: i32 = 1 << 24;
-    let diff = (l2.min(DIFF_LIMIT as u32) as i32).saturating_sub(l1.min(DIFF_LIMIT as u32) as i32);
-    let num = diff.saturating_mul(100);
-    let den = (d as i32)
-        .saturating_mul(4)
-        .saturating_mul(distance_q4.min(1 << 20) as i32);
-    let cos = if den == 0 {
-        diff.signum().saturating_mul(100)
+    const DIFF_LIMIT: u32 = 1 << 24;
+    let (a, b) = (l1.min(DIFF_LIMIT), l2.min(DIFF_LIMIT));
+    // cos φ ≥ 0 (to the left) when L2 ≥ L1. The quotient is taken on the magnitudes, in
+    // unsigned arithmetic, and capped where the signed rounding `num ± den/2` saturated
+    // (i32::MAX, or 2^31 below zero): the same value as the signed form for every input.
+    let left = b >= a;
+    let mag = if left {
+        b.wrapping_sub(a)
     } else {
-        let half = den / 2;
-        let rounded = if num >= 0 {
-            num.saturating_add(half)
-        } else {
-            num.saturating_sub(half)
-        };
-        rounded.checked_div(den).unwrap_or(0)
+        a.wrapping_sub(b)
     };
+    let num = mag.wrapping_mul(100);
+    let den = u32::from(d)
+        .wrapping_mul(4)
+        .wrapping_mul(distance_q4.min(1 << 20));
+    let cap = if left { i32::MAX as u32 } else { 1 << 31 };
+    let q = match num.wrapping_add(den >> 1).min(cap).checked_div(den) {
+        Some(q) => q,
+        // den = 0: ±100 by the sign of the difference, 0 for none.
+        None if mag == 0 => 0,
+        None => 100,
+    };
+    let q = q.min(100) as i8;
     Some(Fix {
         distance,
         distance_q4,
-        cos100: cos.clamp(-100, 100) as i8,
+        cos100: if left { q } else { q.wrapping_neg() },
     })
 }
 
@@ -201,6 +214,122 @@ mod tests {
             }
         }
         lo as u8
+    }
+
+    /// The locator as it was before its arithmetic was narrowed for the 8-bit chip (signed
+    /// and saturating, the distance by the table search): the reference the narrowed
+    /// [`locate`] must equal for every input.
+    fn locate_signed(s1: u32, s2: u32, cal: &LocatorCal) -> Option<Fix> {
+        let l1 = len_sq_q4(cal.k, s1);
+        let l2 = len_sq_q4(cal.k, s2);
+        let (l1, l2) = match (l1, l2) {
+            (None, None) => return None,
+            (Some(l), None) | (None, Some(l)) => {
+                let (distance, distance_q4) = distance_reference(l);
+                let cos100 = if s1 != 0 { 100 } else { -100 };
+                return Some(Fix {
+                    distance,
+                    distance_q4,
+                    cos100,
+                });
+            }
+            (Some(a), Some(b)) => (a, b),
+        };
+        let d = u32::from(cal.half_sep);
+        let d_sq_q4 = d.saturating_mul(d) << FRAC_BITS;
+        let dd_q4 = (l1 / 2).saturating_add(l2 / 2).saturating_sub(d_sq_q4);
+        let (distance, distance_q4) = distance_reference(dd_q4);
+        // Keep the difference small enough that ×100 cannot overflow i32.
+        const DIFF_LIMIT: i32 = 1 << 24;
+        let diff =
+            (l2.min(DIFF_LIMIT as u32) as i32).saturating_sub(l1.min(DIFF_LIMIT as u32) as i32);
+        let num = diff.saturating_mul(100);
+        let den = (d as i32)
+            .saturating_mul(4)
+            .saturating_mul(distance_q4.min(1 << 20) as i32);
+        let cos = if den == 0 {
+            diff.signum().saturating_mul(100)
+        } else {
+            let half = den / 2;
+            let rounded = if num >= 0 {
+                num.saturating_add(half)
+            } else {
+                num.saturating_sub(half)
+            };
+            rounded.checked_div(den).unwrap_or(0)
+        };
+        Some(Fix {
+            distance,
+            distance_q4,
+            cos100: cos.clamp(-100, 100) as i8,
+        })
+    }
+
+    fn distance_reference(dd_q4: u32) -> (u8, u32) {
+        let whole_sq = dd_q4 >> FRAC_BITS;
+        let k = isqrt_by_table(whole_sq);
+        let k32 = u32::from(k);
+        let k_sq_q4 = u32::from(u16::from(k).wrapping_mul(u16::from(k))) << FRAC_BITS;
+        let rounded = if whole_sq >= 62_500 {
+            250
+        } else if dd_q4 > k_sq_q4.wrapping_add(k32 << FRAC_BITS).wrapping_add(4) {
+            // D² > (k + ½)² = k² + k + ¼
+            k.wrapping_add(1)
+        } else {
+            k
+        };
+        let frac = div_narrow(
+            dd_q4.wrapping_sub(k_sq_q4),
+            k32.wrapping_mul(2).wrapping_add(1),
+        );
+        let fine = (k32 << FRAC_BITS).wrapping_add(frac);
+        (rounded, fine)
+    }
+
+    #[test]
+    fn narrowed_locator_equals_the_signed_one() {
+        let mut rng = crate::XorShift32::new(0x10CA7E);
+        let cals = [
+            CAL,
+            LocatorCal {
+                k: 32_400,
+                half_sep: 3,
+            },
+            LocatorCal {
+                k: K_MAX,
+                half_sep: 255,
+            },
+            LocatorCal { k: 1, half_sep: 0 },
+            LocatorCal {
+                k: u32::MAX,
+                half_sep: 200,
+            },
+        ];
+        let edges = [0, 1, 2, 3, 7, 100, 1 << 16, 1 << 24, u32::MAX / 2, u32::MAX];
+        for cal in cals {
+            for s1 in edges {
+                for s2 in edges {
+                    assert_eq!(
+                        locate(s1, s2, &cal),
+                        locate_signed(s1, s2, &cal),
+                        "{s1} {s2} {cal:?}"
+                    );
+                }
+            }
+        }
+        for _ in 0..300_000 {
+            let cal = LocatorCal {
+                k: rng.next_u32() >> (rng.next_u32() % 32),
+                half_sep: rng.next_u16() as u8,
+            };
+            let s1 = rng.next_u32() >> (rng.next_u32() % 32);
+            let s2 = rng.next_u32() >> (rng.next_u32() % 32);
+            assert_eq!(
+                locate(s1, s2, &cal),
+                locate_signed(s1, s2, &cal),
+                "{s1} {s2} {cal:?}"
+            );
+        }
     }
 
     #[test]

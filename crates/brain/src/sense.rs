@@ -253,17 +253,21 @@ pub fn follow_view(
 }
 
 /// `⌊(a + b + c) / 3⌋`, exact for every input, in `u32` arithmetic: an 8-bit chip has no
-/// 64-bit divider, and a software one costs kilobytes of flash and thousands of cycles. When
-/// the sum overflows, `a = 3·qa + ra` (and so on) gives `qa + qb + qc + ⌊(ra + rb + rc) / 3⌋`,
-/// which never exceeds `u32::MAX` (the average of three `u32` values is one).
+/// 64-bit divider, and a software one costs kilobytes of flash and thousands of cycles. The
+/// sum is `h·2^32 + l` with `h` the carries (0..=2); as `2^32 = 3·Q + 1` (`Q = ⌊2^32 / 3⌋`)
+/// and `l = 3·⌊l / 3⌋ + l mod 3`, the sum is `3·(h·Q + ⌊l / 3⌋) + h + l mod 3`, whose last
+/// two terms (at most 4) add one more third when they reach 3: one division, of `l` by 3.
 pub fn average3(a: u32, b: u32, c: u32) -> u32 {
-    match a.checked_add(b).and_then(|s| s.checked_add(c)) {
-        Some(sum) => sum / 3,
-        None => (a / 3)
-            .saturating_add(b / 3)
-            .saturating_add(c / 3)
-            .saturating_add((a % 3).saturating_add(b % 3).saturating_add(c % 3) / 3),
-    }
+    const Q: u32 = u32::MAX / 3;
+    let (l, c1) = a.overflowing_add(b);
+    let (l, c2) = l.overflowing_add(c);
+    let h = u32::from(c1).wrapping_add(u32::from(c2));
+    let (q, r) = (l.wrapping_div(3), l.wrapping_rem(3));
+    // h ≤ 2 and r ≤ 2, and h·Q + ⌊l / 3⌋ is the average of three u32 values or one less:
+    // nothing wraps.
+    h.wrapping_mul(Q)
+        .wrapping_add(q)
+        .wrapping_add(u32::from(h.wrapping_add(r) >= 3))
 }
 
 fn clamp_i32(v: u32) -> i32 {
@@ -296,6 +300,15 @@ pub fn loudness(ch: &IrChannel) -> u64 {
         .wrapping_add(u64::from(c))
 }
 
+/// [`loudness`] as (carries, low 32 bits): ordered as the `u64` sum is (the carries are its
+/// high part, 0..=2), in 5 bytes instead of 8 for an 8-bit chip to add and compare.
+pub fn loudness_parts(ch: &IrChannel) -> (u8, u32) {
+    let [a, b, c] = ch.strength;
+    let (s, c1) = a.overflowing_add(b);
+    let (s, c2) = s.overflowing_add(c);
+    (u8::from(c1).wrapping_add(u8::from(c2)), s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::average3;
@@ -303,6 +316,39 @@ mod tests {
     /// The 64-bit average the tone model used before (`average3` avoids 64-bit division).
     fn wide(a: u32, b: u32, c: u32) -> u32 {
         ((u64::from(a) + u64::from(b) + u64::from(c)) / 3) as u32
+    }
+
+    #[test]
+    fn loudness_parts_is_loudness() {
+        let mut rng = crate::XorShift32::new(11);
+        let edges = [0, 1, u32::MAX / 2, u32::MAX - 1, u32::MAX];
+        let mut cases: Vec<[u32; 3]> = Vec::new();
+        for a in edges {
+            for b in edges {
+                for c in edges {
+                    cases.push([a, b, c]);
+                }
+            }
+        }
+        for _ in 0..10_000 {
+            cases.push([
+                rng.next_u32(),
+                rng.next_u32(),
+                rng.next_u32() >> (rng.next_u32() % 32),
+            ]);
+        }
+        let ch = |strength| super::IrChannel {
+            carrier: 4,
+            strength,
+            payload: None,
+        };
+        for s in &cases {
+            let (hi, lo) = super::loudness_parts(&ch(*s));
+            assert_eq!(
+                (u64::from(hi) << 32) | u64::from(lo),
+                super::loudness(&ch(*s))
+            );
+        }
     }
 
     #[test]
