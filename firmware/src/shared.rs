@@ -1,16 +1,55 @@
 //! What the main loop shares with the interrupts: the tick count, the receive ring and the
 //! transmit buffer. Single producer, single consumer each; on a one-core AVR a byte-sized
-//! atomic load or store is one instruction, so no locks are needed.
+//! load or store is one instruction, so no locks are needed.
+//!
+//! The shared bytes are [`Shared`] cells (volatile accesses between compiler fences), not
+//! `AtomicU8`: the AVR backend brackets every atomic load and store with `cli` and a save and
+//! restore of `SREG` (8 bytes of code instead of one instruction, about 200 B over the
+//! program), which a single byte never needs. The fences keep the compiler from moving the
+//! ring's and the reply's other memory accesses across them, as the atomics' `SeqCst` did.
 
 use core::cell::UnsafeCell;
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
-use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use core::sync::atomic::{Ordering, compiler_fence};
 
 use teachbots_brain::Payload;
 use teachbots_firmware::{ir, report};
 
+/// A byte shared between the main loop and an interrupt (one writer each).
+pub struct Shared(UnsafeCell<u8>);
+
+// SAFETY: a byte is read and written by single instructions on a one-core AVR; each cell
+// has one writer (see its uses).
+unsafe impl Sync for Shared {}
+
+impl Shared {
+    /// A cell holding `v`.
+    pub const fn new(v: u8) -> Self {
+        Self(UnsafeCell::new(v))
+    }
+
+    /// The byte now.
+    #[inline(always)]
+    pub fn get(&self) -> u8 {
+        compiler_fence(Ordering::SeqCst);
+        // SAFETY: a volatile read of a byte that lives as long as the cell.
+        let v = unsafe { read_volatile(self.0.get()) };
+        compiler_fence(Ordering::SeqCst);
+        v
+    }
+
+    /// Store a byte (by the cell's one writer).
+    #[inline(always)]
+    pub fn set(&self, v: u8) {
+        compiler_fence(Ordering::SeqCst);
+        // SAFETY: as in `get`; only the cell's writer calls this.
+        unsafe { write_volatile(self.0.get(), v) };
+        compiler_fence(Ordering::SeqCst);
+    }
+}
+
 /// Timer ticks (32 ms each) since reset, mod 256: written by the timer interrupt.
-static TICKS: AtomicU8 = AtomicU8::new(0);
+static TICKS: Shared = Shared::new(0);
 
 /// The latest control step (for a simulator or debugger to read); `u32::MAX` until the first
 /// step has run.
@@ -66,15 +105,12 @@ pub fn ir_publish(payload: Payload) {
 
 /// The tick count.
 pub fn ticks() -> u8 {
-    TICKS.load(Ordering::SeqCst)
+    TICKS.get()
 }
 
 /// Called by the timer interrupt once per 32 ms.
 pub fn tick() {
-    TICKS.store(
-        TICKS.load(Ordering::SeqCst).wrapping_add(1),
-        Ordering::SeqCst,
-    );
+    TICKS.set(TICKS.get().wrapping_add(1));
 }
 
 /// Publish the latest control step.
@@ -92,8 +128,8 @@ const RING: usize = 8;
 /// The receive ring: the UART interrupt pushes, the main loop pops.
 pub struct Ring {
     buf: UnsafeCell<[u8; RING]>,
-    head: AtomicU8,
-    tail: AtomicU8,
+    head: Shared,
+    tail: Shared,
 }
 
 // SAFETY: one producer (the interrupt) writes only `buf[head]` and `head`; one consumer (the
@@ -103,40 +139,40 @@ unsafe impl Sync for Ring {}
 /// The one receive ring.
 pub static RX: Ring = Ring {
     buf: UnsafeCell::new([0; RING]),
-    head: AtomicU8::new(0),
-    tail: AtomicU8::new(0),
+    head: Shared::new(0),
+    tail: Shared::new(0),
 };
 
 impl Ring {
     /// From the interrupt: store a byte (dropped when the ring is full; the frame it belonged
     /// to then fails its CRC and the host retries).
     pub fn push(&self, b: u8) {
-        let h = self.head.load(Ordering::SeqCst);
+        let h = self.head.get();
         let next = (h + 1) % RING as u8;
-        if next == self.tail.load(Ordering::SeqCst) {
+        if next == self.tail.get() {
             return;
         }
         // SAFETY: only the producer writes this slot, and the consumer does not read it
         // before `head` moves past it.
         unsafe { (*self.buf.get())[usize::from(h) % RING] = b };
-        self.head.store(next, Ordering::SeqCst);
+        self.head.set(next);
     }
 
     /// From the main loop: the oldest byte.
     pub fn pop(&self) -> Option<u8> {
-        let t = self.tail.load(Ordering::SeqCst);
-        if t == self.head.load(Ordering::SeqCst) {
+        let t = self.tail.get();
+        if t == self.head.get() {
             return None;
         }
         // SAFETY: the slot was written before `head` moved past it.
         let b = unsafe { (*self.buf.get())[usize::from(t) % RING] };
-        self.tail.store((t + 1) % RING as u8, Ordering::SeqCst);
+        self.tail.set((t + 1) % RING as u8);
         Some(b)
     }
 
     /// Whether no byte waits.
     pub fn is_empty(&self) -> bool {
-        self.tail.load(Ordering::SeqCst) == self.head.load(Ordering::SeqCst)
+        self.tail.get() == self.head.get()
     }
 }
 
@@ -144,8 +180,9 @@ impl Ring {
 /// main loop leaves alone while this is busy), `00`.
 pub struct Tx {
     bytes: UnsafeCell<(*const u8, u8)>,
-    pos: AtomicU8,
-    busy: AtomicBool,
+    pos: Shared,
+    /// Non-zero while a reply is being sent.
+    busy: Shared,
 }
 
 // SAFETY: the main loop sets `bytes` only while not busy; the interrupt reads it only while
@@ -155,14 +192,14 @@ unsafe impl Sync for Tx {}
 /// The one reply in flight.
 pub static TX: Tx = Tx {
     bytes: UnsafeCell::new((core::ptr::null(), 0)),
-    pos: AtomicU8::new(0),
-    busy: AtomicBool::new(false),
+    pos: Shared::new(0),
+    busy: Shared::new(0),
 };
 
 impl Tx {
     /// Whether a reply is being sent.
     pub fn busy(&self) -> bool {
-        self.busy.load(Ordering::SeqCst)
+        self.busy.get() != 0
     }
 
     /// From the main loop, while idle: send these COBS bytes between two delimiters. They
@@ -170,8 +207,8 @@ impl Tx {
     pub fn start(&self, cobs: &[u8]) {
         // SAFETY: not busy, so the interrupt does not read it.
         unsafe { *self.bytes.get() = (cobs.as_ptr(), cobs.len().min(255) as u8) };
-        self.pos.store(0, Ordering::SeqCst);
-        self.busy.store(true, Ordering::SeqCst);
+        self.pos.set(0);
+        self.busy.set(1);
     }
 
     /// From the interrupt: the next byte to send, or None when done (then idle again).
@@ -181,7 +218,7 @@ impl Tx {
         }
         // SAFETY: busy, so the main loop leaves `bytes` and the buffer it points to alone.
         let (ptr, len) = unsafe { *self.bytes.get() };
-        let p = self.pos.load(Ordering::SeqCst);
+        let p = self.pos.get();
         let b = match p {
             0 => Some(0),
             _ if p <= len => Some(unsafe { *ptr.add(usize::from(p - 1)) }),
@@ -189,8 +226,8 @@ impl Tx {
             _ => None,
         };
         match b {
-            Some(_) => self.pos.store(p.wrapping_add(1), Ordering::SeqCst),
-            None => self.busy.store(false, Ordering::SeqCst),
+            Some(_) => self.pos.set(p.wrapping_add(1)),
+            None => self.busy.set(0),
         }
         b
     }

@@ -130,13 +130,13 @@ pub fn start_tx() {
     p.USART0.ucsr0b().write(|w| unsafe { w.bits(b | 0x20) });
 }
 
-static HALF: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(false);
+/// Non-zero in the second 16 ms half of a tick (used by the interrupt only).
+static HALF: crate::shared::Shared = crate::shared::Shared::new(0);
 
 #[avr_device::interrupt(atmega328p)]
 fn TIMER2_COMPA() {
-    use core::sync::atomic::Ordering;
-    let half = HALF.load(Ordering::SeqCst);
-    HALF.store(!half, Ordering::SeqCst);
+    let half = HALF.get() != 0;
+    HALF.set(u8::from(!half));
     if half {
         crate::shared::tick();
     }
