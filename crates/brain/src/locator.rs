@@ -108,28 +108,20 @@ fn div_narrow(n: u32, d: u32) -> u32 {
 /// Whole-unit and 1/16-unit distance from `D²` in 1/16 unit².
 ///
 /// No step can overflow, so the arithmetic wraps (8-bit code is smaller than saturating):
-/// `k ≤ 250`, so `16·k² ≤ 1 000 000` and `16·(k² + k) + 4` fit easily; `k² ≤ ⌊D²⌋` (the
-/// search's invariant), so `16·k² ≤ dd_q4` and the difference does not underflow; and
-/// `16·k + frac ≤ 4 000 + u32::MAX / 501`.
+/// `k ≤ 250`, so `16·k²` ≤ 1 000 000 and `16·k + 4` fit easily; `k² ≤ ⌊D²⌋` (the search's
+/// invariant), so `16·k² ≤ dd_q4` and the remainder `r = dd_q4 − 16·k²` does not underflow;
+/// and `16·k + frac ≤ 4 000 + u32::MAX / 501`. `D² > (k + ½)² = k² + k + ¼` is
+/// `r > 16·k + 4`; rounding up never passes 250 below 250² (there `k ≤ 249`), and from 250²
+/// on the distance saturates at 250.
 fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
-    let whole_sq = dd_q4 >> FRAC_BITS;
-    let k = isqrt_floor(whole_sq);
-    let k32 = u32::from(k);
-    let k_sq_q4 = u32::from(u16::from(k).wrapping_mul(u16::from(k))) << FRAC_BITS;
-    let rounded = if whole_sq >= 62_500 {
-        250
-    } else if dd_q4 > k_sq_q4.wrapping_add(k32 << FRAC_BITS).wrapping_add(4) {
-        // D² > (k + ½)² = k² + k + ¼
-        k.wrapping_add(1)
-    } else {
-        k
-    };
-    let frac = div_narrow(
-        dd_q4.wrapping_sub(k_sq_q4),
-        k32.wrapping_mul(2).wrapping_add(1),
-    );
-    let fine = (k32 << FRAC_BITS).wrapping_add(frac);
-    (rounded, fine)
+    let k = isqrt_floor(dd_q4 >> FRAC_BITS);
+    let k16 = u16::from(k);
+    let rem = dd_q4.wrapping_sub(u32::from(k16.wrapping_mul(k16)) << FRAC_BITS);
+    let k_q4 = k16 << FRAC_BITS;
+    let up = rem > u32::from(k_q4.wrapping_add(4));
+    let rounded = k.wrapping_add(u8::from(up)).min(MAX_DISTANCE);
+    let frac = div_narrow(rem, u32::from(k16.wrapping_mul(2).wrapping_add(1)));
+    (rounded, u32::from(k_q4).wrapping_add(frac))
 }
 
 /// Locate a target from the two strengths (receiver 1 left, receiver 2 right).
@@ -284,6 +276,18 @@ mod tests {
         );
         let fine = (k32 << FRAC_BITS).wrapping_add(frac);
         (rounded, fine)
+    }
+
+    #[test]
+    fn narrowed_distance_equals_the_old_one() {
+        for dd in (0..=1_100_000_u32).chain(u32::MAX - 100_000..=u32::MAX) {
+            assert_eq!(distance_from_sq_q4(dd), distance_reference(dd), "{dd}");
+        }
+        let mut rng = crate::XorShift32::new(0xD15);
+        for _ in 0..200_000 {
+            let dd = rng.next_u32() >> (rng.next_u32() % 32);
+            assert_eq!(distance_from_sq_q4(dd), distance_reference(dd), "{dd}");
+        }
     }
 
     #[test]

@@ -242,17 +242,18 @@ fn row_greedy(row: &[u8]) -> usize {
 
 /// Roulette-wheel selection in a row.
 fn row_roulette(row: &[u8], rng: &mut XorShift32) -> usize {
-    // Each weight is at most 241, so the sum fits u16 for up to 271 actions.
+    // Each weight is at most 256, so the sum fits u16 for up to 255 actions (the tables have
+    // 3 and 4): it wraps nowhere, nor does `pick − w` once `pick ≥ w`.
     let total = row.iter().fold(0_u16, |acc, &v| {
-        acc.saturating_add(u16::from(v).saturating_add(1))
+        acc.wrapping_add(u16::from(v)).wrapping_add(1)
     });
     let mut pick = rng.below(total);
     for (a, &v) in row.iter().enumerate() {
-        let w = u16::from(v).saturating_add(1);
+        let w = u16::from(v).wrapping_add(1);
         if pick < w {
             return a;
         }
-        pick = pick.saturating_sub(w);
+        pick = pick.wrapping_sub(w);
     }
     row.len().saturating_sub(1)
 }

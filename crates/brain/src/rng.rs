@@ -60,9 +60,10 @@ impl XorShift32 {
         // 65536 − (65536 mod n), none when n divides 65536. All in 16-bit arithmetic (an
         // 8-bit chip's 32-bit division is slow and large): 65536 mod n is
         // ((65535 mod n) + 1) mod n, and 65535 mod n + 1 ≤ n fits.
-        let rem = (u16::MAX.checked_rem(n).unwrap_or(0).wrapping_add(1))
-            .checked_rem(n)
-            .unwrap_or(0);
+        // ((65535 mod n) + 1) mod n without a second division: the sum is at most n, and
+        // only n itself wraps to 0.
+        let r = u16::MAX.checked_rem(n).unwrap_or(0).wrapping_add(1);
+        let rem = if r == n { 0 } else { r };
         let reject_from = 0_u16.wrapping_sub(rem);
         let rejected = |d: u16| rem != 0 && d >= reject_from;
         // One draw site (an 8-bit chip inlines the generator once): a draw, and up to four
