@@ -24,9 +24,14 @@ pub trait Brain {
     const ID: u8;
     /// The mode the remote's learn button sets.
     const LEARN: Mode;
-    /// The target's strengths in these readings, if the receivers hear it (a target senses
-    /// no target).
-    fn strengths(r: &Readings) -> Option<[u32; 3]>;
+    /// Whether the receivers hear the target in these readings, and then its strengths
+    /// written into `s` (`inputs::target_strengths_into`; a target senses no target).
+    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool;
+    /// The target's strengths in these readings, if the receivers hear it.
+    fn strengths(r: &Readings) -> Option<[u32; 3]> {
+        let mut s = [0; 3];
+        Self::hears(r, &mut s).then_some(s)
+    }
     /// The target channel the robot's receivers hear in these readings.
     fn sense(r: &Readings) -> Option<IrChannel> {
         Some(IrChannel {
@@ -69,8 +74,8 @@ impl Brain for ChaserBrain {
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
 
-    fn strengths(r: &Readings) -> Option<[u32; 3]> {
-        inputs::target_strengths(r, &cal::MODEL)
+    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
+        inputs::target_strengths_into(r, &cal::MODEL, s)
     }
 
     fn mode(&self) -> Mode {
@@ -113,8 +118,8 @@ impl Brain for TeachChaser {
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
 
-    fn strengths(r: &Readings) -> Option<[u32; 3]> {
-        ChaserBrain::strengths(r)
+    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
+        ChaserBrain::hears(r, s)
     }
     fn mode(&self) -> Mode {
         self.0.mode
@@ -157,8 +162,8 @@ impl Brain for TargetBrain {
         learn_follow: false,
     };
 
-    fn strengths(_: &Readings) -> Option<[u32; 3]> {
-        None
+    fn hears(_: &Readings, _: &mut [u32; 3]) -> bool {
+        false
     }
 
     fn mode(&self) -> Mode {

@@ -47,34 +47,44 @@ pub fn target_channel(r: &Readings, model: &SensorModel) -> Option<IrChannel> {
 
 /// The strengths of [`target_channel`], if the receivers hear the target.
 pub fn target_strengths(r: &Readings, model: &SensorModel) -> Option<[u32; 3]> {
-    Some(match model {
+    let mut s = [0; 3];
+    target_strengths_into(r, model, &mut s).then_some(s)
+}
+
+/// [`target_strengths`] written into `s` (left as it was when the target is not heard): no
+/// strengths passed by value, smaller code on an 8-bit chip. Whether the target is heard.
+pub fn target_strengths_into(r: &Readings, model: &SensorModel, s: &mut [u32; 3]) -> bool {
+    match model {
         SensorModel::Pair(_) => {
             let floor = |m: u16| if m < cal::PAIR_FLOOR { 0 } else { u32::from(m) };
             let (a, b) = (floor(r.magnitude[0]), floor(r.magnitude[1]));
             if a == 0 && b == 0 {
-                return None;
+                return false;
             }
-            [a, b, 0]
+            *s = [a, b, 0];
+            true
         }
-        SensorModel::Tones(_) => tone_strengths(r.tones, r.magnitude[0])?,
-    })
+        SensorModel::Tones(_) => tone_strengths_into(r.tones, r.magnitude[0], s),
+    }
 }
 
-/// [`heard`] from the target's strengths (if heard), written into `ch` in place (no
-/// channel passed by value: smaller code on an 8-bit chip); the number of channels, 0 or 1.
-pub fn hear(ch: &mut IrChannel, target: Option<[u32; 3]>, payload: Option<Payload>) -> usize {
-    match (target, payload) {
-        (Some(s), p) => {
-            ch.carrier = cal::TARGET_CARRIER;
-            ch.strength = s;
-            ch.payload = p.filter(|p| p.from == cal::TARGET_CARRIER);
-        }
-        (None, Some(p)) => {
-            ch.carrier = p.from;
-            ch.strength = [0; 3];
-            ch.payload = Some(p);
-        }
-        (None, None) => return 0,
+/// [`heard`] written into `ch` in place (no channel passed by value: smaller code on an
+/// 8-bit chip): `ch` must come in as an empty channel (carrier [`NO_ID`](teachbots_brain::NO_ID),
+/// zero strengths, no payload) and `hears` writes the target's strengths into it if the
+/// receivers hear the target (as [`target_strengths_into`]); the number of channels, 0 or 1.
+pub fn hear(
+    ch: &mut IrChannel,
+    hears: impl FnOnce(&mut [u32; 3]) -> bool,
+    payload: Option<Payload>,
+) -> usize {
+    if hears(&mut ch.strength) {
+        ch.carrier = cal::TARGET_CARRIER;
+        ch.payload = payload.filter(|p| p.from == cal::TARGET_CARRIER);
+    } else if let Some(p) = payload {
+        ch.carrier = p.from;
+        ch.payload = Some(p);
+    } else {
+        return 0;
     }
     1
 }
@@ -107,20 +117,31 @@ pub fn heard(target: Option<IrChannel>, payload: Option<Payload>) -> Option<IrCh
 /// one gets at least 1, the others 0, and the average is `max(m, 1)` exactly. None when no
 /// detector fired.
 pub fn tone_strengths(fired: u8, m: u16) -> Option<[u32; 3]> {
+    let mut s = [0; 3];
+    tone_strengths_into(fired, m, &mut s).then_some(s)
+}
+
+/// [`tone_strengths`] written into `s`, which must come in as zeros (left so when no
+/// detector fired); whether one fired.
+pub fn tone_strengths_into(fired: u8, m: u16, s: &mut [u32; 3]) -> bool {
     let n = (fired & 7).count_ones();
     if n == 0 {
-        return None;
+        return false;
     }
-    let total = 3 * u32::from(m.max(1));
-    let (share, mut extra) = (total / n, total % n);
-    let mut s = [0_u32; 3];
+    let m = u32::from(m.max(1));
+    // 3·m shared by n = 1, 2 or 3 detectors, without a division (an 8-bit chip has none).
+    let (share, mut extra) = match n {
+        1 => (3 * m, 0),
+        2 => ((3 * m) >> 1, m & 1),
+        _ => (m, 0),
+    };
     for (i, v) in s.iter_mut().enumerate() {
         if fired & (1 << i) != 0 {
             *v = share + u32::from(extra > 0);
             extra = extra.saturating_sub(1);
         }
     }
-    Some(s)
+    true
 }
 
 /// The brain's raw input (the four distances and the target channel, if any).
@@ -182,7 +203,7 @@ pub fn held_action(buttons: u8) -> Option<FollowAction> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use teachbots_brain::FollowAction;
+    use teachbots_brain::{FollowAction, NO_ID};
 
     #[test]
     fn tone_strengths_average_to_the_magnitude() {
@@ -237,11 +258,11 @@ mod tests {
                 });
                 let want = heard(target_channel(&r, &model), payload);
                 let mut ch = IrChannel {
-                    carrier: 9,
-                    strength: [7; 3],
+                    carrier: NO_ID,
+                    strength: [0; 3],
                     payload: None,
                 };
-                let n = hear(&mut ch, target_strengths(&r, &model), payload);
+                let n = hear(&mut ch, |s| target_strengths_into(&r, &model, s), payload);
                 assert_eq!(want, (n == 1).then_some(ch), "{r:?} {payload:?}");
             }
         }

@@ -55,11 +55,12 @@ impl Default for Link {
     }
 }
 
-/// The CRC-16 of the link over `bytes`.
-fn crc(bytes: &[u8]) -> u16 {
-    // The update inlined here: a reply's CRC over a table frame is the longest piece of work
-    // a request adds to a control step.
-    bytes.iter().fold(CRC16_INIT, |c, &b| update(c, b))
+/// The CRC-16 of the link over `bytes` (0 over a message and its big-endian CRC).
+pub fn crc(bytes: &[u8]) -> u16 {
+    // One out-of-line copy of the update for every CRC of the program (a call per byte, about
+    // 10 cycles: some 900 over a table reply, the longest piece of work a request adds to a
+    // control step; measured against the 2 ms bar by `scripts/firmware report`).
+    bytes.iter().fold(CRC16_INIT, |c, &b| crc16_update(c, b))
 }
 
 /// The link's CRC-16 (poly `0x1021`, no reflection: `teachbots_link::wire::crc16_update`)
@@ -69,6 +70,8 @@ fn crc(bytes: &[u8]) -> u16 {
 ///
 /// With `x = (crc >> 8) ^ byte` and then `x ^= x >> 4`, the eight shifts of the bitwise
 /// form come to `(crc << 8) ^ (x << 12) ^ (x << 5) ^ x`.
+// Out of line: the link's receiver, its replies and the EEPROM records share one copy.
+#[inline(never)]
 pub fn crc16_update(crc: u16, byte: u8) -> u16 {
     update(crc, byte)
 }
@@ -222,6 +225,21 @@ impl Link {
             .get(HEADER_LEN.wrapping_add(i))
             .copied()
             .unwrap_or(0)
+    }
+
+    /// The whole buffer, as scratch space before any frame arrives (the robot checks its
+    /// EEPROM records in it at power-on).
+    pub fn scratch(&mut self) -> &mut [u8] {
+        &mut self.buf
+    }
+
+    /// Write payload bytes `0..n` as `value(i)` (where [`arg`](Self::arg) reads them), e.g. a
+    /// table image read from EEPROM at power-on, before any frame arrives.
+    pub fn fill_args(&mut self, n: usize, mut value: impl FnMut(usize) -> u8) {
+        let args = self.buf.get_mut(HEADER_LEN..).unwrap_or(&mut []);
+        for (i, b) in args.iter_mut().take(n).enumerate() {
+            *b = value(i);
+        }
     }
 
     /// The offset of the first payload byte above [`Q_MAX`] among the first `n`, if any

@@ -24,7 +24,7 @@ use crate::shared::{self, RX, TX};
 /// used by the main loop only (never by an interrupt).
 pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
     let mut eeprom = board::Eeprom::take();
-    robot.restore(&mut eeprom);
+    robot.restore(&mut eeprom, rx);
     shared::ir_publish(robot.last().payload);
     board::init(B::ID);
     let mut ticks_done = shared::ticks();

@@ -58,8 +58,11 @@ pub struct Robot<B> {
     /// Control steps run; the latest is `steps - 1`.
     steps: u32,
     advice: Option<FollowAction>,
-    /// The last step the link's advice drives (None: until replaced).
-    advice_until: Option<u32>,
+    /// How long the link's advice still drives: 0 until replaced (no hold time); else one
+    /// more than the steps it still drives (1: it has expired). A countdown in 16 bits
+    /// instead of the last step's number in 32 (smaller code on the 8-bit chip; a hold of at
+    /// most 65,535 ms is at most 2,048 steps).
+    advice_left: u16,
     buttons: Debounce,
     last: Output,
     tables: TableSource,
@@ -84,7 +87,7 @@ impl<B: Brain> Robot<B> {
             rng: XorShift32::new(cal::RNG_SEED ^ B::ID as u32),
             steps: 0,
             advice: None,
-            advice_until: None,
+            advice_left: 0,
             buttons: Debounce::new(),
             last: idle_output(B::ID),
             tables: TableSource::Blank,
@@ -94,19 +97,33 @@ impl<B: Brain> Robot<B> {
         }
     }
 
-    /// Load the tables from EEPROM (or keep the defaults and say why), straight from the
-    /// record into the brain.
+    /// Load the tables from EEPROM (or keep the defaults and say why). The record's table
+    /// image goes through the link's buffer (free at power-on), and from there into the
+    /// brain as a table write-in does: one copy of the loading code on the 8 KiB chip.
     // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
-    pub fn restore(&mut self, e: &mut impl Eeprom) {
-        let (src, loaded) = store::find(e);
-        // One loop for both cases (the defaults are all zero).
-        let base = loaded.map(|(base, _)| base);
-        self.brain.load_with(|i| match base {
-            Some(base) => store::stored_byte(e, base, i),
-            None => store::image_byte(&DEFAULT_TABLES, i),
-        });
+    pub fn restore(&mut self, e: &mut impl Eeprom, link: &mut Link) {
+        let a = store::read_record(e, 0, link.scratch());
+        let b = store::read_record(e, store::SLOT_B, link.scratch());
+        // Record B is in the buffer now.
+        let (src, loaded) = store::choose(a, b);
+        match loaded {
+            Some((0, _)) => {
+                let _ = store::read_record(e, 0, link.scratch());
+            }
+            Some(_) => {}
+            // The defaults (all zero).
+            None => link.fill_args(TABLE_IMAGE_LEN, |i| store::image_byte(&DEFAULT_TABLES, i)),
+        }
+        self.load_from(link);
         self.tables = src;
         self.saver = Saver::new(loaded);
+    }
+
+    /// The tables from a table image in the link's buffer (a write-in's payload): one copy
+    /// of the loading code for power-on and write-ins.
+    #[inline(never)]
+    fn load_from(&mut self, link: &Link) {
+        self.brain.load_with(|i| link.arg(i));
     }
 
     /// The brain.
@@ -159,9 +176,13 @@ impl<B: Brain> Robot<B> {
         } else if pressed & button::TEST != 0 {
             self.set_mode(Mode::TEST);
         }
-        if self.advice_until.is_some_and(|until| self.steps > until) {
-            self.advice = None;
-            self.advice_until = None;
+        match self.advice_left {
+            0 => {}
+            1 => {
+                self.advice = None;
+                self.advice_left = 0;
+            }
+            n => self.advice_left = n.wrapping_sub(1),
         }
         // A button held on the remote is the teacher's advice; else the link's advice.
         let advice = inputs::held_action(held).or(self.advice);
@@ -171,7 +192,7 @@ impl<B: Brain> Robot<B> {
             strength: [0; 3],
             payload: None,
         };
-        let n = inputs::hear(&mut ch, B::strengths(r), payload);
+        let n = inputs::hear(&mut ch, |s| B::hears(r, s), payload);
         let heard = core::slice::from_ref(&ch).get(..n).unwrap_or(&[]);
         let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
         // Straight into `last` (no output staged and copied).
@@ -327,12 +348,13 @@ impl<B: Brain> Robot<B> {
                 let hold_ms = u16::from_be_bytes([link.arg(1), link.arg(2)]);
                 self.advice = action;
                 // The advice drives the steps from `steps` on, for ceil(hold / 32) steps.
-                // (hold > 0, so ceil(hold / 32) − 1 = (hold − 1) / 32.)
+                // (hold > 0, so ceil(hold / 32) = (hold − 1) / 32 + 1; one more counts down
+                // to the step where it expires.)
                 const _: () = assert!(cal::STEP_MS == 32);
-                self.advice_until = (hold_ms > 0).then(|| {
-                    self.steps
-                        .wrapping_add(u32::from(hold_ms.wrapping_sub(1) >> 5))
-                });
+                self.advice_left = match hold_ms {
+                    0 => 0,
+                    h => (h.wrapping_sub(1) >> 5).wrapping_add(2),
+                };
                 Answer::Ack
             }
             ty::GET_STATE => Answer::State,
@@ -341,7 +363,7 @@ impl<B: Brain> Robot<B> {
                 Some(at) => Answer::Error(ErrorCode::BadValue, at),
                 None => {
                     // From the link's buffer into the brain.
-                    self.brain.load_with(|i| link.arg(i));
+                    self.load_from(link);
                     self.request_save();
                     Answer::Ack
                 }
@@ -389,6 +411,7 @@ fn table_byte(avoid: &[u8], follow: &[u8], i: usize) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::store::Saver;
     use teachbots_brain::{ChaserBrain, XorShift32};
     use teachbots_link::wire::{
         Frame, MAX_COBS, MAX_RAW, Message, Receiver, Reply, Request, RobotInfo, cobs_encode, crc16,
@@ -399,6 +422,12 @@ mod tests {
 
     /// An EEPROM in memory that finishes each write at once.
     struct Mem(Vec<u8>);
+
+    impl Mem {
+        fn clone_mem(&self) -> Self {
+            Self(self.0.clone())
+        }
+    }
 
     impl Eeprom for Mem {
         fn read(&mut self, addr: u16) -> u8 {
@@ -450,7 +479,7 @@ mod tests {
     fn every_request_is_answered_as_the_protocol_says() {
         let mut ee = Mem(vec![0xFF; 512]);
         let (mut robot, mut rx) = (Robot::new(), Link::new());
-        robot.restore(&mut ee);
+        robot.restore(&mut ee, &mut Link::new());
         let info = RobotInfo {
             version: PROTOCOL_VERSION,
             robot_id: cal::CHASER_ID,
@@ -537,7 +566,7 @@ mod tests {
     fn tables_saved_come_back_after_a_reset() {
         let mut ee = Mem(vec![0xFF; 512]);
         let (mut robot, mut rx) = (Robot::new(), Link::new());
-        robot.restore(&mut ee);
+        robot.restore(&mut ee, &mut Link::new());
         let img = image(9);
         let ack = Message::Ack {
             of: 0x06,
@@ -548,7 +577,7 @@ mod tests {
             robot.eeprom_work(&mut ee);
         }
         let mut again = Robot::new();
-        again.restore(&mut ee);
+        again.restore(&mut ee, &mut Link::new());
         assert_eq!(again.tables_source(), TableSource::Restored);
         let b = again.brain();
         assert_eq!(TableImage::of(b.avoid_table(), b.follow_table()), img);
@@ -556,9 +585,90 @@ mod tests {
         ee.0[10] ^= 1;
         ee.0[usize::from(store::SLOT_B) + 10] ^= 1;
         let mut third = Robot::new();
-        third.restore(&mut ee);
+        third.restore(&mut ee, &mut Link::new());
         assert_eq!(third.tables_source(), TableSource::Corrupt);
         assert_eq!(third.brain().follow_table().rows(), &[[0; 4]; 9]);
+    }
+
+    /// Power-on through the link's buffer ([`Robot::restore`]) loads what `store::load`
+    /// finds, and says the same, for EEPROMs with records intact, damaged in one byte,
+    /// erased, half erased and with values above Q_MAX, in either place and either order.
+    #[test]
+    fn restore_is_store_load() {
+        let mut rng = XorShift32::new(0xEE);
+        let mut r = |n: u32| rng.next_u32() % n;
+        for round in 0..3_000 {
+            let mut ee = Mem(vec![0xFF; 512]);
+            for _ in 0..r(3) {
+                let mut s = Saver::new(match r(3) {
+                    0 => None,
+                    1 => Some((0, r(256) as u8)),
+                    _ => Some((store::SLOT_B, r(256) as u8)),
+                });
+                let img = image(r(200) as u8);
+                s.start();
+                while !s.work(&mut ee, |i| store::image_byte(&img, i)) {}
+            }
+            match r(5) {
+                0 => {
+                    let at = r(u32::from(store::EEPROM_BYTES)) as usize;
+                    ee.0[at] ^= 1 << r(8);
+                }
+                1 => {
+                    let at = r(u32::from(store::EEPROM_BYTES)) as usize;
+                    ee.0[at] = 0xFF;
+                }
+                2 => {
+                    let at = r(u32::from(store::EEPROM_BYTES)) as usize;
+                    ee.0[at] = 241 + r(15) as u8;
+                }
+                _ => {}
+            }
+            let (img, src, loaded) = store::load(&mut ee.clone_mem(), &DEFAULT_TABLES);
+            let mut robot = Robot::new();
+            robot.restore(&mut ee, &mut Link::new());
+            let b = robot.brain();
+            assert_eq!(
+                TableImage::of(b.avoid_table(), b.follow_table()),
+                img,
+                "round {round}"
+            );
+            assert_eq!(robot.tables_source(), src, "round {round}");
+            assert_eq!(
+                format!("{:?}", robot.saver),
+                format!("{:?}", Saver::new(loaded)),
+                "round {round}"
+            );
+        }
+    }
+
+    /// Advice from the link with hold time `h` drives exactly the next ceil(h / 32) control
+    /// steps (PROTOCOL.md, as `teachbots emulate` does); with no hold time, until replaced.
+    #[test]
+    fn link_advice_lasts_its_hold_time() {
+        for h in [0_u16, 1, 31, 32, 33, 64, 65, 1000, 65_535] {
+            let (mut robot, mut rx) = (Robot::new(), Link::new());
+            for _ in 0..3 {
+                robot.control_step(&Readings::default(), None);
+            }
+            let advise = Message::Advise {
+                action: Some(FollowAction::Forward),
+                hold_ms: h,
+            };
+            let ack = Message::Ack { of: 0x03, step: 2 };
+            expect(&mut robot, &mut rx, 1, advise, ack);
+            let mut driven = 0;
+            for _ in 0..2_100 {
+                robot.control_step(&Readings::default(), None);
+                driven += u32::from(robot.advice.is_some());
+            }
+            let want = if h == 0 {
+                2_100
+            } else {
+                u32::from(h).div_ceil(32)
+            };
+            assert_eq!(driven, want, "hold {h} ms");
+        }
     }
 
     /// The robot's answer by the codec's robot side (`Receiver::push_request`,
@@ -601,10 +711,12 @@ mod tests {
             }
             Request::Advise { action, hold_ms } => {
                 robot.advice = action;
-                robot.advice_until = (hold_ms > 0).then(|| {
+                // The last step it drives, and then the countdown to it.
+                let until = (hold_ms > 0).then(|| {
                     let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
                     robot.steps.wrapping_add(n.saturating_sub(1))
                 });
+                robot.advice_left = until.map_or(0, |u| (u - robot.steps + 2) as u16);
                 ack
             }
             Request::GetState => Reply::State(robot.report()),

@@ -66,9 +66,15 @@ fn set_image_byte(img: &mut TableImage, i: usize, v: u8) {
 }
 
 /// What a record's place holds.
-enum Slot {
-    Intact { seq: u8 },
+pub enum Slot {
+    /// An intact record, with its sequence number.
+    Intact {
+        /// The record's sequence number.
+        seq: u8,
+    },
+    /// All `0xFF`.
     Erased,
+    /// Anything else.
     Bad,
 }
 
@@ -125,6 +131,11 @@ pub fn load(
 pub fn find(e: &mut impl Eeprom) -> (TableSource, Option<(u16, u8)>) {
     let a = check(e, 0);
     let b = check(e, SLOT_B);
+    choose(a, b)
+}
+
+/// [`find`] from what the two places hold (record A's and record B's).
+pub fn choose(a: Slot, b: Slot) -> (TableSource, Option<(u16, u8)>) {
     let newest = match (&a, &b) {
         (Slot::Intact { seq: x }, Slot::Intact { seq: y }) => {
             // The later of two sequence numbers, mod 256.
@@ -142,6 +153,35 @@ pub fn find(e: &mut impl Eeprom) -> (TableSource, Option<(u16, u8)>) {
         Some(at) => (TableSource::Restored, Some(at)),
         None if matches!((a, b), (Slot::Erased, Slot::Erased)) => (TableSource::Blank, None),
         None => (TableSource::Corrupt, None),
+    }
+}
+
+/// Read the record at `base` into `buf` (its first [`RECORD_LEN`] bytes, the layout's
+/// offsets: the table image then starts at 3, where the link reads a frame's payload) and
+/// judge it as [`find`] does. The robot program checks its records this way, in the link's
+/// buffer at power-on, with the link's CRC and value check: no code of its own for them.
+pub fn read_record(e: &mut impl Eeprom, base: u16, buf: &mut [u8]) -> Slot {
+    let rec = buf.get_mut(..usize::from(RECORD_LEN)).unwrap_or(&mut []);
+    for (i, b) in (0..RECORD_LEN).zip(rec.iter_mut()) {
+        *b = e.read(base.wrapping_add(i));
+    }
+    judge(rec)
+}
+
+/// What a record's bytes hold, as [`find`] judges a place.
+pub fn judge(rec: &[u8]) -> Slot {
+    if rec.iter().all(|&b| b == 0xFF) {
+        return Slot::Erased;
+    }
+    match rec {
+        [MAGIC, VERSION, seq, rest @ ..]
+            if rec.len() == usize::from(RECORD_LEN)
+                && rest.iter().take(TABLE_IMAGE_LEN).all(|&v| v <= Q_MAX)
+                && crate::link::crc(rec) == 0 =>
+        {
+            Slot::Intact { seq: *seq }
+        }
+        _ => Slot::Bad,
     }
 }
 

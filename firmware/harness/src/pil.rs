@@ -341,7 +341,8 @@ impl<B: Brain> HostChip<B> {
             robot: Box::new(Robot::new()),
             eeprom,
         };
-        c.robot.restore(&mut c.eeprom);
+        c.robot
+            .restore(&mut c.eeprom, &mut teachbots_firmware::link::Link::new());
         c
     }
 
