@@ -48,7 +48,7 @@ pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
             let out = robot.control_step(&readings, shared::ir_heard());
             board::output(out.motor, out.lights);
             shared::ir_publish(out.payload);
-            shared::publish_report(robot.report_mailbox());
+            robot.report_with(shared::publish_report);
             robot.eeprom_work(&mut eeprom);
             shared::mark_step(robot.step_number());
         }

@@ -25,25 +25,48 @@ pub const LEN: usize = 11;
 
 /// The mailbox for a report, the mode and the tables' addresses.
 pub fn encode(mode: Mode, r: &Report, avoid_at: u16, follow_at: u16) -> [u8; LEN] {
+    let mut b = [0; LEN];
+    encode_with(mode, r, avoid_at, follow_at, |i, v| {
+        if let Some(x) = b.get_mut(i) {
+            *x = v;
+        }
+    });
+    b
+}
+
+/// [`encode`], byte `i` handed to `put(i, byte)` as it is made: the robot program writes
+/// each straight into its mailbox (no 11-byte value built on the stack and copied).
+#[inline(always)]
+pub fn encode_with(
+    mode: Mode,
+    r: &Report,
+    avoid_at: u16,
+    follow_at: u16,
+    mut put: impl FnMut(usize, u8),
+) {
     let tones = matches!(crate::cal::MODEL, teachbots_brain::SensorModel::Tones(_));
     let [a0, a1] = avoid_at.to_le_bytes();
     let [f0, f1] = follow_at.to_le_bytes();
-    [
+    put(
+        0,
         u8::from(mode.learn_avoid) | u8::from(mode.learn_follow) << 1,
-        r.behaviour as u8,
-        r.state,
-        r.action,
+    );
+    put(1, r.behaviour as u8);
+    put(2, r.state);
+    put(3, r.action);
+    put(
+        4,
         u8::from(r.advised)
             | u8::from(r.reward.is_some()) << 1
             | u8::from(r.captured.is_some()) << 2
             | u8::from(tones) << 3,
-        r.reward.unwrap_or(0) as u8,
-        r.captured.unwrap_or(NO_ID),
-        a0,
-        a1,
-        f0,
-        f1,
-    ]
+    );
+    put(5, r.reward.unwrap_or(0) as u8);
+    put(6, r.captured.unwrap_or(NO_ID));
+    put(7, a0);
+    put(8, a1);
+    put(9, f0);
+    put(10, f1);
 }
 
 /// A decoded mailbox.

@@ -237,14 +237,27 @@ impl<B: Brain> Robot<B> {
 
     /// The step report mailbox of the latest step ([`crate::report`]).
     pub fn report_mailbox(&self) -> [u8; crate::report::LEN] {
+        let mut b = [0; crate::report::LEN];
+        self.report_with(|i, v| {
+            if let Some(x) = b.get_mut(i) {
+                *x = v;
+            }
+        });
+        b
+    }
+
+    /// [`report_mailbox`](Self::report_mailbox), byte `i` handed to `put(i, byte)`.
+    #[inline(always)]
+    pub fn report_with(&self, put: impl FnMut(usize, u8)) {
         // Addresses are what the data space sees (16 bits on the AVR; the host's are cut).
         let at = |p: *const u8| p as usize as u16;
-        crate::report::encode(
+        crate::report::encode_with(
             self.brain.mode(),
             &self.last.report,
             at(self.brain.avoid_rows().as_ptr().cast()),
             at(self.brain.follow_rows().as_ptr().cast()),
-        )
+            put,
+        );
     }
 
     /// Feed one received byte; at the end of a request (or of an intact frame that must be

@@ -66,10 +66,15 @@ static mut TEACHBOTS_IR: [u8; ir::LEN] = ir::mailbox(teachbots_brain::NO_ID);
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_REPORT: [u8; report::LEN] = [0; report::LEN];
 
-/// Publish the latest step's report.
-pub fn publish_report(bytes: [u8; report::LEN]) {
-    // SAFETY: written by the main loop only; read from outside the program.
-    unsafe { write_volatile(addr_of_mut!(TEACHBOTS_REPORT), bytes) }
+/// Publish byte `i` of the latest step's report (each as it is made: no array built and
+/// copied).
+#[inline(always)]
+pub fn publish_report(i: usize, b: u8) {
+    let p = addr_of_mut!(TEACHBOTS_REPORT);
+    if i < report::LEN {
+        // SAFETY: in bounds; written by the main loop only, read from outside the program.
+        unsafe { write_volatile(addr_of_mut!((*p)[i]), b) }
+    }
 }
 
 /// Take the payload heard since the last control step, if any (interrupts off while the
