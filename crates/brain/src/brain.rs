@@ -206,17 +206,20 @@ impl Lights {
         use crate::state::Level;
         let mut b = if capture { Self::CAPTURE } else { 0 };
         if let Some(v) = view {
+            // Branches rather than a match that the optimiser may turn into a table in RAM.
             b |= Self::TARGET;
-            b |= match v.state.angle {
-                Level::High => Self::LEFT,
-                Level::Low => Self::RIGHT,
-                Level::Ok => 0,
-            };
-            b |= match v.state.distance {
-                Level::High => Self::FAR,
-                Level::Low => Self::CLOSE,
-                Level::Ok => 0,
-            };
+            if v.state.angle == Level::High {
+                b |= Self::LEFT;
+            }
+            if v.state.angle == Level::Low {
+                b |= Self::RIGHT;
+            }
+            if v.state.distance == Level::High {
+                b |= Self::FAR;
+            }
+            if v.state.distance == Level::Low {
+                b |= Self::CLOSE;
+            }
         }
         Self(b)
     }
@@ -530,8 +533,6 @@ impl ChaserBrain {
 
     /// Let go of a target held for `lock_limit_ms` without a capture, and ignore it for
     /// `give_way_ms`; forget a target given way on once that time is over.
-    // Out of line: measured 44 B smaller on the AVR (atmega16 chaser) than inlined.
-    #[inline(never)]
     fn give_way(&mut self, now_ms: u32, cfg: &Config) {
         // Both spans are checked every step and end within 65.5 s, so 16 bits of the clock
         // are enough.
