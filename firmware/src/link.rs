@@ -84,6 +84,13 @@ fn update(crc: u16, byte: u8) -> u16 {
     (crc << 8) ^ (x << 12) ^ (x << 5) ^ x
 }
 
+/// The offset of the first byte above [`Q_MAX`] in `bytes`, if any: a table image's check,
+/// one copy for the write-ins and the EEPROM records.
+#[inline(never)]
+pub fn first_above_q_max(bytes: &[u8]) -> Option<usize> {
+    bytes.iter().position(|&v| v > Q_MAX)
+}
+
 /// The payload length of each request type and reply type (as `wire::payload_len`), None
 /// for an unknown type.
 pub fn payload_len(t: u8) -> Option<u8> {
@@ -245,7 +252,9 @@ impl Link {
     /// The offset of the first payload byte above [`Q_MAX`] among the first `n`, if any
     /// (a table write-in's check).
     pub fn first_above_q_max(&self, n: usize) -> Option<u8> {
-        (0..n).find(|&i| self.arg(i) > Q_MAX).map(|i| i as u8)
+        // Past the buffer `arg` reads 0, which is never above Q_MAX.
+        let args = self.buf.get(HEADER_LEN..).unwrap_or(&[]);
+        first_above_q_max(args.get(..n).unwrap_or(args)).map(|i| i as u8)
     }
 
     /// Where a reply's payload goes: write it here (after reading what the frame taken

@@ -55,8 +55,10 @@ const fn idle_output(id: u8) -> Output {
 pub struct Robot<B> {
     brain: B,
     rng: XorShift32,
-    /// Control steps run; the latest is `steps - 1`.
-    steps: u32,
+    /// The number of the latest control step (`u32::MAX` before the first): kept as the
+    /// latest rather than as the count run, so that the step number the link and the
+    /// mailbox report needs no subtraction (smaller code on the 8-bit chip).
+    latest: u32,
     advice: Option<FollowAction>,
     /// How long the link's advice still drives: 0 until replaced (no hold time); else one
     /// more than the steps it still drives (1: it has expired). A countdown in 16 bits
@@ -85,7 +87,7 @@ impl<B: Brain> Robot<B> {
         Self {
             brain: B::NEW,
             rng: XorShift32::new(cal::RNG_SEED ^ B::ID as u32),
-            steps: 0,
+            latest: u32::MAX,
             advice: None,
             advice_left: 0,
             buttons: Debounce::new(),
@@ -194,7 +196,9 @@ impl<B: Brain> Robot<B> {
         };
         let n = inputs::hear(&mut ch, |s| B::hears(r, s), payload);
         let heard = core::slice::from_ref(&ch).get(..n).unwrap_or(&[]);
-        let now_ms = self.steps.wrapping_mul(cal::STEP_MS);
+        // This step's number (the steps run before it).
+        let k = self.latest.wrapping_add(1);
+        let now_ms = k.wrapping_mul(cal::STEP_MS);
         // Straight into `last` (no output staged and copied).
         self.last = self
             .brain
@@ -209,13 +213,13 @@ impl<B: Brain> Robot<B> {
                 self.save_in = cal::SAVE_EVERY_STEPS;
             }
         }
-        self.steps = self.steps.wrapping_add(1);
+        self.latest = k;
         &self.last
     }
 
     /// The number of the latest control step.
     pub const fn step_number(&self) -> u32 {
-        self.steps.wrapping_sub(1)
+        self.latest
     }
 
     /// The state report of the latest step.
@@ -727,9 +731,9 @@ mod tests {
                 // The last step it drives, and then the countdown to it.
                 let until = (hold_ms > 0).then(|| {
                     let n = u32::from(hold_ms).div_ceil(cal::STEP_MS);
-                    robot.steps.wrapping_add(n.saturating_sub(1))
+                    robot.latest.wrapping_add(n)
                 });
-                robot.advice_left = until.map_or(0, |u| (u - robot.steps + 2) as u16);
+                robot.advice_left = until.map_or(0, |u| (u - robot.latest + 1) as u16);
                 ack
             }
             Request::GetState => Reply::State(robot.report()),

@@ -176,7 +176,8 @@ pub fn judge(rec: &[u8]) -> Slot {
     match rec {
         [MAGIC, VERSION, seq, rest @ ..]
             if rec.len() == usize::from(RECORD_LEN)
-                && rest.iter().take(TABLE_IMAGE_LEN).all(|&v| v <= Q_MAX)
+                && crate::link::first_above_q_max(rest.get(..TABLE_IMAGE_LEN).unwrap_or(rest))
+                    .is_none()
                 && crate::link::crc(rec) == 0 =>
         {
             Slot::Intact { seq: *seq }

@@ -31,10 +31,12 @@ pub struct Board {
     ram_bar: u32,
     /// The chip's own SRAM.
     sram: u32,
-    /// Bar: the chaser program's flash.
+    /// Bar: the flash of the chaser program with the receiver pair (`<board>.elf`) and of its
+    /// teaching image (`-teach.elf`).
     flash_bar: u32,
-    /// Bar: the target program's flash (on the atmega16 the ATmega8535's 8 KiB, which it
-    /// meets; the chaser's bar stays 16 KiB until it meets the goal too).
+    /// Bar: the flash of the target program and of the chaser with the tone detectors (on
+    /// the atmega16 the ATmega8535's 8 KiB, which both meet; the receiver-pair chaser's bar
+    /// stays 16 KiB until it meets the goal too).
     target_flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
@@ -135,7 +137,7 @@ fn stats(v: &[u64]) -> (u64, u64) {
 /// The budget checks of one program: flash and RAM against the board's bars.
 fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mut Vec<String>) {
     let name = b.name;
-    let flash_bar = if what == "target" {
+    let flash_bar = if what == "target" || what == "tones chaser" {
         b.target_flash_bar
     } else {
         b.flash_bar
@@ -191,8 +193,10 @@ fn main() -> anyhow::Result<()> {
             .with_context(|| format!("unknown board {name}"))?;
         let elf_of = |what: &str| a.dir.join(format!("{name}{what}.elf"));
         let (chaser_elf, target_elf, tones_elf) = (elf_of(""), elf_of("-target"), elf_of("-tones"));
+        let teach_elf = elf_of("-teach");
         for p in [
             &chaser_elf,
+            &teach_elf,
             &target_elf,
             &tones_elf,
             &elf_of("-probe"),
@@ -211,6 +215,17 @@ fn main() -> anyhow::Result<()> {
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
         program_cycles(b, "chaser", &run, &mut failures);
+        // The teaching image (captures off): the same program but for its configuration, held
+        // to the chaser's flash bar (its RAM and cycles are the chaser's: the end-to-end run
+        // and the processor-in-the-loop tests run it).
+        let (e_text, e_data, _) = elf::sizes(&teach_elf)?;
+        let teach_flash = e_text + e_data;
+        if teach_flash > b.flash_bar {
+            failures.push(format!(
+                "{name} teach chaser: flash_bytes = {teach_flash} > {} (bar)",
+                b.flash_bar
+            ));
+        }
         let (t_text, t_data, t_bss) = elf::sizes(&target_elf)?;
         let (t_flash, t_ram) = (t_text + t_data, t_data + t_bss);
         let t_run =
@@ -317,7 +332,7 @@ fn main() -> anyhow::Result<()> {
             );
             println!(
                 "{name}: chaser program with the tone detectors: flash {n_flash} B (bar {}, goal {}: margin {}), static RAM {n_ram} B, stack peak {} B, RAM in use {} of {} B; whole control steps: {} steps, cycles mean {}, max {}",
-                b.flash_bar,
+                b.target_flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(n_flash),
                 n_run.stack,
@@ -326,6 +341,12 @@ fn main() -> anyhow::Result<()> {
                 n_run.ticks.0,
                 n_run.ticks.1,
                 n_run.ticks.2
+            );
+            println!(
+                "{name}: chaser program for teaching (captures off): flash {teach_flash} B (bar {}, goal {}: margin {})",
+                b.flash_bar,
+                b.flash_goal,
+                i64::from(b.flash_goal) - i64::from(teach_flash),
             );
             let [(robot_peak, robot_free), (generic_peak, generic_free)] = d.stacks[..] else {
                 bail!("two probe images");
@@ -358,6 +379,7 @@ fn main() -> anyhow::Result<()> {
             "target_stack_peak_bytes": t_run.stack,
             "target_tick_cycles_mean": t_run.ticks.1,
             "target_tick_cycles_max": t_run.ticks.2,
+            "teach_flash_bytes": teach_flash,
             "tones_flash_bytes": n_flash,
             "tones_ram_static_bytes": n_ram,
             "tones_stack_peak_bytes": n_run.stack,
