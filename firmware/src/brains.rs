@@ -108,6 +108,21 @@ impl Brain for ChaserBrain {
     }
 }
 
+/// The chaser's step as a `tones` build runs it ([`cal::TONES_CONFIG`]), in any build: the
+/// robot probe's steps with the tone detectors. Out of line, as the robot's own step, so that
+/// the configuration is folded into its code (none of it in SRAM).
+#[inline(never)]
+pub fn chaser_step_tones(
+    brain: &mut ChaserBrain,
+    rng: &mut XorShift32,
+    now_ms: u32,
+    distance: &[u8; 4],
+    heard: &[IrChannel],
+    advice: Option<FollowAction>,
+) -> Output {
+    brain.step_from(now_ms, distance, heard, advice, &cal::TONES_CONFIG, rng)
+}
+
 /// The chaser for teaching: a [`ChaserBrain`] stepped with [`cal::TEACH_CONFIG`] (captures
 /// off), the program of `<board>-teach.elf`.
 #[derive(Clone, Debug)]

@@ -65,12 +65,19 @@ pub const MODEL: SensorModel = if cfg!(feature = "tones") {
 };
 
 /// The brain's configuration on the robot.
-pub const CONFIG: Config = {
+pub const CONFIG: Config = config_for(MODEL);
+
+/// [`CONFIG`] as a `tones` build has it (the tone detectors), in any build: the robot probe
+/// steps the chaser with it too, so that the differential test covers both sensor models.
+pub const TONES_CONFIG: Config = config_for(SensorModel::Tones(TONES));
+
+/// The robot's configuration with a given target locator.
+pub const fn config_for(model: SensorModel) -> Config {
     let mut c = DEFAULT_CONFIG;
     c.sense.proximity = PROXIMITY;
-    c.sense.model = MODEL;
+    c.sense.model = model;
     c
-};
+}
 
 /// The configuration of the chaser for teaching (`<board>-teach.elf`, the `teach` cargo
 /// feature, `brains::TeachChaser`): captures off (`capture_hold_ms` 0). A chaser taught with

@@ -18,12 +18,17 @@
 //! | 6 | read tables | — | chaser's 84-byte image, then the target's 48 avoid bytes |
 //! | 7 | the chaser program's step | now u32, advice, robot readings (below) | [`OUTPUT_LEN`] bytes |
 //! | 8 | the target program's step | now u32, 4 distance bytes, heard payload | [`OUTPUT_LEN`] bytes |
+//! | 9 | the chaser program's step as a `tones` build runs it | as 7 | [`OUTPUT_LEN`] bytes |
 //!
 //! Commands 4 and 5 run the brains with the configuration of the reset (generic code, any
 //! configuration: the `teachbots-probe` image); 7 and 8 run exactly what the robot programs
 //! run each tick (`brains::Brain::step` with `cal::CONFIG`, folded into the code, and the
 //! firmware's own conversion of ADC counts and a heard payload into IR channels: the
-//! `teachbots-probe-robot` image). An image answers nothing to the other image's steps.
+//! `teachbots-probe-robot` image). 9 is 7 with the tone detectors: the same brain step with
+//! `cal::TONES_CONFIG` (what `cal::CONFIG` is in a `tones` build) on the tone detectors' bits
+//! and averaged magnitude, converted by the firmware's `inputs` as that build converts them
+//! (the robot readings' tone bits, ignored by 7). An image answers nothing to the other
+//! image's steps.
 //!
 //! Robot readings: 4 distance bytes, the two 10-bit magnitudes (u16), the tone detectors
 //! fired (bits 0–2), then the heard payload as the IR mailbox holds it (flag, from, captive;
@@ -39,6 +44,7 @@
 //! bit 5 = no hysteresis.
 
 use crate::brains::Brain;
+use crate::cal;
 use crate::inputs::{self, Readings};
 use crate::ir;
 use teachbots_brain::{
@@ -46,6 +52,9 @@ use teachbots_brain::{
     IrChannel, Levels, Mode, Output, Payload, QTable, Selection, SensorModel, TargetBrain, ToneCal,
     XorShift32,
 };
+
+/// Whether this is a `tones` build (its robot steps use the tone detectors).
+const TONES_BUILD: bool = cfg!(feature = "tones");
 
 /// Bytes of a step's answer.
 pub const OUTPUT_LEN: usize = 16;
@@ -310,21 +319,40 @@ impl Probe {
                 self.chaser.mode = c.mode();
                 self.target.mode = c.mode();
             }
-            7 if ROBOT => {
+            // 7: the chaser program's step as this build runs it; 9: as a `tones` build runs
+            // it. An AVR image answers the one its build is (a `tones` image both), so the
+            // other's configuration is never compiled into it (it would take SRAM); the host
+            // build answers both.
+            k @ (7 | 9) if ROBOT && (k == 7 || TONES_BUILD || !cfg!(target_arch = "avr")) => {
                 let now = c.u32();
                 let advice = FollowAction::from_index(usize::from(c.u8()));
                 let r = c.readings();
-                let heard = inputs::heard(<ChaserBrain as Brain>::sense(&r), c.payload());
-                mark(2);
-                let out = Brain::step(
-                    &mut self.chaser,
-                    &mut self.rng,
-                    now,
-                    &r.distance,
-                    heard.as_slice(),
-                    advice,
-                );
-                mark(1);
+                let payload = c.payload();
+                let out = if k == 7 || TONES_BUILD {
+                    let heard = inputs::heard(<ChaserBrain as Brain>::sense(&r), payload);
+                    mark(2);
+                    let out = Brain::step(
+                        &mut self.chaser,
+                        &mut self.rng,
+                        now,
+                        &r.distance,
+                        heard.as_slice(),
+                        advice,
+                    );
+                    mark(1);
+                    out
+                } else {
+                    let model = cal::TONES_CONFIG.sense.model;
+                    let heard = inputs::heard(inputs::target_channel(&r, &model), payload);
+                    crate::brains::chaser_step_tones(
+                        &mut self.chaser,
+                        &mut self.rng,
+                        now,
+                        &r.distance,
+                        heard.as_slice(),
+                        advice,
+                    )
+                };
                 let ch = &self.chaser;
                 let known = ch.known_captured().to_be_bytes();
                 o.output(&out, [known[0], known[1], ch.locked(), ch.captive()]);

@@ -254,6 +254,8 @@ fn main() -> anyhow::Result<()> {
         for case in [
             "chaser_learning",
             "chaser_test",
+            "chaser_tones_learning",
+            "chaser_tones_test",
             "target",
             "random_chaser",
             "random_target",
@@ -298,8 +300,12 @@ fn main() -> anyhow::Result<()> {
                 d.mismatches, a.seed
             ));
         }
-        if d.steps < 10_000 {
-            failures.push(format!("{name}: diff_steps = {} < 10000", d.steps));
+        // Each of the three probe images runs at least `--steps` steps (whole episodes).
+        if a.steps < 10_000 {
+            failures.push(format!(
+                "{name}: differential steps per probe image = {} < 10000",
+                a.steps
+            ));
         }
         if !a.json {
             for (what, r) in [("chaser", &run), ("target", &t_run)] {
@@ -348,11 +354,16 @@ fn main() -> anyhow::Result<()> {
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(teach_flash),
             );
-            let [(robot_peak, robot_free), (generic_peak, generic_free)] = d.stacks[..] else {
-                bail!("two probe images");
+            let [
+                (robot_peak, robot_free),
+                (tones_peak, tones_free),
+                (generic_peak, generic_free),
+            ] = d.stacks[..]
+            else {
+                bail!("three probe images");
             };
             println!(
-                "{name}: probe images' stacks: robot {robot_peak} B ({robot_free} B to spare), generic {generic_peak} B ({generic_free} B to spare)"
+                "{name}: probe images' stacks: robot {robot_peak} B ({robot_free} B to spare), robot with the tone detectors {tones_peak} B ({tones_free} B to spare), generic {generic_peak} B ({generic_free} B to spare)"
             );
             println!(
                 "{name}: differential test: {} steps, {} mismatches, {} captures",

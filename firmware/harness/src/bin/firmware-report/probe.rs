@@ -125,9 +125,18 @@ const ROBOT_K: f64 = 32_400.0;
 /// A reading as the chaser program takes it: distance bytes, the two 10-bit magnitudes of
 /// the receiver pair (geometry at the robot's `K` with noise, silence, any 10-bit values, the
 /// ADC's extremes), the tone detector bits, and the IR mailbox's heard payload (none, a
-/// captured target, another chaser's captive, noise).
-fn robot_readings(g: &mut Gen, goal: bool, c: &mut Vec<u8>) {
+/// captured target, another chaser's captive, noise). With the tone detectors (`tones`) the
+/// first magnitude is the averaged one, and the goal is the middle detector alone at a
+/// magnitude inside the distance band (`cal::TONES`: too far at 150, too close at 600).
+fn robot_readings(g: &mut Gen, goal: bool, tones: bool, c: &mut Vec<u8>) {
     distances(g, goal, c);
+    if tones && goal {
+        be16(300 + g.below(200) as u16, c);
+        be16(0, c);
+        c.push(0b010);
+        payload(g, goal, c);
+        return;
+    }
     let m = if goal {
         geometry(ROBOT_K, 25.0, std::f64::consts::FRAC_PI_2, false)
     } else {
@@ -238,7 +247,7 @@ impl AvrProbe {
         self.sim.poke(self.status, &[1]);
         let stop = |e| anyhow::anyhow!("probe: {e:?} running command {}", cmd[0]);
         let mut step = None;
-        if matches!(cmd[0], 4 | 5 | 7 | 8) {
+        if matches!(cmd[0], 4 | 5 | 7 | 8 | 9) {
             self.sim
                 .run_until(self.status, 2, 2_000_000)
                 .map_err(stop)?;
@@ -372,9 +381,23 @@ pub fn differential(
         profile: profile.map(String::from),
         worst: None,
     };
-    robot_episodes(&mut robot, &mut g, &mut st, steps)?;
+    robot_episodes(&mut robot, &mut g, &mut st, steps, false)?;
     st.stacks.push(robot.avr.stack()?);
     robot.print_profile(b, &elf, &st)?;
+    // The same robot steps with the tone detectors, on the image built as the `tones` robot
+    // program is (its command 9 is its command 7); the host runs the tone-detector step of
+    // the same code with the tones build's configuration.
+    let elf = dir.join(format!("{}-probe-robot-tones.elf", b.name));
+    let mut tones = Pair::<true> {
+        avr: AvrProbe::new(b.mcu, &elf, b.freq)?,
+        host: Probe::new(),
+        seed,
+        profile: profile.map(String::from),
+        worst: None,
+    };
+    robot_episodes(&mut tones, &mut g, &mut st, steps, true)?;
+    st.stacks.push(tones.avr.stack()?);
+    tones.print_profile(b, &elf, &st)?;
     let elf = dir.join(format!("{}-probe.elf", b.name));
     let mut generic = Pair::<false> {
         avr: AvrProbe::new(b.mcu, &elf, b.freq)?,
@@ -397,6 +420,7 @@ fn robot_episodes(
     g: &mut Gen,
     st: &mut Stats,
     steps: u32,
+    tones: bool,
 ) -> anyhow::Result<()> {
     let (mut done, mut episode) = (0, 0_u32);
     while done < steps {
@@ -409,7 +433,11 @@ fn robot_episodes(
             let now = (done + t).wrapping_mul(32);
             let is_target = g.chance(25);
             let goal = goal_run && t < 120;
-            let mut c = vec![if is_target { 8 } else { 7 }];
+            let mut c = vec![match (is_target, tones) {
+                (true, _) => 8,
+                (false, false) => 7,
+                (false, true) => 9,
+            }];
             be32(now, &mut c);
             if is_target {
                 distances(g, goal, &mut c);
@@ -419,12 +447,14 @@ fn robot_episodes(
                     advice = if g.chance(30) { 0xFF } else { g.below(4) as u8 };
                 }
                 c.push(advice);
-                robot_readings(g, goal, &mut c);
+                robot_readings(g, goal, tones, &mut c);
             }
-            let what = match (is_target, learning) {
-                (true, _) => "target",
-                (false, true) => "chaser_learning",
-                (false, false) => "chaser_test",
+            let what = match (is_target, learning, tones) {
+                (true, _, _) => "target",
+                (false, true, false) => "chaser_learning",
+                (false, false, false) => "chaser_test",
+                (false, true, true) => "chaser_tones_learning",
+                (false, false, true) => "chaser_tones_test",
             };
             let a = p.check(&c, st, what)?;
             if !is_target && a.len() == OUTPUT_LEN && a[11] != 0xFF {
