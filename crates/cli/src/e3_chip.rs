@@ -4,7 +4,9 @@
 //! arm), the robot program for teaching compiled for the host and fed the readings the chip
 //! sees (ADC bits, the receivers' magnitude scale), and the robot program's ELF on simavr. The
 //! last two must agree bit for bit (`firmware/harness/tests/e3.rs` asserts it); the first two
-//! differ by what the quantisation changes.
+//! differ by what the quantisation changes and by what the README lists besides (the chip
+//! takes no relocation interrupts, sees the button through its debounce, draws from its own
+//! generator and keeps its own configuration).
 
 use std::path::PathBuf;
 
