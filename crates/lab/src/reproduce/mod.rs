@@ -6,23 +6,26 @@
 //! of one, so `teachbots merge` over N shard folders gives exactly the report of the unsharded
 //! run with the same seed (wall-clock times live apart, in `timing.json`).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use teachbots_brain::{AvoidTable, FollowState, FollowTable, QTable};
+use teachbots_brain::{AvoidTable, FollowState, FollowTable};
 use teachbots_sim::{Scenario, render};
-use teachbots_tables::{Tables, to_c_header, write_atomic};
 
 use crate::experiments::{
     self, Ablation, Arm, AvoidResult, E4Summary, Settings, TeachResult, TeacherKind, Trial,
 };
-use crate::multi_target::Cause;
 use crate::plot::{self, Series};
 use crate::progress::Progress;
 use crate::settings::{Part, with_seed};
+
+mod files;
+mod markdown;
+
+pub(crate) use files::{file_err, write, write_png_bytes};
+pub(crate) use markdown::{opt_s, test_cells};
 
 /// What can go wrong in a run.
 #[derive(Debug, thiserror::Error)]
@@ -107,27 +110,6 @@ pub struct Shard {
     pub yardstick: Option<crate::yardstick::Yardsticks>,
     /// E5.
     pub e5: Vec<Ablation>,
-}
-
-pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> LabError {
-    LabError::File {
-        path: path.to_owned(),
-        message: e.to_string(),
-    }
-}
-
-pub(crate) fn write(path: &Path, text: &str) -> Result<(), LabError> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
-    }
-    write_atomic(path, text.as_bytes()).map_err(LabError::from)
-}
-
-pub(crate) fn write_png_bytes(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| file_err(d, e))?;
-    }
-    write_atomic(path, bytes).map_err(LabError::from)
 }
 
 pub(crate) fn follow_labels() -> Vec<String> {
@@ -341,7 +323,7 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     }
 }
 
-fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {
+pub(crate) fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {
     let mut r = [[0; 3]; 16];
     for (a, b) in r.iter_mut().zip(v) {
         *a = *b;
@@ -349,7 +331,7 @@ fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {
     r
 }
 
-fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
+pub(crate) fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
     let mut r = [[0; 4]; 9];
     for (a, b) in r.iter_mut().zip(v) {
         *a = *b;
@@ -376,97 +358,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
 fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
     let first = &shards[0];
     let set = &first.settings;
-    // Figures of E1–E3 from the first shard's folder (identical in every shard).
-    if dirs[0] != out {
-        for sub in ["figures", "scenarios"] {
-            let from = dirs[0].join(sub);
-            if let Ok(rd) = std::fs::read_dir(&from) {
-                for e in rd.flatten() {
-                    let to = out.join(sub).join(e.file_name());
-                    std::fs::create_dir_all(out.join(sub)).map_err(|x| file_err(&to, x))?;
-                    std::fs::copy(e.path(), &to).map_err(|x| file_err(&to, x))?;
-                }
-            }
-        }
-    }
+    files::copy_shared(&dirs[0], out)?;
     let mut trials: Vec<Trial> = shards.iter().flat_map(|s| s.e4.iter().copied()).collect();
     trials.sort_by_key(|t| t.index);
     let e4 = experiments::summarize_e4(&trials, set.limit_s);
-
-    // Tables.
-    let e1_avoid = AvoidTable::from_rows(rows3(&first.e1.tables[0]));
-    let scripted = FollowTable::from_rows(rows4(&first.e3[0].table));
-    let both = Tables::both(
-        e1_avoid,
-        scripted,
-        format!(
-            "teachbots reproduce, seed {}: avoidance from E1, follow taught by the scripted teacher in E3",
-            set.seed
-        ),
-    );
-    write(&out.join("tables/learned.json"), &both.to_json())?;
-    write(&out.join("tables/learned.h"), &to_c_header(&both))?;
-    for r in &first.e3 {
-        let t = Tables {
-            avoid: None,
-            follow: Some(QTable::from_rows(rows4(&r.table))),
-            note: format!("E3 follow table, teacher {}", r.teacher.name()),
-        };
-        write(
-            &out.join(format!("tables/e3_follow_{}.json", r.teacher.name())),
-            &t.to_json(),
-        )?;
-    }
-    if let Some(r) = &first.e3_tones {
-        let t = Tables {
-            avoid: None,
-            follow: Some(QTable::from_rows(rows4(&r.table))),
-            note: "E3b follow table, tone detectors (the real robot's locator), taught by the simulated human".into(),
-        };
-        write(&out.join("tables/e3_follow_tones.json"), &t.to_json())?;
-        write(&out.join("tables/e3_follow_tones.h"), &to_c_header(&t))?;
-    }
-
-    // Data.
-    let mut csv =
-        String::from("trial,learned_s,expert_s,learned_captured,hand_s,learned_cause,hand_cause\n");
-    for t in &trials {
-        let f = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_default();
-        let c = |v: Option<Cause>| v.map(Cause::name).unwrap_or_default();
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{}",
-            t.index,
-            f(t.learned_s),
-            f(t.expert_s),
-            t.learned_captured,
-            f(t.hand_s),
-            c(t.learned_cause),
-            c(t.hand_cause)
-        );
-    }
-    write(&out.join("data/e4_trials.csv"), &csv)?;
-    let mut rcsv = String::from("robot,seconds,cumulative_reward\n");
-    for r in &first.e2.rewards {
-        for (t, v) in &r.points {
-            let _ = writeln!(rcsv, "{},{t:.3},{v}", r.id);
-        }
-    }
-    write(&out.join("data/e2_rewards.csv"), &rcsv)?;
-    for (name, v) in [
-        ("e1", serde_json::to_value(&first.e1)),
-        ("e2", serde_json::to_value(&first.e2)),
-        ("e3", serde_json::to_value(&first.e3)),
-        ("e3_tones", serde_json::to_value(&first.e3_tones)),
-        ("e5", serde_json::to_value(&first.e5)),
-        ("yardstick", serde_json::to_value(&first.yardstick)),
-    ] {
-        let v = v.map_err(|e| file_err(out, e))?;
-        write(
-            &out.join(format!("data/{name}.json")),
-            &serde_json::to_string_pretty(&v).unwrap_or_default(),
-        )?;
-    }
+    files::tables(first, out)?;
+    files::data(first, &trials, out)?;
     if let Some(s) = &e4 {
         let finished: Vec<f64> = trials.iter().filter_map(|t| t.learned_s).collect();
         plot::histogram(
@@ -537,210 +434,9 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         &out.join("summary.json"),
         &serde_json::to_string_pretty(&summary).unwrap_or_default(),
     )?;
-    let md = markdown(first, &trials, e4.as_ref());
+    let md = markdown::markdown(first, &trials, e4.as_ref());
     let path = out.join("report.md");
     write(&path, &md)?;
-    write(&out.join("report.html"), &html(&md))?;
+    write(&out.join("report.html"), &markdown::html(&md))?;
     Ok(path)
-}
-
-/// The report as one HTML page (the figures are the same relative paths).
-fn html(md: &str) -> String {
-    use pulldown_cmark::{Options, Parser, html::push_html};
-    let mut body = String::new();
-    push_html(&mut body, Parser::new_ext(md, Options::ENABLE_TABLES));
-    format!(
-        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>teachbots report</title>\n<style>\nbody {{ font: 16px/1.5 system-ui, sans-serif; max-width: 980px; margin: 2em auto; padding: 0 1em; color: #222; }}\ntable {{ border-collapse: collapse; margin: 1em 0; }}\nth, td {{ border: 1px solid #ccc; padding: 0.3em 0.6em; text-align: left; }}\nth {{ background: #f3f3f3; }}\nimg {{ max-width: 100%; }}\ncode {{ background: #f5f5f5; padding: 0 0.2em; }}\n</style></head><body>\n{body}</body></html>\n"
-    )
-}
-
-/// A teaching run's test figures as report cells: goal state, target in view, mean gap.
-pub(crate) fn test_cells(r: &TeachResult) -> [String; 3] {
-    let t = r.test.as_ref();
-    [
-        t.map(|t| format!("{:.0} %", t.goal_pct))
-            .unwrap_or_default(),
-        t.map(|t| format!("{:.0} %", t.in_view_pct))
-            .unwrap_or_default(),
-        t.map(|t| format!("{:.1} cm", t.mean_gap_cm))
-            .unwrap_or_default(),
-    ]
-}
-
-pub(crate) fn opt_s(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:.1} s"))
-        .unwrap_or_else(|| "not reached".into())
-}
-
-fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
-    let set = &first.settings;
-    let rerun = match crate::rerun::command(set, first.quick) {
-        Some(cmd) => format!("Rerun exactly: `{cmd}`."),
-        None => "These settings are not those of a `teachbots reproduce` command line; they are in `summary.json` (`settings`).".into(),
-    };
-    let mut m = String::new();
-    let _ = writeln!(m, "# teachbots: the paper's experiments, re-run\n");
-    let _ = writeln!(
-        m,
-        "Seed {}, {} run. {rerun} Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
-        set.seed,
-        if first.quick { "quick" } else { "full" }
-    );
-
-    let _ = writeln!(m, "## E1 — avoidance, one robot (paper Fig. 10)\n");
-    let _ = writeln!(
-        m,
-        "The paper: a robot learned avoidance by itself and wandered safely in a 3-minute test. We: learned for {:.0} s from small random values (roulette wheel + Algorithm 1), then a 3-minute test.\n",
-        first.e1.learn_s
-    );
-    let _ = writeln!(
-        m,
-        "| | collisions per minute |\n|---|---|\n| while learning | {:.2} |\n| test (3 min) | {:.2} |\n",
-        first.e1.learning_collisions_per_min[0], first.e1.collisions_per_min[0]
-    );
-    let _ = writeln!(
-        m,
-        "![E1 track](figures/e1_track.png)\n\n![E1 table](figures/e1_avoid_table.png)\n"
-    );
-
-    let _ = writeln!(m, "## E2 — avoidance, four robots (paper Figs. 11–12)\n");
-    let _ = writeln!(
-        m,
-        "Four robots learn together for {:.0} s; then a 1-minute test with the learned tables. Collisions per minute in the test: {}.\n",
-        first.e2.learn_s,
-        first
-            .e2
-            .collisions_per_min
-            .iter()
-            .map(|c| format!("{c:.2}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    let _ = writeln!(
-        m,
-        "![E2 rewards](figures/e2_rewards.png)\n\n![E2 tracks](figures/e2_tracks.png)\n"
-    );
-    if let Some(y) = &first.yardstick {
-        m.push_str(&crate::yardstick::markdown(y));
-    }
-
-    let _ = writeln!(m, "## E3 — following, taught (paper Fig. 13)\n");
-    let _ = writeln!(
-        m,
-        "The paper: a person taught the chaser for 10 minutes; in a 2-minute test the two paths nearly coincide. We: each teacher teaches for {:.0} s in `follow-training` (Algorithm 2 with the excess rule), then a 2-minute test. The criterion: the greedy follow policy equals the expert's in all 9 states.\n",
-        set.e3_teach_s
-    );
-    let _ = writeln!(
-        m,
-        "| teacher | criterion reached | states met | like expert (of 9) | goal state in test | target in view | mean gap between paths |\n|---|---|---|---|---|---|---|"
-    );
-    for r in &first.e3 {
-        let [goal, view, gap] = test_cells(r);
-        let _ = writeln!(
-            m,
-            "| {} | {} | {}/9 | {} | {goal} | {view} | {gap} |",
-            r.teacher.name(),
-            opt_s(r.criterion_s),
-            r.states_met,
-            r.like_expert,
-        );
-    }
-    let _ = writeln!(
-        m,
-        "\n![E3 learning](figures/e3_learning.png)\n\n![E3 track, scripted](figures/e3_track_scripted.png)\n\n![E3 follow table, scripted](figures/e3_follow_scripted.png)\n"
-    );
-
-    if let Some(r) = &first.e3_tones {
-        let _ = writeln!(m, "## E3b — the real robot's locator (paper Fig. 15)\n");
-        let [goal, view, gap] = test_cells(r);
-        let _ = writeln!(
-            m,
-            "The paper: on the real robots (three tone detectors and an averaged magnitude instead of the two-receiver locator), a person taught the chaser for 15 minutes, and in the test the two paths were similar. We: the same `follow-training` with `model = \"tones\"` (`scenarios/follow-training-tones.toml`), the simulated human teaching for {:.0} s, then a 2-minute test. Criterion reached: {}; like the expert in {} of 9 states; in the test the goal state {goal} of the time, the target in view {view}, mean gap between the paths {gap}.\n\n![E3b track, tone detectors](figures/e3_track_tones.png)\n\n![E3b follow table](figures/e3_follow_tones.png)\n",
-            r.teach_s,
-            opt_s(r.criterion_s),
-            r.like_expert,
-        );
-    }
-
-    let _ = writeln!(m, "## E4 — multi-target tracking, 4 v 4 (paper Table I)\n");
-    match e4 {
-        Some(s) => {
-            let _ = writeln!(
-                m,
-                "{} random placements; a trial ends when all four targets are captured, or unfinished at {:.0} s (counted at the limit, never dropped). Chasers use the E1 avoidance table and the E3 scripted teacher's follow table. The yardstick: a hand-written expert controller (steering proportional to cos φ, speed by distance, same sensors) on the same placements.\n",
-                s.trials, set.limit_s
-            );
-            let _ = writeln!(m, "| iteration | paper (s) | ours (s) |\n|---|---|---|");
-            for (i, p) in PAPER_TABLE_I.iter().enumerate() {
-                let ours = trials
-                    .get(i)
-                    .map(|t| opt_s(t.learned_s))
-                    .unwrap_or_default();
-                let _ = writeln!(m, "| {} | {p:.0} | {ours} |", i + 1);
-            }
-            let _ = writeln!(
-                m,
-                "\n| | mean | median | min | max | 95 % CI of mean | unfinished |\n|---|---|---|---|---|---|---|"
-            );
-            let _ = writeln!(m, "| paper (6 trials) | 43.7 | 47.0 | 10 | 65 | — | — |");
-            let row = |n: &str, x: &crate::stats::Summary, u: usize| {
-                format!(
-                    "| {n} | {:.1} | {:.1} | {:.1} | {:.1} | [{:.1}, {:.1}] | {u} |",
-                    x.mean, x.median, x.min, x.max, x.ci95[0], x.ci95[1]
-                )
-            };
-            let _ = writeln!(m, "{}", row("learned chasers", &s.learned, s.unfinished));
-            let _ = writeln!(
-                m,
-                "{}",
-                row("expert controller", &s.expert, s.expert_unfinished)
-            );
-            if let Some(h) = &s.hand {
-                let _ = writeln!(m, "{}", row("hand-written tables", h, s.hand_unfinished));
-            }
-            let _ = writeln!(
-                m,
-                "\nLearned ÷ expert mean capture time: **{:.2}**.",
-                s.expert_ratio
-            );
-            let _ = writeln!(
-                m,
-                "{}![E4 histogram](figures/e4_capture_times.png)\n",
-                crate::multi_target::e4_markdown(s)
-            );
-        }
-        None => {
-            let _ = writeln!(m, "No trials were run.\n");
-        }
-    }
-
-    let _ = writeln!(m, "## E5 — each fix of the paper switched off\n");
-    let _ = writeln!(
-        m,
-        "{} seeds per arm, the same seeds with and without the fix; mean and 95 % bootstrap CI. The arms: the scripted teacher in `follow-training` for {:.0} s, unless said otherwise; \"training-environment\" without the fix is the same arena with a target that only wanders (no training pattern, no relocation); the excess-training rule is compared after {:.0} s of teaching by a novice, the simulated human with {:.0} % wrong buttons, whose slips teach other actions too (a script teaches one action per state, which can never tie); the sudden-stop measures come from 20 controlled stops at close range per seed (with the scenarios' wide centre band a stop straight ahead no longer flips the state with either kind of threshold; the changes and punishments while taught show what the triggers do).\n",
-        set.e5_seeds,
-        set.e3_teach_s,
-        set.e5_long_s,
-        crate::experiments::CARELESS_ERROR_RATE * 100.0
-    );
-    let _ = writeln!(
-        m,
-        "| fix | measure | with the fix | without |\n|---|---|---|---|"
-    );
-    for a in &first.e5 {
-        let f = |s: &Option<crate::stats::Summary>| {
-            s.as_ref()
-                .map(|s| format!("{:.2} [{:.2}, {:.2}]", s.mean, s.ci95[0], s.ci95[1]))
-                .unwrap_or_default()
-        };
-        let _ = writeln!(
-            m,
-            "| {} | {} | {} | {} |",
-            a.fix,
-            a.measure,
-            f(&a.with_summary),
-            f(&a.without_summary)
-        );
-    }
-    m
 }
