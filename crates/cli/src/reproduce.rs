@@ -74,23 +74,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let out = a.out.unwrap_or_else(default_out);
     let t0 = Instant::now();
-    let path = reproduce::run(&Options {
+    let written = reproduce::run(&Options {
         settings,
-        out: out.clone(),
+        out,
         shard: a.shard,
         quiet: a.quiet,
         quick: a.quick,
     })?;
     eprintln!(
         "wrote {} in {:.1} s",
-        path.display(),
+        written.path.display(),
         t0.elapsed().as_secs_f64()
     );
-    if a.shard.is_some() {
-        eprintln!("merge the shard folders with: teachbots merge --out DIR SHARD_DIR...");
-        return Ok(());
+    match written.summary {
+        Some(s) => print!("{}", s.headlines()),
+        None => eprintln!("merge the shard folders with: teachbots merge --out DIR SHARD_DIR..."),
     }
-    print_headlines(&out.join("summary.json"))
+    Ok(())
 }
 
 #[derive(clap::Args, Debug)]
@@ -104,50 +104,10 @@ pub struct MergeArgs {
 }
 
 pub fn merge(a: MergeArgs) -> anyhow::Result<()> {
-    let path = reproduce::merge(&a.dirs, &a.out)?;
-    eprintln!("wrote {}", path.display());
-    print_headlines(&a.out.join("summary.json"))
-}
-
-/// The headline numbers on the terminal: E3's criterion times and the paper's Table I beside ours.
-fn print_headlines(summary: &std::path::Path) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(summary)
-        .with_context(|| format!("reading {}", summary.display()))?;
-    let s: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("reading {}", summary.display()))?;
-    let secs = |v: &serde_json::Value| {
-        v.as_f64()
-            .map(|x| format!("{x:.1} s"))
-            .unwrap_or_else(|| "not reached".into())
-    };
-    println!("E3 follow criterion (greedy policy = expert's in all 9 states):");
-    for t in ["scripted", "simulated_human", "none"] {
-        println!("  {t:<16} {}", secs(&s["e3"]["criterion_seconds"][t]));
-    }
-    let e4 = &s["e4"];
-    if e4.is_object() {
-        println!("E4 time to capture all four targets (paper's Table I beside ours):");
-        println!("  {:<10} {:>8} {:>12}", "iteration", "paper", "ours");
-        for i in 0..6 {
-            println!(
-                "  {:<10} {:>8} {:>12}",
-                i + 1,
-                format!("{} s", e4["paper_table_i_s"][i]),
-                secs(&e4["first_six_s"][i])
-            );
-        }
-        println!(
-            "  {} trials: mean {}, median {}, min {}, max {}, 95 % CI [{:.1}, {:.1}] s, {} unfinished; learned/expert {:.2}",
-            e4["trials"],
-            secs(&e4["mean_s"]),
-            secs(&e4["median_s"]),
-            secs(&e4["min_s"]),
-            secs(&e4["max_s"]),
-            e4["ci95_s"][0].as_f64().unwrap_or(f64::NAN),
-            e4["ci95_s"][1].as_f64().unwrap_or(f64::NAN),
-            e4["unfinished"],
-            e4["expert_ratio"].as_f64().unwrap_or(f64::NAN)
-        );
+    let written = reproduce::merge(&a.dirs, &a.out)?;
+    eprintln!("wrote {}", written.path.display());
+    if let Some(s) = written.summary {
+        print!("{}", s.headlines());
     }
     Ok(())
 }

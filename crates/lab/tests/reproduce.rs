@@ -1,5 +1,5 @@
 use teachbots_lab::experiments::Settings;
-use teachbots_lab::reproduce::{Options, merge, run};
+use teachbots_lab::reproduce::{Options, Summary, merge, run};
 
 /// Short phases, but long enough that E4's trials finish: avoidance learns and the scripted
 /// teacher teaches for 120 s (about the median criterion time) and a trial has the full run's
@@ -34,13 +34,21 @@ fn shards_merge_to_the_unsharded_report() {
     let base = crate::temp_dir("shards");
     let whole = base.join("whole");
     let report = run(&opts(whole.clone(), None)).unwrap();
-    assert!(report.ends_with("report.md"));
+    assert!(report.path.ends_with("report.md"));
     let dirs: Vec<_> = (0..3).map(|k| base.join(format!("s{k}"))).collect();
     for (k, d) in dirs.iter().enumerate() {
-        run(&opts(d.clone(), Some((k as u32, 3)))).unwrap();
+        let shard = run(&opts(d.clone(), Some((k as u32, 3)))).unwrap();
+        assert!(shard.path.ends_with("shard.json") && shard.summary.is_none());
     }
     let merged = base.join("merged");
-    merge(&dirs, &merged).unwrap();
+    let merged_report = merge(&dirs, &merged).unwrap();
+    // The summary handed back is the one written, and summary.json reads back into it.
+    let file = std::fs::read_to_string(whole.join("summary.json")).unwrap();
+    for w in [&report, &merged_report] {
+        assert_eq!(w.summary.as_ref().unwrap().to_json().unwrap(), file);
+    }
+    let back: Summary = serde_json::from_str(&file).unwrap();
+    assert_eq!(back.to_json().unwrap(), file);
     for f in [
         "summary.json",
         "report.md",

@@ -53,7 +53,7 @@ fn merge_error(base: &Path, case: &str, shards: [&Value; 2]) -> (String, PathBuf
     }
     let out = base.join(format!("{case}-merged"));
     let e = merge(&dirs, &out)
-        .map(|p| format!("merged without an error into {}", p.display()))
+        .map(|w| format!("merged without an error into {}", w.path.display()))
         .unwrap_or_else(|e| e.to_string());
     let wrote = out.join("summary.json").exists();
     (e, dirs[0].join("shard.json"), wrote)

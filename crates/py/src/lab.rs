@@ -64,7 +64,7 @@ pub fn reproduce(
     };
     py.detach(|| {
         guard(|| {
-            let go = || lab_run::run(&opts).map_err(errors::lab);
+            let go = || lab_run::run(&opts).map(|w| w.path).map_err(errors::lab);
             match &pool {
                 Some(p) => p.install(go),
                 None => go(),
@@ -77,7 +77,13 @@ pub fn reproduce(
 /// path.
 #[pyfunction]
 pub fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<PathBuf> {
-    py.detach(|| guard(|| lab_run::merge(&dirs, &out).map_err(errors::lab)))
+    py.detach(|| {
+        guard(|| {
+            lab_run::merge(&dirs, &out)
+                .map(|w| w.path)
+                .map_err(errors::lab)
+        })
+    })
 }
 
 /// Read and check a Q-table file: a dict with `avoid` `(16, 3)` and `follow` `(9, 4)`

@@ -1,13 +1,19 @@
 //! `report.md` and `report.html`: the run for a newcomer, experiment by experiment: what the
 //! paper reported, what we measured, the figure, and the command to rerun it.
+//!
+//! The numbers the report states are the [`Summary`]'s, the same values `summary.json`
+//! holds; what the summary does not carry (E3's "like expert" column, E4's rows of the
+//! expert and the hand-written tables and its causes, the yardstick's tables) comes from the
+//! results.
 
 use std::fmt::Write as _;
 
 use crate::ablations::CARELESS_ERROR_RATE;
-use crate::follow::TeachResult;
-use crate::multi_target::{E4Summary, PAPER_TABLE_I, Trial};
+use crate::follow::{FollowTest, TeachResult};
+use crate::multi_target::{E4Summary, PAPER_TABLE_I};
 
 use super::Shard;
+use super::summary::{MeanCi, Summary};
 
 /// The report as one HTML page (the figures are the same relative paths).
 pub(super) fn html(md: &str) -> String {
@@ -21,7 +27,11 @@ pub(super) fn html(md: &str) -> String {
 
 /// A teaching run's test figures as report cells: goal state, target in view, mean gap.
 pub(crate) fn test_cells(r: &TeachResult) -> [String; 3] {
-    let t = r.test.as_ref();
+    cells(r.test.as_ref())
+}
+
+/// A 2-minute test's figures as report cells.
+fn cells(t: Option<&FollowTest>) -> [String; 3] {
     [
         t.map(|t| format!("{:.0} %", t.goal_pct))
             .unwrap_or_default(),
@@ -37,10 +47,11 @@ pub(crate) fn opt_s(v: Option<f64>) -> String {
         .unwrap_or_else(|| "not reached".into())
 }
 
-/// `report.md`.
-pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) -> String {
-    let set = &first.settings;
-    let rerun = match crate::rerun::command(set, first.quick) {
+/// `report.md`: the numbers of `sum`, the detail tables of `first` (the first shard) and `e4`
+/// (the statistics of all shards' trials).
+pub(super) fn markdown(sum: &Summary, first: &Shard, e4: Option<&E4Summary>) -> String {
+    let set = &sum.settings;
+    let rerun = match crate::rerun::command(set, sum.quick) {
         Some(cmd) => format!("Rerun exactly: `{cmd}`."),
         None => "These settings are not those of a `teachbots reproduce` command line; they are in `summary.json` (`settings`).".into(),
     };
@@ -50,19 +61,19 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
         m,
         "Seed {}, {} run. {rerun} Scenarios used are in `scenarios/`, every number in `summary.json` and `data/`, the learned tables in `tables/` (JSON and C header).\n",
         set.seed,
-        if first.quick { "quick" } else { "full" }
+        if sum.quick { "quick" } else { "full" }
     );
 
     let _ = writeln!(m, "## E1 — avoidance, one robot (paper Fig. 10)\n");
     let _ = writeln!(
         m,
         "The paper: a robot learned avoidance by itself and wandered safely in a 3-minute test. We: learned for {:.0} s from small random values (roulette wheel + Algorithm 1), then a 3-minute test.\n",
-        first.e1.learn_s
+        sum.e1.learn_s
     );
     let _ = writeln!(
         m,
         "| | collisions per minute |\n|---|---|\n| while learning | {:.2} |\n| test (3 min) | {:.2} |\n",
-        first.e1.learning_collisions_per_min[0], first.e1.collisions_per_min[0]
+        sum.e1.learning_collisions_per_min, sum.e1.collisions_per_min
     );
     let _ = writeln!(
         m,
@@ -74,8 +85,7 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
         m,
         "Four robots learn together for {:.0} s; then a 1-minute test with the learned tables. Collisions per minute in the test: {}.\n",
         first.e2.learn_s,
-        first
-            .e2
+        sum.e2
             .collisions_per_min
             .iter()
             .map(|c| format!("{c:.2}"))
@@ -100,14 +110,20 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
         m,
         "| teacher | criterion reached | states met | like expert (of 9) | goal state in test | target in view | mean gap between paths |\n|---|---|---|---|---|---|---|"
     );
+    let e3 = &sum.e3;
     for r in &first.e3 {
-        let [goal, view, gap] = test_cells(r);
+        let k = r.teacher;
+        let [goal, view, gap] = cells(e3.test.get(k).and_then(Option::as_ref));
         let _ = writeln!(
             m,
             "| {} | {} | {}/9 | {} | {goal} | {view} | {gap} |",
-            r.teacher.name(),
-            opt_s(r.criterion_s),
-            r.states_met,
+            k.name(),
+            opt_s(e3.criterion_seconds.get(k).copied().flatten()),
+            e3.states_met
+                .get(k)
+                .copied()
+                .flatten()
+                .unwrap_or(r.states_met),
             r.like_expert,
         );
     }
@@ -116,32 +132,29 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
         "\n![E3 learning](figures/e3_learning.png)\n\n![E3 track, scripted](figures/e3_track_scripted.png)\n\n![E3 follow table, scripted](figures/e3_follow_scripted.png)\n"
     );
 
-    if let Some(r) = &first.e3_tones {
+    if let Some(r) = &sum.e3_tones {
         let _ = writeln!(m, "## E3b — the real robot's locator (paper Fig. 15)\n");
-        let [goal, view, gap] = test_cells(r);
+        let [goal, view, gap] = cells(r.test.as_ref());
         let _ = writeln!(
             m,
             "The paper: on the real robots (three tone detectors and an averaged magnitude instead of the two-receiver locator), a person taught the chaser for 15 minutes, and in the test the two paths were similar. We: the same `follow-training` with `model = \"tones\"` (`scenarios/follow-training-tones.toml`), the simulated human teaching for {:.0} s, then a 2-minute test. Criterion reached: {}; like the expert in {} of 9 states; in the test the goal state {goal} of the time, the target in view {view}, mean gap between the paths {gap}.\n\n![E3b track, tone detectors](figures/e3_track_tones.png)\n\n![E3b follow table](figures/e3_follow_tones.png)\n",
             r.teach_s,
-            opt_s(r.criterion_s),
+            opt_s(r.criterion_seconds),
             r.like_expert,
         );
     }
 
     let _ = writeln!(m, "## E4 — multi-target tracking, 4 v 4 (paper Table I)\n");
-    match e4 {
-        Some(s) => {
+    match sum.e4.as_ref().zip(e4) {
+        Some((h, s)) => {
             let _ = writeln!(
                 m,
                 "{} random placements; a trial ends when all four targets are captured, or unfinished at {:.0} s (counted at the limit, never dropped). Chasers use the E1 avoidance table and the E3 scripted teacher's follow table. The yardstick: a hand-written expert controller (steering proportional to cos φ, speed by distance, same sensors) on the same placements.\n",
-                s.trials, set.limit_s
+                h.trials, h.limit_s
             );
             let _ = writeln!(m, "| iteration | paper (s) | ours (s) |\n|---|---|---|");
             for (i, p) in PAPER_TABLE_I.iter().enumerate() {
-                let ours = trials
-                    .get(i)
-                    .map(|t| opt_s(t.learned_s))
-                    .unwrap_or_default();
+                let ours = h.first_six_s.get(i).map(|&t| opt_s(t)).unwrap_or_default();
                 let _ = writeln!(m, "| {} | {p:.0} | {ours} |", i + 1);
             }
             let _ = writeln!(
@@ -155,7 +168,15 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
                     x.mean, x.median, x.min, x.max, x.ci95[0], x.ci95[1]
                 )
             };
-            let _ = writeln!(m, "{}", row("learned chasers", &s.learned, s.unfinished));
+            let learned = crate::stats::Summary {
+                n: h.trials,
+                mean: h.mean_s,
+                median: h.median_s,
+                min: h.min_s,
+                max: h.max_s,
+                ci95: h.ci95_s,
+            };
+            let _ = writeln!(m, "{}", row("learned chasers", &learned, h.unfinished));
             let _ = writeln!(
                 m,
                 "{}",
@@ -167,7 +188,7 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
             let _ = writeln!(
                 m,
                 "\nLearned ÷ expert mean capture time: **{:.2}**.",
-                s.expert_ratio
+                h.expert_ratio
             );
             let _ = writeln!(
                 m,
@@ -193,8 +214,8 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
         m,
         "| fix | measure | with the fix | without |\n|---|---|---|---|"
     );
-    for a in &first.e5 {
-        let f = |s: &Option<crate::stats::Summary>| {
+    for a in &sum.e5 {
+        let f = |s: &Option<MeanCi>| {
             s.as_ref()
                 .map(|s| format!("{:.2} [{:.2}, {:.2}]", s.mean, s.ci95[0], s.ci95[1]))
                 .unwrap_or_default()
@@ -204,8 +225,8 @@ pub(super) fn markdown(first: &Shard, trials: &[Trial], e4: Option<&E4Summary>) 
             "| {} | {} | {} | {} |",
             a.fix,
             a.measure,
-            f(&a.with_summary),
-            f(&a.without_summary)
+            f(&a.with_fix),
+            f(&a.without)
         );
     }
     m

@@ -15,7 +15,7 @@ use teachbots_brain::{AvoidTable, FollowState, FollowTable};
 use teachbots_sim::{Scenario, render};
 
 use crate::experiments::{
-    self, Ablation, Arm, AvoidResult, E4Summary, Settings, TeachResult, TeacherKind, Trial,
+    self, Ablation, Arm, AvoidResult, Settings, TeachResult, TeacherKind, Trial,
 };
 use crate::plot::{self, Series};
 use crate::progress::Progress;
@@ -23,6 +23,9 @@ use crate::settings::{Part, with_seed};
 
 mod files;
 mod markdown;
+pub mod summary;
+
+pub use summary::Summary;
 
 pub(crate) use files::{file_err, write, write_png_bytes};
 pub(crate) use markdown::{opt_s, test_cells};
@@ -85,6 +88,16 @@ pub struct Options {
     pub quick: bool,
 }
 
+/// What a run or a merge wrote.
+#[derive(Clone, Debug)]
+pub struct Written {
+    /// The report (`report.md`), or a shard's `shard.json`.
+    pub path: PathBuf,
+    /// The report's headline numbers, as in `summary.json` (None for a shard: merge the
+    /// shards for a report).
+    pub summary: Option<Summary>,
+}
+
 /// Everything a shard contributes.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Shard {
@@ -132,8 +145,9 @@ fn avoid_labels() -> Vec<String> {
         .collect()
 }
 
-/// Run E1–E5 (or one shard of E4) and write the folder; returns the report path.
-pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
+/// Run E1–E5 (or one shard of E4) and write the folder; returns the report's path and its
+/// summary, or the shard file's path.
+pub fn run(opts: &Options) -> Result<Written, LabError> {
     let t0 = Instant::now();
     if opts.settings.trials > experiments::MAX_TRIALS {
         return Err(LabError::Settings(format!(
@@ -319,7 +333,10 @@ pub fn run(opts: &Options) -> Result<PathBuf, LabError> {
     if n == 1 {
         report(&[shard], std::slice::from_ref(out), out)
     } else {
-        Ok(out.join("shard.json"))
+        Ok(Written {
+            path: out.join("shard.json"),
+            summary: None,
+        })
     }
 }
 
@@ -339,8 +356,8 @@ pub(crate) fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
     r
 }
 
-/// Combine shard folders into one report in `out`.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
+/// Combine shard folders into one report in `out`; returns the report's path and summary.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Written, LabError> {
     let mut files = Vec::new();
     for d in dirs {
         let p = d.join("shard.json");
@@ -355,7 +372,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
 }
 
 /// Write the report of a set of shards (E1–E3 and E5 from the first; E4 from all).
-fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, LabError> {
+fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<Written, LabError> {
     let first = &shards[0];
     let set = &first.settings;
     files::copy_shared(&dirs[0], out)?;
@@ -388,55 +405,15 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<PathBuf, Lab
         )?;
     }
 
-    // summary.json
-    let crit = |k: TeacherKind| {
-        first
-            .e3
-            .iter()
-            .find(|r| r.teacher == k)
-            .and_then(|r| r.criterion_s)
-    };
-    let summary = json!({
-        "seed": set.seed,
-        "quick": first.quick,
-        "settings": set,
-        "e1": { "collisions_per_min": first.e1.collisions_per_min[0], "learning_collisions_per_min": first.e1.learning_collisions_per_min[0], "learn_s": first.e1.learn_s },
-        "e2": { "collisions_per_min": first.e2.collisions_per_min, "test_reward_per_min": first.e2.test_reward_per_min, "final_reward": first.e2.rewards.iter().map(|r| r.points.last().map(|p| p.1).unwrap_or(0)).collect::<Vec<_>>() },
-        "e3": {
-            "criterion_seconds": { "scripted": crit(TeacherKind::Scripted), "simulated_human": crit(TeacherKind::SimulatedHuman), "none": crit(TeacherKind::None) },
-            "test": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.test))).collect::<serde_json::Map<_, _>>(),
-            "states_met": first.e3.iter().map(|r| (r.teacher.name().to_string(), json!(r.states_met))).collect::<serde_json::Map<_, _>>(),
-        },
-        "e3_tones": first.e3_tones.as_ref().map(|r| json!({
-            "teacher": r.teacher.name(), "teach_s": r.teach_s, "criterion_seconds": r.criterion_s,
-            "like_expert": r.like_expert, "states_met": r.states_met, "test": r.test,
-        })),
-        "e4": e4.as_ref().map(|s: &E4Summary| json!({
-            "trials": s.trials, "unfinished": s.unfinished, "limit_s": set.limit_s,
-            "mean_s": s.learned.mean, "median_s": s.learned.median, "min_s": s.learned.min, "max_s": s.learned.max,
-            "ci95_s": s.learned.ci95, "expert_ratio": s.expert_ratio,
-            "expert": { "mean_s": s.expert.mean, "median_s": s.expert.median, "ci95_s": s.expert.ci95, "unfinished": s.expert_unfinished },
-            "hand_tables": s.hand.as_ref().map(|h| json!({ "mean_s": h.mean, "median_s": h.median, "ci95_s": h.ci95, "unfinished": s.hand_unfinished, "causes": s.hand_causes })),
-            "hand_ratio": s.hand.as_ref().map(|h| s.learned.mean / h.mean),
-            "causes": s.learned_causes,
-            "first_six_s": trials.iter().take(6).map(|t| t.learned_s).collect::<Vec<_>>(),
-            "paper_table_i_s": PAPER_TABLE_I,
-            "verdict": crate::multi_target::verdict(s),
-        })),
-        "avoid_yardstick": first.yardstick.as_ref().map(crate::yardstick::summary),
-        "e5": first.e5.iter().map(|a| json!({
-            "fix": a.fix, "measure": a.measure,
-            "with_fix": a.with_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
-            "without": a.without_summary.as_ref().map(|s| json!({"mean": s.mean, "ci95": s.ci95})),
-        })).collect::<Vec<_>>(),
-    });
-    write(
-        &out.join("summary.json"),
-        &serde_json::to_string_pretty(&summary).unwrap_or_default(),
-    )?;
-    let md = markdown::markdown(first, &trials, e4.as_ref());
+    let summary = Summary::of(first, &trials, e4.as_ref());
+    let json = summary.to_json().map_err(|e| file_err(out, e))?;
+    write(&out.join("summary.json"), &json)?;
+    let md = markdown::markdown(&summary, first, e4.as_ref());
     let path = out.join("report.md");
     write(&path, &md)?;
     write(&out.join("report.html"), &markdown::html(&md))?;
-    Ok(path)
+    Ok(Written {
+        path,
+        summary: Some(summary),
+    })
 }

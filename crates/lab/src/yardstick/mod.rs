@@ -30,7 +30,7 @@ use crate::avoidance::{self, Segments};
 use crate::experiments::AvoidResult;
 
 mod report;
-pub use report::{figures, markdown, summary};
+pub use report::{figures, markdown};
 
 /// Test trials per table: trial 1 (the report's test) and the next ones.
 pub const TRIALS: u32 = 10;

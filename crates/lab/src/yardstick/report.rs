@@ -1,6 +1,7 @@
-//! The yardstick's figures, `summary.json` numbers and report text.
+//! The yardstick's figures and report text (its `summary.json` numbers are
+//! [`crate::reproduce::summary::Yardstick`]).
 
-use super::{AvoidYardstick, Punishments, Yardsticks};
+use super::{Punishments, Yardsticks};
 
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
@@ -95,38 +96,6 @@ pub fn figures(y: &Yardsticks, dir: &std::path::Path) -> Result<(), crate::plot:
         &series,
         plotters::chart::SeriesLabelPosition::MiddleRight,
     )
-}
-
-/// The numbers for `summary.json`.
-pub fn summary(y: &Yardsticks) -> serde_json::Value {
-    let one = |a: &AvoidYardstick| {
-        let p = &a.punishments;
-        serde_json::json!({
-            "trials": a.trials, "test_s": a.test_s,
-            "learned_test_contacts_per_min": a.learned_test_per_min,
-            "hand_test_contacts_per_min": a.hand_test_per_min,
-            "learned_contacts_per_min": a.learned_per_min,
-            "hand_contacts_per_min": a.hand_per_min,
-            "learned_test_reward_per_min": a.learned_reward_per_min,
-            "hand_test_reward_per_min": a.hand_reward_per_min,
-            "punishments": {
-                "turn_in_open": sum(p, |x| x.turn_in_open),
-                "front_static": sum(p, |x| x.front_static),
-                "front_robot": sum(p, |x| x.front_robot),
-                "front_robot_after_forward": sum(p, |x| x.front_robot_after_forward),
-                "front_unseen": sum(p, |x| x.front_unseen),
-                "front_after_turn": sum(p, |x| x.front_after_turn),
-                "explored_punished": sum(p, |x| x.explored_punished),
-                "tied_punished": sum(p, |x| x.tied_punished),
-                "front_after_forward_blocked": sum(p, |x| x.front_after_forward_blocked),
-                "rewarded": sum(p, |x| x.rewards),
-                "explored": sum(p, |x| x.explored),
-                "positive": sum(p, |x| x.positive),
-            },
-            "reward_per_min": a.reward_per_min,
-        })
-    };
-    serde_json::json!({ "e1": one(&y.e1), "e2": one(&y.e2) })
 }
 
 /// "about as often", "more often" or "less often", for a ratio of two rates.
