@@ -9,9 +9,12 @@
 use std::time::Instant;
 
 use teachbots_brain::FollowTable;
-use teachbots_lab::experiments::{self, Arm, Part, Settings, TeacherKind};
+use teachbots_lab::avoidance::avoidance;
+use teachbots_lab::follow::{Arm, TeacherKind, teach};
+use teachbots_lab::multi_target::multi_target;
 use teachbots_lab::progress::Progress;
 use teachbots_lab::reproduce;
+use teachbots_lab::settings::{Part, Settings};
 use teachbots_sim::Scenario;
 
 #[derive(clap::Args, Debug)]
@@ -48,14 +51,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 training: Some(set.training),
                 config: None,
             };
-            let (r, _) = experiments::teach(&arm, set.human, seed, None)?;
+            let (r, _) = teach(&arm, set.human, seed, None)?;
             v.push(r.criterion_s.map(|s| s / 60.0).unwrap_or(f64::INFINITY));
         }
         crit.push((teacher.name(), median(v)));
     }
     let open = Scenario::builtin("open")?;
     // E4's wall time, on the tables of shortened E1 and E3 of `reproduce --seed 1`'s parts.
-    let (e1, _) = experiments::avoidance(&open, 1, 300.0, 1.0, Part::E1.seed(1))?;
+    let (e1, _) = avoidance(&open, 1, 300.0, 1.0, Part::E1.seed(1))?;
     let avoid = teachbots_brain::AvoidTable::from_rows(
         e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]),
     );
@@ -67,13 +70,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         training: Some(set.training),
         config: None,
     };
-    let (taught, _) = experiments::teach(&arm, set.human, Part::E3(0).seed(1), None)?;
+    let (taught, _) = teach(&arm, set.human, Part::E3(0).seed(1), None)?;
     let follow = FollowTable::from_rows(taught.table.clone().try_into().unwrap_or([[0; 4]; 9]));
     let mut mt = Scenario::builtin("multi-target")?;
     mt.seed = Part::E4.seed(1);
     let idx: Vec<u32> = (0..1000).collect();
     let t0 = Instant::now();
-    let trials = experiments::multi_target(
+    let trials = multi_target(
         &mt,
         &avoid,
         &follow,

@@ -4,8 +4,8 @@
 //! hand-written ones on the same placements; then the distribution over the seeds.
 
 use rayon::prelude::*;
-use teachbots_lab::experiments::{MAX_TRIALS, Settings};
 use teachbots_lab::learning::{Arenas, LearningRow, learning_row};
+use teachbots_lab::settings::{MAX_TRIALS, Settings};
 use teachbots_sim::Scenario;
 
 use crate::num;

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use teachbots_lab::experiments::{MAX_TRIALS, Settings};
 use teachbots_lab::reproduce::{self, Options};
+use teachbots_lab::settings::{MAX_TRIALS, Settings};
 
 use crate::num;
 

@@ -11,11 +11,12 @@ use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidTable, FollowTable};
 use teachbots_sim::Scenario;
 
-use crate::experiments::{self, Arm, Part, Settings, TeacherKind};
-use crate::multi_target::{CauseCounts, summarize_e4};
+use crate::avoidance::avoidance;
+use crate::follow::{Arm, TeacherKind, teach};
+use crate::multi_target::{CauseCounts, multi_target, summarize_e4};
 use crate::progress::Progress;
 use crate::reproduce::LabError;
-use crate::settings::with_seed;
+use crate::settings::{Part, Settings, with_seed};
 use crate::yardstick;
 
 /// The arenas a learning run uses (the built-ins by default, or a user's files).
@@ -104,9 +105,9 @@ impl LearningRow {
 pub fn learning_row(arenas: &Arenas, set: &Settings, seed: u64) -> Result<LearningRow, LabError> {
     let part = |p: Part| p.seed(seed);
     let set = set.clone().taught_in(&arenas.follow_training)?;
-    let (e1, _) = experiments::avoidance(&arenas.open, 1, set.e1_learn_s, 180.0, part(Part::E1))?;
+    let (e1, _) = avoidance(&arenas.open, 1, set.e1_learn_s, 180.0, part(Part::E1))?;
     let y1 = yardstick::avoidance(&arenas.open, &e1, part(Part::E1), yardstick::TRIALS)?;
-    let (e2, _) = experiments::avoidance(&arenas.open, 4, set.e2_learn_s, 60.0, part(Part::E2))?;
+    let (e2, _) = avoidance(&arenas.open, 4, set.e2_learn_s, 60.0, part(Part::E2))?;
     let y2 = yardstick::avoidance(&arenas.open, &e2, part(Part::E2), yardstick::TRIALS)?;
     let arm = Arm {
         scenario: &arenas.follow_training,
@@ -116,12 +117,12 @@ pub fn learning_row(arenas: &Arenas, set: &Settings, seed: u64) -> Result<Learni
         training: Some(set.training),
         config: None,
     };
-    let (e3, _) = experiments::teach(&arm, set.human, part(Part::E3(0)), None)?;
+    let (e3, _) = teach(&arm, set.human, part(Part::E3(0)), None)?;
     let avoid = AvoidTable::from_rows(e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]));
     let follow = FollowTable::from_rows(e3.table.clone().try_into().unwrap_or([[0; 4]; 9]));
     let mt = with_seed(&arenas.multi_target, part(Part::E4));
     let indices: Vec<u32> = (0..set.trials).collect();
-    let trials = experiments::multi_target(
+    let trials = multi_target(
         &mt,
         &avoid,
         &follow,

@@ -6,7 +6,7 @@
 
 use teachbots_sim::Scenario;
 
-use crate::experiments::Settings;
+use crate::settings::Settings;
 
 /// `teachbots reproduce …` for these settings, or None when no command line gives them.
 pub fn command(set: &Settings, quick: bool) -> Option<String> {

@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 
 use teachbots_brain::Q_MAX;
 
-use crate::experiments::{MAX_TRIALS, TeacherKind};
+use crate::follow::TeacherKind;
 use crate::reproduce::{LabError, Shard};
+use crate::settings::MAX_TRIALS;
 
 fn bad(path: &Path, field: impl Into<String>, message: impl Into<String>) -> LabError {
     LabError::Shard {

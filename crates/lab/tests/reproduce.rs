@@ -1,5 +1,5 @@
-use teachbots_lab::experiments::Settings;
 use teachbots_lab::reproduce::{Options, Summary, merge, run};
+use teachbots_lab::settings::Settings;
 
 /// Short phases, but long enough that E4's trials finish: avoidance learns and the scripted
 /// teacher teaches for 120 s (about the median criterion time) and a trial has the full run's

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
-use teachbots_lab::experiments::Settings;
 use teachbots_lab::reproduce::{Options, merge, run};
+use teachbots_lab::settings::Settings;
 
 fn settings() -> Settings {
     Settings {

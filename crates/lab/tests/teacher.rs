@@ -145,12 +145,12 @@ fn nobody_never_advises() {
 /// seeds 1..=10, and return the measure `f` of each run, sorted.
 fn teach_seeds(
     seeds: u64,
-    teacher: teachbots_lab::experiments::TeacherKind,
+    teacher: teachbots_lab::follow::TeacherKind,
     secs: f64,
     stop_at_criterion: bool,
-    f: impl Fn(&teachbots_lab::experiments::TeachResult) -> Option<f64>,
+    f: impl Fn(&teachbots_lab::follow::TeachResult) -> Option<f64>,
 ) -> Vec<f64> {
-    use teachbots_lab::experiments::{Arm, teach};
+    use teachbots_lab::follow::{Arm, teach};
     let ft = teachbots_sim::Scenario::builtin("follow-training").unwrap();
     let lab = teachbots_lab::sections::LabSections::of(&ft).unwrap();
     let mut out: Vec<f64> = (1..=seeds)
@@ -194,7 +194,7 @@ fn the_median_of_ten_is_the_mean_of_the_middle_two() {
 /// minute (measured: median 52 s, all 10 within 77 s).
 #[test]
 fn follow_training_shows_every_state() {
-    use teachbots_lab::experiments::TeacherKind;
+    use teachbots_lab::follow::TeacherKind;
     let times = teach_seeds(10, TeacherKind::Scripted, 120.0, false, |r| r.all_met_s);
     println!("seconds until all 9 states were met, 10 seeds: {times:?}");
     assert!(
@@ -215,7 +215,7 @@ fn follow_training_shows_every_state() {
 /// teaching, other draws). Measured at this commit: median 115 s, max 167 s.
 #[test]
 fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
-    use teachbots_lab::experiments::TeacherKind;
+    use teachbots_lab::follow::TeacherKind;
     let times = teach_seeds(20, TeacherKind::Scripted, 300.0, true, |r| r.criterion_s);
     println!("seconds to the criterion, 20 seeds: {times:?}");
     assert!(median(&times) <= 120.0, "median above 2 min: {times:?}");
@@ -228,7 +228,7 @@ fn scripted_teacher_reaches_the_criterion_within_two_minutes() {
 /// max 416 s).
 #[test]
 fn simulated_human_reaches_the_criterion_within_five_minutes() {
-    use teachbots_lab::experiments::TeacherKind;
+    use teachbots_lab::follow::TeacherKind;
     let times = teach_seeds(10, TeacherKind::SimulatedHuman, 600.0, true, |r| {
         r.criterion_s
     });

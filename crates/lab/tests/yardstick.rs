@@ -1,7 +1,7 @@
 //! The yardstick of E1 and E2: the hand-written avoidance table beside the learned one, and
 //! the punishments of avoidance learning by cause.
 
-use teachbots_lab::experiments::avoidance;
+use teachbots_lab::avoidance::avoidance;
 use teachbots_lab::yardstick;
 use teachbots_sim::Scenario;
 

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use teachbots_lab::experiments::Settings;
 use teachbots_lab::reproduce::{self as lab_run, Options};
+use teachbots_lab::settings::Settings;
 use teachbots_tables::Tables;
 
 use crate::arrays;

@@ -14,12 +14,15 @@ use serde_json::json;
 use teachbots_brain::{AvoidTable, FollowState, FollowTable};
 use teachbots_sim::{Scenario, render};
 
-use crate::experiments::{
-    self, Ablation, Arm, AvoidResult, Settings, TeachResult, TeacherKind, Trial,
-};
+use crate::ablations::{Ablation, ablations};
+use crate::avoidance::{AvoidResult, avoidance};
+use crate::follow::{Arm, TeachResult, TeacherKind, teach};
+use crate::multi_target::{Trial, multi_target, summarize_e4};
 use crate::plot::{self, Series};
 use crate::progress::Progress;
-use crate::settings::{Part, with_seed};
+use crate::settings::{
+    MAX_TRIALS, Part, Settings, follow_training_tones, follow_training_tones_text, with_seed,
+};
 
 mod files;
 mod markdown;
@@ -149,11 +152,10 @@ fn avoid_labels() -> Vec<String> {
 /// summary, or the shard file's path.
 pub fn run(opts: &Options) -> Result<Written, LabError> {
     let t0 = Instant::now();
-    if opts.settings.trials > experiments::MAX_TRIALS {
+    if opts.settings.trials > MAX_TRIALS {
         return Err(LabError::Settings(format!(
             "{} E4 trials, at most {}",
-            opts.settings.trials,
-            experiments::MAX_TRIALS
+            opts.settings.trials, MAX_TRIALS
         )));
     }
     let out = &opts.out;
@@ -170,10 +172,10 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
             write(&out.join("scenarios").join(format!("{name}.toml")), text)?;
         }
     }
-    let ft_tones = experiments::follow_training_tones()?;
+    let ft_tones = follow_training_tones()?;
     write(
         &out.join("scenarios/follow-training-tones.toml"),
-        &experiments::follow_training_tones_text(),
+        &follow_training_tones_text(),
     )?;
     // Every part's root seed, by the one seed scheme (`settings::Part`).
     let seed = |part: Part| part.seed(set.seed);
@@ -184,7 +186,7 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
     };
 
     say("E1: avoidance, 1 robot");
-    let (e1, e1_track) = experiments::avoidance(&open, 1, set.e1_learn_s, 180.0, seed(Part::E1))?;
+    let (e1, e1_track) = avoidance(&open, 1, set.e1_learn_s, 180.0, seed(Part::E1))?;
     write_png_bytes(
         &out.join("figures/e1_track.png"),
         &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
@@ -199,7 +201,7 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
     )?;
 
     say("E2: avoidance, 4 robots");
-    let (e2, e2_track) = experiments::avoidance(&open, 4, set.e2_learn_s, 60.0, seed(Part::E2))?;
+    let (e2, e2_track) = avoidance(&open, 4, set.e2_learn_s, 60.0, seed(Part::E2))?;
     write_png_bytes(
         &out.join("figures/e2_tracks.png"),
         &render::png(&e2_track, 900).map_err(|e| file_err(out, e))?,
@@ -240,8 +242,7 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
             training: Some(set.training),
             config: None,
         };
-        let (r, track) =
-            experiments::teach(&arm, set.human, seed(Part::E3(k as u32)), Some(120.0))?;
+        let (r, track) = teach(&arm, set.human, seed(Part::E3(k as u32)), Some(120.0))?;
         if let Some(t) = track {
             write_png_bytes(
                 &out.join(format!("figures/e3_track_{}.png", teacher.name())),
@@ -281,7 +282,7 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
         training: Some(set.training),
         config: None,
     };
-    let (e3_tones, track) = experiments::teach(&arm, set.human, seed(Part::E3Tones), Some(120.0))?;
+    let (e3_tones, track) = teach(&arm, set.human, seed(Part::E3Tones), Some(120.0))?;
     if let Some(t) = track {
         write_png_bytes(
             &out.join("figures/e3_track_tones.png"),
@@ -306,11 +307,11 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
     say(&format!("E4: multi-target, {} trials", indices.len()));
     let progress = Progress::new("E4 trials", indices.len() as u64, opts.quiet);
     let mt = with_seed(&mt, seed(Part::E4));
-    let e4 = experiments::multi_target(&mt, &e1_avoid, &follow, &indices, set.limit_s, &progress)?;
+    let e4 = multi_target(&mt, &e1_avoid, &follow, &indices, set.limit_s, &progress)?;
     progress.finish();
 
     say("E5: each fix switched off");
-    let e5 = experiments::ablations(&ft, &open, set)?;
+    let e5 = ablations(&ft, &open, set)?;
 
     let shard = Shard {
         settings: set.clone(),
@@ -378,7 +379,7 @@ fn report(shards: &[Shard], dirs: &[PathBuf], out: &Path) -> Result<Written, Lab
     files::copy_shared(&dirs[0], out)?;
     let mut trials: Vec<Trial> = shards.iter().flat_map(|s| s.e4.iter().copied()).collect();
     trials.sort_by_key(|t| t.index);
-    let e4 = experiments::summarize_e4(&trials, set.limit_s);
+    let e4 = summarize_e4(&trials, set.limit_s);
     files::tables(first, out)?;
     files::data(first, &trials, out)?;
     if let Some(s) = &e4 {

@@ -26,8 +26,8 @@ use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTab
 use teachbots_sim::geom::{self, Vec2};
 use teachbots_sim::{Scenario, SimError, World, tables};
 
+use crate::avoidance::AvoidResult;
 use crate::avoidance::{self, Segments};
-use crate::experiments::AvoidResult;
 
 mod report;
 pub use report::{figures, markdown};
