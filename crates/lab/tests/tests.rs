@@ -24,3 +24,5 @@ mod yardstick;
 mod shards;
 // Training loops and E1–E5 on short settings; shard + merge equals the unsharded run.
 mod reproduce;
+// The README's headline numbers are those of docs/summary.json (reads files, runs nothing).
+mod readme;
