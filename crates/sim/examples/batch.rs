@@ -4,9 +4,9 @@
 //! `cargo run --release -p teachbots-sim --example batch -- multi-target 256 60 [seed]`: world
 //! `k` is trial `k`; every world steps 100 steps first (out of the window), then `steps` rounds
 //! of one step per world. Misses per robot-step are `(M₂ − M₁) / ((N₂ − N₁) · worlds ·
-//! robots)` from two runs of different lengths. Prints the time per robot-step (CPU time of
-//! the process, so a loaded machine changes it less than wall time) and an xor of the worlds'
-//! pose hashes.
+//! robots)` from two runs of different lengths. Prints the wall time per robot-step (so a
+//! loaded machine makes it longer; cachegrind's counts are not affected) and an xor of the
+//! worlds' pose hashes.
 
 use std::time::Instant;
 
