@@ -8,7 +8,6 @@
 
 use std::time::Instant;
 
-use teachbots_brain::FollowTable;
 use teachbots_lab::avoidance::avoidance;
 use teachbots_lab::follow::{Arm, TeacherKind, teach};
 use teachbots_lab::multi_target::multi_target;
@@ -59,9 +58,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let open = Scenario::builtin("open")?;
     // E4's wall time, on the tables of shortened E1 and E3 of `reproduce --seed 1`'s parts.
     let (e1, _) = avoidance(&open, 1, 300.0, 1.0, Part::E1.seed(1))?;
-    let avoid = teachbots_brain::AvoidTable::from_rows(
-        e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]),
-    );
+    let avoid = e1.tables[0];
     let arm = Arm {
         scenario: &ft,
         teacher: TeacherKind::Scripted,
@@ -71,7 +68,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         config: None,
     };
     let (taught, _) = teach(&arm, set.human, Part::E3(0).seed(1), None)?;
-    let follow = FollowTable::from_rows(taught.table.clone().try_into().unwrap_or([[0; 4]; 9]));
+    let follow = taught.table;
     let mut mt = Scenario::builtin("multi-target")?;
     mt.seed = Part::E4.seed(1);
     let idx: Vec<u32> = (0..1000).collect();

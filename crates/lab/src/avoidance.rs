@@ -127,8 +127,9 @@ pub struct AvoidResult {
     pub learning_collisions_per_min: Vec<f64>,
     /// Reward records during learning.
     pub rewards: Vec<RewardRecord>,
-    /// The learned tables (rows), per robot.
-    pub tables: Vec<Vec<[u8; 3]>>,
+    /// The learned tables, per robot (written as their rows).
+    #[serde(with = "teachbots_tables::rows::each")]
+    pub tables: Vec<AvoidTable>,
     /// The reward per minute that the avoidance reward gives each robot's segments in the
     /// greedy test (nothing learns in a test: the segments are replayed from the reports).
     #[serde(default)]
@@ -176,12 +177,7 @@ pub fn avoidance(
             collisions_per_min,
             learning_collisions_per_min,
             rewards: run.rewards,
-            tables: run
-                .tables
-                .iter()
-                .map(|(_, t)| *t.rows())
-                .map(|r| r.to_vec())
-                .collect(),
+            tables: run.tables.iter().map(|&(_, t)| t).collect(),
             test_reward_per_min: reward
                 .iter()
                 .map(|&r| r as f64 * 60.0 / test_s.max(1e-9))

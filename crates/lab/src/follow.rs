@@ -78,8 +78,9 @@ pub struct TeachResult {
     /// Follow-state changes per minute of following.
     #[serde(default)]
     pub state_flips_per_min: f64,
-    /// The learned follow table.
-    pub table: Vec<[u8; 4]>,
+    /// The learned follow table (written as its rows).
+    #[serde(with = "teachbots_tables::rows")]
+    pub table: FollowTable,
     /// Learning curve: (s, states like the expert).
     pub curve: Vec<(f64, usize)>,
     /// The 2-minute test (E3 only).
@@ -125,7 +126,7 @@ impl TeachResult {
             },
             false_punishments_per_min: per_min(tally.false_punishments),
             state_flips_per_min: per_min(tally.state_flips),
-            table: t.rows().to_vec(),
+            table: *t,
             curve: tally
                 .curve
                 .iter()

@@ -8,7 +8,6 @@
 //! tables, the hand-written tables and the expert controller on the same placements.
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{AvoidTable, FollowTable};
 use teachbots_sim::Scenario;
 
 use crate::avoidance::avoidance;
@@ -118,8 +117,8 @@ pub fn learning_row(arenas: &Arenas, set: &Settings, seed: u64) -> Result<Learni
         config: None,
     };
     let (e3, _) = teach(&arm, set.human, part(Part::E3(0)), None)?;
-    let avoid = AvoidTable::from_rows(e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]));
-    let follow = FollowTable::from_rows(e3.table.clone().try_into().unwrap_or([[0; 4]; 9]));
+    let avoid = e1.tables[0];
+    let follow = e3.table;
     let mt = with_seed(&arenas.multi_target, part(Part::E4));
     let indices: Vec<u32> = (0..set.trials).collect();
     let trials = multi_target(

@@ -63,7 +63,11 @@ pub fn write_session_report(
         &format!("{}: the taught follow table (greedy outlined)", info.name),
         &follow_labels(),
         &["right", "left", "forward", "stop"],
-        &r.table.iter().map(|x| x.to_vec()).collect::<Vec<_>>(),
+        &r.table
+            .rows()
+            .iter()
+            .map(|x| x.to_vec())
+            .collect::<Vec<_>>(),
     )?;
     plot::line_chart(
         &out.join("figures/learning.png"),

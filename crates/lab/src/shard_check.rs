@@ -4,12 +4,12 @@
 //! must not allocate without bound, every vector the report reads from must be there with the
 //! right shape, and the E4 trials must be exactly the ones the shard was given (each index
 //! `< settings.trials`, `index % N == K`, none twice, none missing). Every error names the
-//! file and the field, as the scenario and table files' errors do.
+//! file and the field, as the scenario and table files' errors do. (The Q-tables are typed,
+//! so a table of the wrong shape or with a value above `Q_MAX` is refused as the file is read
+//! (`teachbots_tables::rows`), with the line and column.)
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-
-use teachbots_brain::Q_MAX;
 
 use crate::follow::TeacherKind;
 use crate::reproduce::{LabError, Shard};
@@ -29,31 +29,6 @@ fn finite_in(path: &Path, field: &str, v: f64, lo: f64, hi: f64) -> Result<(), L
     } else {
         Err(bad(path, field, format!("is {v:e}, outside {lo}..={hi}")))
     }
-}
-
-fn table<const A: usize>(
-    path: &Path,
-    field: &str,
-    rows: &[[u8; A]],
-    want: usize,
-) -> Result<(), LabError> {
-    if rows.len() != want {
-        return Err(bad(
-            path,
-            field,
-            format!("has {} rows, a table has {want}", rows.len()),
-        ));
-    }
-    for (s, row) in rows.iter().enumerate() {
-        if let Some(v) = row.iter().find(|&&v| v > Q_MAX) {
-            return Err(bad(
-                path,
-                format!("{field}[{s}]"),
-                format!("holds {v}, above the largest Q-value {Q_MAX}"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// One shard on its own: settings, shapes and its own trials.
@@ -97,9 +72,6 @@ fn check_one(path: &Path, s: &Shard) -> Result<(), LabError> {
                 ));
             }
         }
-        for (i, t) in r.tables.iter().enumerate() {
-            table(path, &format!("{name}.tables[{i}]"), t, 16)?;
-        }
     }
     if s.e3.first().map(|r| r.teacher) != Some(TeacherKind::Scripted) {
         return Err(bad(
@@ -107,12 +79,6 @@ fn check_one(path: &Path, s: &Shard) -> Result<(), LabError> {
             "e3",
             "must start with the scripted teacher's run (the report's tables come from it)",
         ));
-    }
-    for (i, r) in s.e3.iter().enumerate() {
-        table(path, &format!("e3[{i}].table"), &r.table, 9)?;
-    }
-    if let Some(r) = &s.e3_tones {
-        table(path, "e3_tones.table", &r.table, 9)?;
     }
     // E4: exactly this shard's trials.
     let want = set.trials.saturating_sub(k).div_ceil(n);

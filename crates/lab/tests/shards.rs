@@ -122,12 +122,31 @@ fn empty_or_short_vectors_are_refused() {
         *b1.pointer_mut(path).unwrap() = json!([]);
         expect(&base, &field.replace('.', "-"), [&a1, &b1], field, "");
     }
-    // A table with rows missing (it would be filled with zeros).
+    // A table with rows missing (it would be filled with zeros) or a value above 240 (it
+    // would be clamped): the tables are typed, so reading the file refuses them; the error
+    // gives the line and column in place of the field.
     let (mut a2, mut b2) = (a.clone(), b.clone());
     for s in [&mut a2, &mut b2] {
         s["e3"][0]["table"].as_array_mut().unwrap().truncate(5);
     }
-    expect(&base, "rows", [&a2, &b2], "e3[0].table", "has 5 rows");
+    expect(
+        &base,
+        "rows",
+        [&a2, &b2],
+        "line",
+        "a table of 9 states has 5 rows",
+    );
+    let (mut a3, mut b3) = (a.clone(), b.clone());
+    for s in [&mut a3, &mut b3] {
+        s["e1"]["tables"][0][2][1] = json!(250);
+    }
+    expect(
+        &base,
+        "values",
+        [&a3, &b3],
+        "line",
+        "table 0: row 2 holds 250, above the largest Q-value 240",
+    );
 }
 
 #[test]

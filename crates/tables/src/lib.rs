@@ -21,7 +21,8 @@
 //! leaves a half-written table.
 //!
 //! Firmware builds take the tables as a C header ([`to_c_header`]) or a Rust module
-//! ([`to_rust`]); both carry the same checksum in a comment.
+//! ([`to_rust`]); both carry the same checksum in a comment. Inside other files (the lab's
+//! results, a shard) a table is written as its bare rows ([`rows`]).
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -29,6 +30,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidTable, FollowTable, Q_MAX, QTable};
+
+pub mod rows;
 
 /// The `format` field of every file.
 pub const FORMAT: &str = "teachbots-qtables";

@@ -5,12 +5,11 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use teachbots_brain::{AvoidTable, FollowTable, QTable};
 use teachbots_tables::{Tables, to_c_header, write_atomic};
 
 use crate::multi_target::{Cause, Trial};
 
-use super::{LabError, Shard, rows3, rows4};
+use super::{LabError, Shard};
 
 pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> LabError {
     LabError::File {
@@ -55,11 +54,9 @@ pub(super) fn copy_shared(from: &Path, out: &Path) -> Result<(), LabError> {
 
 /// `tables/`: the learned tables as JSON (and C headers for a firmware build).
 pub(super) fn tables(first: &Shard, out: &Path) -> Result<(), LabError> {
-    let e1_avoid = AvoidTable::from_rows(rows3(&first.e1.tables[0]));
-    let scripted = FollowTable::from_rows(rows4(&first.e3[0].table));
     let both = Tables::both(
-        e1_avoid,
-        scripted,
+        first.e1.tables[0],
+        first.e3[0].table,
         format!(
             "teachbots reproduce, seed {}: avoidance from E1, follow taught by the scripted teacher in E3",
             first.settings.seed
@@ -70,7 +67,7 @@ pub(super) fn tables(first: &Shard, out: &Path) -> Result<(), LabError> {
     for r in &first.e3 {
         let t = Tables {
             avoid: None,
-            follow: Some(QTable::from_rows(rows4(&r.table))),
+            follow: Some(r.table),
             note: format!("E3 follow table, teacher {}", r.teacher.name()),
         };
         write(
@@ -81,7 +78,7 @@ pub(super) fn tables(first: &Shard, out: &Path) -> Result<(), LabError> {
     if let Some(r) = &first.e3_tones {
         let t = Tables {
             avoid: None,
-            follow: Some(QTable::from_rows(rows4(&r.table))),
+            follow: Some(r.table),
             note: "E3b follow table, tone detectors (the real robot's locator), taught by the simulated human".into(),
         };
         write(&out.join("tables/e3_follow_tones.json"), &t.to_json())?;

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use teachbots_brain::{AvoidTable, FollowState, FollowTable};
+use teachbots_brain::FollowState;
 use teachbots_sim::{Scenario, render};
 
 use crate::ablations::{Ablation, ablations};
@@ -191,13 +191,17 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
         &out.join("figures/e1_track.png"),
         &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
     )?;
-    let e1_avoid = AvoidTable::from_rows(rows3(&e1.tables[0]));
+    let e1_avoid = e1.tables[0];
     plot::qtable_heatmap(
         &out.join("figures/e1_avoid_table.png"),
         "E1: learned avoidance table (greedy action outlined)",
         &avoid_labels(),
         &["right", "left", "forward"],
-        &e1.tables[0].iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
+        &e1.tables[0]
+            .rows()
+            .iter()
+            .map(|r| r.to_vec())
+            .collect::<Vec<_>>(),
     )?;
 
     say("E2: avoidance, 4 robots");
@@ -257,7 +261,11 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
             ),
             &follow_labels(),
             &["right", "left", "forward", "stop"],
-            &r.table.iter().map(|x| x.to_vec()).collect::<Vec<_>>(),
+            &r.table
+                .rows()
+                .iter()
+                .map(|x| x.to_vec())
+                .collect::<Vec<_>>(),
         )?;
         curves.push(Series {
             label: teacher.name().into(),
@@ -296,12 +304,13 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
         &["right", "left", "forward", "stop"],
         &e3_tones
             .table
+            .rows()
             .iter()
             .map(|x| x.to_vec())
             .collect::<Vec<_>>(),
     )?;
 
-    let follow = FollowTable::from_rows(rows4(&e3[0].table));
+    let follow = e3[0].table;
     let (k, n) = opts.shard.unwrap_or((0, 1));
     let indices: Vec<u32> = (0..set.trials).filter(|i| i % n == k).collect();
     say(&format!("E4: multi-target, {} trials", indices.len()));
@@ -339,22 +348,6 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
             summary: None,
         })
     }
-}
-
-pub(crate) fn rows3(v: &[[u8; 3]]) -> [[u8; 3]; 16] {
-    let mut r = [[0; 3]; 16];
-    for (a, b) in r.iter_mut().zip(v) {
-        *a = *b;
-    }
-    r
-}
-
-pub(crate) fn rows4(v: &[[u8; 4]]) -> [[u8; 4]; 9] {
-    let mut r = [[0; 4]; 9];
-    for (a, b) in r.iter_mut().zip(v) {
-        *a = *b;
-    }
-    r
 }
 
 /// Combine shard folders into one report in `out`; returns the report's path and summary.

@@ -22,7 +22,7 @@
 //!   ([`AvoidYardstick::replica_mismatches`]).
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable};
+use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode};
 use teachbots_sim::geom::{self, Vec2};
 use teachbots_sim::{Scenario, SimError, World, tables};
 
@@ -313,14 +313,6 @@ impl Tally {
     }
 }
 
-fn table_of(rows: &[[u8; 3]]) -> AvoidTable {
-    let mut r = [[0; 3]; 16];
-    for (a, b) in r.iter_mut().zip(rows) {
-        *a = *b;
-    }
-    QTable::from_rows(r)
-}
-
 /// One test: per robot, contacts per minute and the avoidance design's reward per minute.
 struct Test {
     contacts: Vec<f64>,
@@ -378,11 +370,10 @@ pub fn avoidance(
             .tables
             .iter()
             .zip(&learned.tables)
-            .all(|((_, t), rows)| t.rows().as_slice() == rows.as_slice());
-    let learned_tables: Vec<AvoidTable> = learned.tables.iter().map(|t| table_of(t)).collect();
+            .all(|((_, t), learned)| t == learned);
     let hand = vec![tables::hand_avoid_table(); learners.len()];
     let mut runs = [Vec::new(), Vec::new()];
-    for (run, t) in runs.iter_mut().zip([&learned_tables, &hand]) {
+    for (run, t) in runs.iter_mut().zip([&learned.tables, &hand]) {
         for trial in 1..=trials.max(1) {
             run.push(test(&s, t, trial, learned.test_s)?);
         }
@@ -407,7 +398,8 @@ pub fn avoidance(
         reward_per_min: tally.reward_per_min,
         same_run,
         replica_mismatches: tally.mismatches,
-        front_rows_tied: learned_tables
+        front_rows_tied: learned
+            .tables
             .iter()
             .map(|t| {
                 (0..16_u8)
