@@ -5,6 +5,10 @@
 //! figures and tables) is then made from the shard files alone. An unsharded run is one shard
 //! of one, so `teachbots merge` over N shard folders gives exactly the report of the unsharded
 //! run with the same seed (wall-clock times live apart, in `timing.json`).
+//!
+//! This file runs the experiments in order and draws their figures; [`summary`] holds the
+//! headline numbers (`summary.json`, the report's figures, the lines the CLI prints), `files`
+//! writes the tables and the data, `markdown` the report.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
