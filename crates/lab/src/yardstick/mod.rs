@@ -6,9 +6,8 @@
 //! * **Contacts.** Both tables drive the report's test (trial 1 of the run's seed: E1's and
 //!   E2's own figure for the learned tables) and [`TRIALS`] trials in all (the same fixed
 //!   poses, other noise streams), so the comparison is not one minute's luck.
-//! * **Punishments by cause.** The learning is run again with the same seed — the simulator is
-//!   deterministic, so it is the same run, reward for reward (a test checks it against E2's
-//!   record) — with an observer on every step ([`avoidance::train_avoidance_observed`]). Each `−2`
+//! * **Punishments by cause.** An observer rides along on E1's and E2's one learning run, a
+//!   hook after every step ([`Observer`], [`measured`]). Each `−2`
 //!   is sorted by what caused it: a turn while the front stayed clear, or a front sensor on,
 //!   and then whether the thing its rays see nearest (weighted by the sensor's response
 //!   `max·(c/(x+c))²`) is a wall or obstacle or another robot. A robot that drove forward into
@@ -23,11 +22,9 @@
 
 use serde::{Deserialize, Serialize};
 use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode};
-use teachbots_sim::geom::{self, Vec2};
-use teachbots_sim::{Scenario, SimError, World, tables};
+use teachbots_sim::{Scenario, SimError, StepHooks, Until, World, tables};
 
-use crate::avoidance::AvoidResult;
-use crate::avoidance::{self, Segments};
+use crate::avoidance::{self, AvoidResult, Segments, TestReward};
 
 mod report;
 pub use report::{figures, markdown};
@@ -106,10 +103,7 @@ pub struct AvoidYardstick {
     pub punishments_per_min: Vec<[u32; 3]>,
     /// Reward per minute of learning, per robot.
     pub reward_per_min: Vec<Vec<i64>>,
-    /// Whether the learning run again ended with the experiment's tables (it must: the same
-    /// seed, a deterministic simulator).
-    pub same_run: bool,
-    /// Robot-steps of that run where the replayed segments' reward differed from the brain's
+    /// Robot-steps of the learning run where the replayed segments' reward differed from the brain's
     /// (must be 0).
     pub replica_mismatches: u32,
     /// Per robot, of the 12 states with a front sensor on, those whose learned row ends with
@@ -135,11 +129,6 @@ enum Cause {
 
 /// The observer of a learning run: sorts each reward as it is given.
 struct Tally {
-    radius: f64,
-    range: f64,
-    scale: f64,
-    /// Ray directions of the two front sensors in the robot's frame.
-    rays: [Vec<Vec2>; 2],
     per_robot: Vec<Punishments>,
     per_min: Vec<[u32; 3]>,
     reward_per_min: Vec<Vec<i64>>,
@@ -153,27 +142,7 @@ struct Tally {
 
 impl Tally {
     fn new(s: &Scenario, robots: usize) -> Self {
-        let ds = &s.sensors;
-        let offsets: Vec<f64> = (0..ds.rays)
-            .map(|k| {
-                if ds.rays == 1 {
-                    0.0
-                } else {
-                    -ds.aperture_deg * 0.5 + ds.aperture_deg * f64::from(k) / f64::from(ds.rays - 1)
-                }
-            })
-            .collect();
-        let dirs = |a: f64| -> Vec<Vec2> {
-            offsets
-                .iter()
-                .map(|o| geom::unit((a + o).to_radians()))
-                .collect()
-        };
         Self {
-            radius: s.body.radius,
-            range: ds.range,
-            scale: ds.scale,
-            rays: [dirs(ds.angles_deg[0]), dirs(ds.angles_deg[1])],
             per_robot: vec![Punishments::default(); robots],
             per_min: Vec::new(),
             reward_per_min: vec![Vec::new(); robots],
@@ -184,42 +153,20 @@ impl Tally {
         }
     }
 
-    /// What the front sensors that are on in `to` see nearest, by their summed response.
+    /// What the front sensors that are on in `to` see nearest, by their summed response (the
+    /// simulator's own rays: [`World::sightings`]).
     fn cause(&self, w: &World, k: usize, to: AvoidState) -> Cause {
-        let me = &w.robots()[k];
-        let (pos, heading) = (me.position(), me.heading_vec());
+        let Ok(seen) = w.sightings(k) else {
+            return Cause::Unseen;
+        };
         let (mut from_static, mut from_robot) = (0.0, 0.0);
-        for (s, rays) in self.rays.iter().enumerate() {
-            let bit = [AvoidState::FRONT_LEFT, AvoidState::FRONT_RIGHT][s];
-            if to.index() & usize::from(bit) == 0 {
-                continue;
-            }
-            for &r in rays {
-                let d = heading.rotate(r);
-                let o = pos + d * self.radius;
-                let wall = w
-                    .statics()
-                    .iter()
-                    .filter_map(|sh| sh.ray(o, d, self.range))
-                    .fold(f64::INFINITY, f64::min);
-                let robot = w
-                    .robots()
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| j != k)
-                    .filter_map(|(_, r)| {
-                        geom::ray_circle(o, d, r.position(), self.radius, self.range)
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                let t = wall.min(robot);
-                if t.is_finite() {
-                    let response = (self.scale / (t + self.scale)).powi(2);
-                    if robot < wall {
-                        from_robot += response;
-                    } else {
-                        from_static += response;
-                    }
-                }
+        for (s, bit) in [AvoidState::FRONT_LEFT, AvoidState::FRONT_RIGHT]
+            .into_iter()
+            .enumerate()
+        {
+            if to.index() & usize::from(bit) != 0 {
+                from_static += seen[s].statics;
+                from_robot += seen[s].robots;
             }
         }
         if from_robot == 0.0 && from_static == 0.0 {
@@ -327,51 +274,69 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
         w.set_mode(i, Mode::TEST)?;
     }
     w.reset_trial(trial)?;
-    let steps = (test_s * 1000.0 / f64::from(w.step_ms())).round() as u64;
-    let mut segments = Segments::new(&s.brain, tables.len());
-    let mut reward = vec![0_i64; tables.len()];
-    for _ in 0..steps {
-        w.step();
-        for (k, r) in reward.iter_mut().enumerate() {
-            if let Some(out) = w.robots()[k].output() {
-                *r += segments.step(k, &out.report).map_or(0, i64::from);
-            }
-        }
-    }
+    let robots: Vec<usize> = (0..tables.len()).collect();
+    let mut reward = TestReward::new(&s.brain, &robots);
+    w.run(Until::Seconds(test_s), &mut reward)?;
     let per_min = 60.0 / test_s.max(1e-9);
     Ok(Test {
         contacts: (0..tables.len())
             .map(|i| f64::from(w.robots()[i].contacts()) * per_min)
             .collect(),
-        reward: reward.iter().map(|&r| r as f64 * per_min).collect(),
+        reward: reward.sums.iter().map(|&r| r as f64 * per_min).collect(),
     })
 }
 
-/// The yardstick of an avoidance experiment run in `open` with root seed `seed` (E1:
-/// `robots = 1`, E2: 4), given its result.
+/// The observer of a learning run, the yardstick's hook on E1's or E2's one learning run
+/// ([`avoidance::avoidance_observed`]): it sorts each reward as it is given.
+pub struct Observer(Tally);
+
+impl Observer {
+    /// The observer of `robots` robots learning in `open`.
+    pub fn new(open: &Scenario, robots: usize) -> Self {
+        Self(Tally::new(open, robots.min(open.robots.len())))
+    }
+}
+
+impl StepHooks for Observer {
+    fn post_step(&mut self, w: &mut World) -> Result<(), SimError> {
+        self.0.observe(w);
+        Ok(())
+    }
+}
+
+/// An avoidance experiment (E1: `robots = 1`, E2: 4) run in `open` with root seed `seed`, as
+/// [`avoidance::avoidance`] runs it, with its yardstick measured on the same run: the
+/// punishments by cause observed while it learns, then both tables' tests over `trials` trials.
+pub fn measured(
+    open: &Scenario,
+    robots: usize,
+    learn_s: f64,
+    test_s: f64,
+    seed: u64,
+    trials: u32,
+) -> Result<(AvoidResult, World, AvoidYardstick), SimError> {
+    let mut observer = Observer::new(open, robots);
+    let (learned, world) =
+        avoidance::avoidance_observed(open, robots, learn_s, test_s, seed, &mut observer)?;
+    let y = avoidance(open, &learned, observer, seed, trials)?;
+    Ok((learned, world, y))
+}
+
+/// The yardstick of an avoidance experiment run in `open` with root seed `seed`, given its
+/// result and the observer that rode along on its learning.
 pub fn avoidance(
     open: &Scenario,
     learned: &AvoidResult,
+    observed: Observer,
     seed: u64,
     trials: u32,
 ) -> Result<AvoidYardstick, SimError> {
     let mut s = open.clone();
     s.seed = seed;
     s.robots.truncate(learned.robots);
-    let learners: Vec<usize> = (0..s.robots.len()).collect();
-    let mut tally = Tally::new(&s, learners.len());
-    let mut w = World::new(&s)?;
-    let again =
-        avoidance::train_avoidance_observed(&mut w, &learners, learned.learn_s, &mut |w| {
-            tally.observe(w)
-        })?;
-    let same_run = again.tables.len() == learned.tables.len()
-        && again
-            .tables
-            .iter()
-            .zip(&learned.tables)
-            .all(|((_, t), learned)| t == learned);
-    let hand = vec![tables::hand_avoid_table(); learners.len()];
+    let robots = s.robots.len();
+    let tally = observed.0;
+    let hand = vec![tables::hand_avoid_table(); robots];
     let mut runs = [Vec::new(), Vec::new()];
     for (run, t) in runs.iter_mut().zip([&learned.tables, &hand]) {
         for trial in 1..=trials.max(1) {
@@ -379,12 +344,12 @@ pub fn avoidance(
         }
     }
     let mean = |v: &[Test], f: fn(&Test) -> &Vec<f64>| -> Vec<f64> {
-        (0..learners.len())
+        (0..robots)
             .map(|i| v.iter().map(|t| f(t)[i]).sum::<f64>() / v.len() as f64)
             .collect()
     };
     Ok(AvoidYardstick {
-        robots: learners.len(),
+        robots,
         test_s: learned.test_s,
         trials: trials.max(1),
         learned_test_per_min: runs[0][0].contacts.clone(),
@@ -396,7 +361,6 @@ pub fn avoidance(
         punishments: tally.per_robot,
         punishments_per_min: tally.per_min,
         reward_per_min: tally.reward_per_min,
-        same_run,
         replica_mismatches: tally.mismatches,
         front_rows_tied: learned
             .tables
@@ -408,19 +372,6 @@ pub fn avoidance(
                     .count() as u32
             })
             .collect(),
-    })
-}
-
-/// Both yardsticks, for E1 and E2 as `reproduce` ran them.
-pub fn run(
-    open: &Scenario,
-    e1: &AvoidResult,
-    e2: &AvoidResult,
-    seeds: (u64, u64),
-) -> Result<Yardsticks, SimError> {
-    Ok(Yardsticks {
-        e1: avoidance(open, e1, seeds.0, TRIALS)?,
-        e2: avoidance(open, e2, seeds.1, TRIALS)?,
     })
 }
 

@@ -39,7 +39,7 @@ pub mod robot;
 pub mod statics;
 
 pub use controller::{Brain, ControlInput, Controller, ExternalController};
-pub use hooks::StepHooks;
+pub use hooks::{Observe, Ran, StepHooks, Until};
 use params::{Params, params};
 use robot::Wheel;
 pub use robot::{Capture, Pose, Robot};
@@ -69,6 +69,18 @@ pub enum SimError {
     /// The robot is not a chaser.
     #[error("robot {0} is not a chaser")]
     NotAChaser(usize),
+    /// A pose given by hand that no robot can take.
+    #[error(
+        "cannot put robot {index} at ({x} cm, {y} cm): its body would overlap a wall, a box or a cylinder, or stand inside one or outside the arena"
+    )]
+    NotFree {
+        /// Robot index.
+        index: usize,
+        /// x, cm.
+        x: f64,
+        /// y, cm.
+        y: f64,
+    },
 }
 
 /// Worlds with at least this many robots run their per-robot sense and control work on
@@ -290,14 +302,6 @@ impl World {
         // The controllers step in the same pass as their robot's IR frame.
         self.sense_and_control();
         self.control()
-    }
-
-    /// Step until `ms` of simulated time have passed.
-    pub fn run_for_ms(&mut self, ms: u64) {
-        let end = self.time_ms() + ms;
-        while self.time_ms() < end {
-            self.step();
-        }
     }
 }
 
