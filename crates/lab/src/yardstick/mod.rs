@@ -128,7 +128,7 @@ enum Cause {
 }
 
 /// The observer of a learning run: sorts each reward as it is given.
-struct Tally {
+struct RewardSorter {
     per_robot: Vec<Punishments>,
     per_min: Vec<[u32; 3]>,
     reward_per_min: Vec<Vec<i64>>,
@@ -140,7 +140,7 @@ struct Tally {
     explored: Vec<(bool, bool)>,
 }
 
-impl Tally {
+impl RewardSorter {
     fn new(s: &Scenario, robots: usize) -> Self {
         Self {
             per_robot: vec![Punishments::default(); robots],
@@ -192,7 +192,7 @@ impl Tally {
             if self.segments.step(k, &rep) != rep.reward {
                 self.mismatches += 1;
             }
-            if self.segments.segs[k].is_some_and(|sg| sg.dwell == 0) {
+            if self.segments.segs[k].is_some_and(|sg| sg.held_for == 0) {
                 let t = w.robots()[k].avoid_table();
                 let (st, a) = (usize::from(rep.state), usize::from(rep.action));
                 let v = t.get(st, a).unwrap_or(0);
@@ -288,12 +288,12 @@ fn test(s: &Scenario, tables: &[AvoidTable], trial: u32, test_s: f64) -> Result<
 
 /// The observer of a learning run, the yardstick's hook on E1's or E2's one learning run
 /// ([`avoidance::avoidance_observed`]): it sorts each reward as it is given.
-pub struct Observer(Tally);
+pub struct Observer(RewardSorter);
 
 impl Observer {
     /// The observer of `robots` robots learning in `open`.
     pub fn new(open: &Scenario, robots: usize) -> Self {
-        Self(Tally::new(open, robots.min(open.robots.len())))
+        Self(RewardSorter::new(open, robots.min(open.robots.len())))
     }
 }
 
@@ -414,7 +414,7 @@ mod tests {
         // A neighbour 3 cm beyond the front of the body.
         let (s, w) = two((40.0 + 2.0 * 3.7 + 3.0, 75.0));
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Robot
         ));
         // The same robot, pushed against the east wall (x = 150) with the neighbour far away.
@@ -429,13 +429,13 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Static
         ));
         // Nothing within the sensors' range.
         let (s, w) = two((40.0, 20.0));
         assert!(matches!(
-            Tally::new(&s, 2).cause(&w, 0, front),
+            RewardSorter::new(&s, 2).cause(&w, 0, front),
             Cause::Unseen
         ));
     }
