@@ -8,14 +8,13 @@
 //! tables, the hand-written tables and the expert controller on the same placements.
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{AvoidTable, FollowTable};
 use teachbots_sim::Scenario;
 
-use crate::experiments::{self, Arm, Part, Settings, TeacherKind};
-use crate::multi_target::{CauseCounts, summarize_e4};
+use crate::follow::{Arm, TeacherKind, teach};
+use crate::multi_target::{CauseCounts, multi_target, summarize_e4};
 use crate::progress::Progress;
 use crate::reproduce::LabError;
-use crate::settings::with_seed;
+use crate::settings::{Part, Settings, with_seed};
 use crate::yardstick;
 
 /// The arenas a learning run uses (the built-ins by default, or a user's files).
@@ -129,12 +128,12 @@ pub fn learning_row(arenas: &Arenas, set: &Settings, seed: u64) -> Result<Learni
         training: Some(set.training),
         config: None,
     };
-    let (e3, _) = experiments::teach(&arm, set.human, part(Part::E3(0)), None)?;
-    let avoid = AvoidTable::from_rows(e1.tables[0].clone().try_into().unwrap_or([[0; 3]; 16]));
-    let follow = FollowTable::from_rows(e3.table.clone().try_into().unwrap_or([[0; 4]; 9]));
+    let (e3, _) = teach(&arm, set.human, part(Part::E3(0)), None)?;
+    let avoid = e1.tables[0];
+    let follow = e3.table;
     let mt = with_seed(&arenas.multi_target, part(Part::E4));
     let indices: Vec<u32> = (0..set.trials).collect();
-    let trials = experiments::multi_target(
+    let trials = multi_target(
         &mt,
         &avoid,
         &follow,

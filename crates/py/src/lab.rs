@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use teachbots_lab::experiments::Settings;
 use teachbots_lab::reproduce::{self as lab_run, Options};
+use teachbots_lab::settings::Settings;
 use teachbots_tables::Tables;
 
 use crate::arrays;
@@ -64,7 +64,7 @@ pub fn reproduce(
     };
     py.detach(|| {
         guard(|| {
-            let go = || lab_run::run(&opts).map_err(errors::lab);
+            let go = || lab_run::run(&opts).map(|w| w.path).map_err(errors::lab);
             match &pool {
                 Some(p) => p.install(go),
                 None => go(),
@@ -77,7 +77,13 @@ pub fn reproduce(
 /// path.
 #[pyfunction]
 pub fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<PathBuf> {
-    py.detach(|| guard(|| lab_run::merge(&dirs, &out).map_err(errors::lab)))
+    py.detach(|| {
+        guard(|| {
+            lab_run::merge(&dirs, &out)
+                .map(|w| w.path)
+                .map_err(errors::lab)
+        })
+    })
 }
 
 /// Read and check a Q-table file: a dict with `avoid` `(16, 3)` and `follow` `(9, 4)`

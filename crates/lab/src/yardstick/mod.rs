@@ -21,14 +21,13 @@
 //!   ([`AvoidYardstick::replica_mismatches`]).
 
 use serde::{Deserialize, Serialize};
-use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode, QTable};
+use teachbots_brain::{AvoidAction, AvoidState, AvoidTable, Behaviour, Mode};
 use teachbots_sim::{Scenario, SimError, StepHooks, Until, World, tables};
 
-use crate::avoidance::{self, Segments, TestReward};
-use crate::experiments::AvoidResult;
+use crate::avoidance::{self, AvoidResult, Segments, TestReward};
 
 mod report;
-pub use report::{figures, markdown, summary};
+pub use report::{figures, markdown};
 
 /// Test trials per table: trial 1 (the report's test) and the next ones.
 pub const TRIALS: u32 = 10;
@@ -261,14 +260,6 @@ impl RewardSorter {
     }
 }
 
-fn table_of(rows: &[[u8; 3]]) -> AvoidTable {
-    let mut r = [[0; 3]; 16];
-    for (a, b) in r.iter_mut().zip(rows) {
-        *a = *b;
-    }
-    QTable::from_rows(r)
-}
-
 /// One test: per robot, contacts per minute and the avoidance design's reward per minute.
 struct Test {
     contacts: Vec<f64>,
@@ -345,10 +336,9 @@ pub fn avoidance(
     s.robots.truncate(learned.robots);
     let robots = s.robots.len();
     let tally = observed.0;
-    let learned_tables: Vec<AvoidTable> = learned.tables.iter().map(|t| table_of(t)).collect();
     let hand = vec![tables::hand_avoid_table(); robots];
     let mut runs = [Vec::new(), Vec::new()];
-    for (run, t) in runs.iter_mut().zip([&learned_tables, &hand]) {
+    for (run, t) in runs.iter_mut().zip([&learned.tables, &hand]) {
         for trial in 1..=trials.max(1) {
             run.push(test(&s, t, trial, learned.test_s)?);
         }
@@ -372,7 +362,8 @@ pub fn avoidance(
         punishments_per_min: tally.per_min,
         reward_per_min: tally.reward_per_min,
         replica_mismatches: tally.mismatches,
-        front_rows_tied: learned_tables
+        front_rows_tied: learned
+            .tables
             .iter()
             .map(|t| {
                 (0..16_u8)
