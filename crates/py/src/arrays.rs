@@ -9,7 +9,9 @@
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{Element, IntoPyArray, PyArrayDyn};
 use pyo3::prelude::*;
-use teachbots_brain::{Behaviour, FollowState, FollowTable, Level, NO_ID, SensorModel, locator};
+use teachbots_brain::sense::follow_view;
+use teachbots_brain::trigger::TriggerBank;
+use teachbots_brain::{Behaviour, FollowState, FollowTable, Level, NO_ID};
 use teachbots_sim::{Kind, World};
 
 use crate::errors;
@@ -193,8 +195,9 @@ pub fn kind_code(k: Kind) -> u8 {
 }
 
 /// What a chaser perceives of the target it follows, as its brain computes it: the locked
-/// target's `D` (cm) and `cos φ × 100` from the integer locator on this step's readings, and
-/// the follow state's two levels. None when it follows no target (or is not a chaser).
+/// target's `D` (cm) and `cos φ × 100` from the brain's view of its carrier in this step's
+/// readings, and the follow state of the brain's report. None when it follows no target (or
+/// is not a chaser).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Seen {
     /// `D`, cm (0 with the tone model, which has no distance figure).
@@ -206,6 +209,12 @@ pub struct Seen {
 }
 
 /// [`Seen`] for robot `i` after a step.
+///
+/// The brain keeps no percept between steps, so `D` and `cos φ` are its view of the locked
+/// carrier made again from the same readings: `sense::follow_view`, the function its
+/// perception calls (the locator, per sensor model). Only the locator's figures are taken
+/// from it; its follow state would need the brain's trigger history, so the bank here is a
+/// fresh one and the state comes from the brain's report.
 pub fn seen(w: &World, i: usize) -> Option<Seen> {
     let r = w.robots().get(i)?;
     let o = r.output()?;
@@ -214,18 +223,16 @@ pub fn seen(w: &World, i: usize) -> Option<Seen> {
     }
     let state = FollowState::from_index(usize::from(o.report.state));
     let lock = r.chaser().map(|b| b.locked()).unwrap_or(NO_ID);
-    let (mut d, mut c) = (0, 0);
-    if let SensorModel::Pair(cal) = w.config().sense.model {
-        if let Some(ch) = r.raw().ir.channels().iter().find(|c| c.carrier == lock) {
-            if let Some(fix) = locator::locate(ch.strength[0], ch.strength[1], &cal) {
-                d = fix.distance;
-                c = fix.cos100;
-            }
-        }
-    }
+    let view = r
+        .raw()
+        .ir
+        .channels()
+        .iter()
+        .find(|c| c.carrier == lock)
+        .and_then(|ch| follow_view(&mut TriggerBank::new(), ch, &w.config().sense));
     Some(Seen {
-        distance_cm: d,
-        cos100: c,
+        distance_cm: view.map_or(0, |v| v.distance),
+        cos100: view.map_or(0, |v| v.cos100),
         state,
     })
 }

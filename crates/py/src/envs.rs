@@ -16,12 +16,13 @@ use std::path::PathBuf;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use teachbots_brain::brain::segment_continues;
 use teachbots_brain::state::follow_reward;
 use teachbots_brain::{FollowAction, FollowReward, FollowState, MotorCommand};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::trainer::{Trainer, TrainingTarget};
 use teachbots_sim::rng::{Stream, seed_for};
-use teachbots_sim::{Kind, Scenario, SimError, StepHooks, World};
+use teachbots_sim::{Kind, Scenario, SimError, StepHooks, Until, World};
 
 use crate::arrays::{self, Seen, level, seen};
 use crate::errors::{self, guard};
@@ -125,7 +126,9 @@ type MultiReset<'py> = (
     Bound<'py, PyDict>,
 );
 
-/// The hooks of one `Follow` control step: the agent's wheels, then the training target.
+/// Before each `Follow` control step: the agent's wheels (`action`; None: the brain's own),
+/// then the lab's hand on the training target; `relocated` says whether it moved the target
+/// before this step.
 struct Hand<'a> {
     chaser: usize,
     target: Option<usize>,
@@ -148,11 +151,88 @@ impl StepHooks for Hand<'_> {
     }
 }
 
+/// After each step: whether the chaser has a target in view, and its follow state; the run
+/// is over once it has.
+struct InView {
+    chaser: usize,
+    state: Option<FollowState>,
+}
+
+impl StepHooks for InView {
+    fn post_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        self.state = seen(world, self.chaser).map(|v| v.state);
+        Ok(())
+    }
+    fn finished(&self, _world: &World) -> bool {
+        self.state.is_some()
+    }
+}
+
+/// How a segment of `Follow` ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum End {
+    /// At a decision point of the brain's ([`segment_continues`]): a new follow state, or the
+    /// action held for `hold_steps` steps.
+    Decision,
+    /// The training target was moved by hand before the step.
+    Relocated,
+    /// The chaser had no target in view before the step (`from` None), or has none after it
+    /// (the state it sees, if any).
+    OutOfView(Option<FollowState>),
+}
+
+/// One segment of `Follow` as hooks: the agent's action held by `hand` before every step, and
+/// after it the follow state read, the reward of the state reached, and whether the segment
+/// ended (then the run is over).
+struct Segment<'a> {
+    hand: Hand<'a>,
+    /// The state the segment began in.
+    from: Option<FollowState>,
+    hold_steps: u8,
+    /// Control steps taken.
+    held: u32,
+    /// The follow state last seen.
+    state: Option<FollowState>,
+    reward: i8,
+    end: Option<End>,
+}
+
+impl StepHooks for Segment<'_> {
+    fn pre_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        self.hand.pre_step(world)
+    }
+    fn post_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        self.held += 1;
+        match (seen(world, self.hand.chaser), self.from) {
+            (Some(v), Some(from)) => {
+                self.state = Some(v.state);
+                if self.hand.relocated {
+                    self.reward = reward(from);
+                    self.end = Some(End::Relocated);
+                } else {
+                    self.reward = reward(v.state);
+                    // `held - 1` steps held before this one, as the brain counts `held_for`.
+                    let held_for = u8::try_from(self.held - 1).unwrap_or(u8::MAX);
+                    if !segment_continues(v.state == from, held_for, self.hold_steps) {
+                        self.end = Some(End::Decision);
+                    }
+                }
+            }
+            (v, _) => self.end = Some(End::OutOfView(v.map(|v| v.state))),
+        }
+        Ok(())
+    }
+    fn finished(&self, _world: &World) -> bool {
+        self.end.is_some()
+    }
+}
+
 /// The core of `teachbots.envs.Follow`: one chaser learns to follow the training target.
 ///
 /// One environment step is one *segment*, as the brain learns: the action is held until the
 /// follow state changes or `hold_steps` control steps have passed (the scenario's `[brain]`,
-/// 32 = 1 s: then the reward is that for staying); the reward is the paper's state-weight
+/// 32 = 1 s: then the reward is that for staying), by the brain's own rule
+/// ([`segment_continues`]); the reward is the paper's state-weight
 /// reward of the state reached (2 goal, 1 one error, −1 two errors). A relocation of the
 /// training target ends the step with the reward of the state held up to the jump. A step
 /// in which the target leaves view gets −1, and the world then runs on the brain's own
@@ -162,6 +242,8 @@ pub struct FollowCore {
     scenario: Scenario,
     training: Option<TrainingTarget>,
     episode_ms: u64,
+    /// The episode's control steps (`World::steps_for` of its seconds).
+    episode_steps: u64,
     seed: u64,
     trial: u32,
     world: World,
@@ -173,16 +255,30 @@ pub struct FollowCore {
 }
 
 impl FollowCore {
-    fn step_world(&mut self, a: Option<FollowAction>) -> PyResult<bool> {
-        let mut hand = Hand {
+    /// Control steps left in the episode.
+    fn steps_left(&self) -> u64 {
+        self.episode_steps.saturating_sub(self.world.steps())
+    }
+
+    /// The world on the brain's own avoidance (no action) until the chaser has a target in
+    /// view or the episode is over; the follow state it then sees.
+    fn until_in_view(&mut self) -> PyResult<Option<FollowState>> {
+        let until = Until::Steps(self.steps_left());
+        let hand = Hand {
             chaser: self.chaser,
             target: self.target,
             trainer: &mut self.trainer,
-            action: a,
+            action: None,
             relocated: false,
         };
-        self.world.step_with(&mut hand).map_err(errors::sim)?;
-        Ok(hand.relocated)
+        let mut look = InView {
+            chaser: self.chaser,
+            state: None,
+        };
+        self.world
+            .run(until, (hand, &mut look))
+            .map_err(errors::sim)?;
+        Ok(look.state)
     }
 
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<(u8, Bound<'py, PyArrayDyn<f32>>)> {
@@ -236,6 +332,7 @@ impl FollowCore {
                 scenario: s,
                 training,
                 episode_ms: (episode_s * 1000.0).round() as u64,
+                episode_steps: world.steps_for(episode_s),
                 trial: 0,
                 world,
                 chaser,
@@ -264,13 +361,7 @@ impl FollowCore {
             self.state = None;
             // The brain perceives in the first step (its command before it is a stop); then
             // the world runs on the brain's avoidance until the target is in view.
-            while self.world.time_ms() < self.episode_ms {
-                self.step_world(None)?;
-                if let Some(v) = seen(&self.world, self.chaser) {
-                    self.state = Some(v.state);
-                    break;
-                }
-            }
+            self.state = self.until_in_view()?;
             let (st, p) = self.observe(py)?;
             Ok((st, p, self.info(py, &[], 0)?))
         })
@@ -281,49 +372,41 @@ impl FollowCore {
         let a = action(a)?;
         guard(|| {
             self.action = Some(a);
-            let hold = u32::from(self.world.config().hold_steps.max(1));
-            let (mut held, mut lost, mut relocated) = (0_u32, false, false);
-            let s0 = self.state;
-            let mut r = LOST_REWARD;
-            loop {
-                let jumped = self.step_world(Some(a))?;
-                held += 1;
-                match (seen(&self.world, self.chaser), s0) {
-                    (Some(v), Some(s0)) => {
-                        self.state = Some(v.state);
-                        if jumped {
-                            relocated = true;
-                            r = reward(s0);
-                            break;
-                        }
-                        if v.state != s0 || held >= hold {
-                            r = reward(v.state);
-                            break;
-                        }
-                        r = reward(v.state);
+            // A step makes at least one control step, also when called at the episode's end.
+            let until = Until::Steps(self.steps_left().max(1));
+            let mut seg = Segment {
+                hand: Hand {
+                    chaser: self.chaser,
+                    target: self.target,
+                    trainer: &mut self.trainer,
+                    action: Some(a),
+                    relocated: false,
+                },
+                from: self.state,
+                hold_steps: self.world.config().hold_steps,
+                held: 0,
+                state: self.state,
+                reward: LOST_REWARD,
+                end: None,
+            };
+            self.world.run(until, &mut seg).map_err(errors::sim)?;
+            let (held, mut r, end) = (seg.held, seg.reward, seg.end);
+            self.state = seg.state;
+            let mut lost = false;
+            if let Some(End::OutOfView(v)) = end {
+                // Lost (or never seen): the brain's avoidance drives until it is back.
+                lost = v.is_none();
+                if lost {
+                    if let Some(s) = self.until_in_view()? {
+                        self.state = Some(s);
                     }
-                    (v, _) => {
-                        // Lost (or never seen): the brain's avoidance drives until it is back.
-                        lost = v.is_none();
-                        while lost && self.world.time_ms() < self.episode_ms {
-                            self.step_world(None)?;
-                            if let Some(v) = seen(&self.world, self.chaser) {
-                                self.state = Some(v.state);
-                                break;
-                            }
-                        }
-                        if !lost {
-                            self.state = v.map(|v| v.state);
-                            r = self.state.map(reward).unwrap_or(LOST_REWARD);
-                        }
-                        break;
-                    }
-                }
-                if self.world.time_ms() >= self.episode_ms {
-                    break;
+                } else {
+                    self.state = v;
+                    r = self.state.map(reward).unwrap_or(LOST_REWARD);
                 }
             }
-            let truncated = self.world.time_ms() >= self.episode_ms;
+            let relocated = end == Some(End::Relocated);
+            let truncated = self.steps_left() == 0;
             let (st, p) = self.observe(py)?;
             let info = self.info(py, &[("lost", lost), ("relocated", relocated)], held)?;
             Ok((st, p, r, truncated, info))
@@ -368,10 +451,14 @@ fn first(w: &World, kind: Kind) -> Option<usize> {
     w.robots().iter().position(|r| r.kind() == kind)
 }
 
-/// The hooks of one `MultiTarget` control step: every chaser's agent action.
+/// The hooks of a `MultiTarget` decision period: before each step every chaser's agent
+/// action, after it the captures per chaser; over when every target is captured or at the
+/// episode's limit.
 struct Hands<'a> {
     chasers: &'a [usize],
     actions: &'a [FollowAction],
+    captures: Vec<u32>,
+    limit_steps: u64,
 }
 
 impl StepHooks for Hands<'_> {
@@ -381,6 +468,18 @@ impl StepHooks for Hands<'_> {
             world.override_wheels(c, cmd)?;
         }
         Ok(())
+    }
+    fn post_step(&mut self, world: &mut World) -> Result<(), SimError> {
+        for (k, &c) in self.chasers.iter().enumerate() {
+            let o = world.robots()[c].output();
+            if o.and_then(|o| o.report.captured).is_some() {
+                self.captures[k] += 1;
+            }
+        }
+        Ok(())
+    }
+    fn finished(&self, world: &World) -> bool {
+        world.all_captured() || world.steps() >= self.limit_steps
     }
 }
 
@@ -397,7 +496,8 @@ pub struct MultiCore {
     world: World,
     chasers: Vec<usize>,
     decision_steps: u32,
-    limit_ms: u64,
+    /// The episode's limit in control steps (`World::steps_for` of its seconds).
+    limit_steps: u64,
 }
 
 type MultiObs<'py> = (
@@ -461,10 +561,10 @@ impl MultiCore {
                 seed: s.seed,
                 scenario: s,
                 trial: 0,
+                limit_steps: world.steps_for(limit_s),
                 world,
                 chasers,
                 decision_steps,
-                limit_ms: (limit_s * 1000.0).round() as u64,
             })
         })
     }
@@ -485,7 +585,7 @@ impl MultiCore {
         guard(|| {
             self.world = next_episode(&self.scenario, &mut self.seed, &mut self.trial, seed)?;
             // One step so that every brain has perceived (its command before it is a stop).
-            self.world.step();
+            self.world.run(Until::Steps(1), ()).map_err(errors::sim)?;
             let (st, p, _) = self.observe(py)?;
             let info = PyDict::new(py);
             info.set_item("time_ms", self.world.time_ms())?;
@@ -508,25 +608,17 @@ impl MultiCore {
             .map(action)
             .collect::<PyResult<Vec<_>>>()?;
         guard(|| {
-            let mut caps = vec![0_u32; self.chasers.len()];
-            for _ in 0..self.decision_steps {
-                let mut h = Hands {
-                    chasers: &self.chasers,
-                    actions: &acts,
-                };
-                self.world.step_with(&mut h).map_err(errors::sim)?;
-                for (k, &c) in self.chasers.iter().enumerate() {
-                    let o = self.world.robots()[c].output();
-                    if o.and_then(|o| o.report.captured).is_some() {
-                        caps[k] += 1;
-                    }
-                }
-                if self.world.all_captured() || self.world.time_ms() >= self.limit_ms {
-                    break;
-                }
-            }
+            let mut h = Hands {
+                chasers: &self.chasers,
+                actions: &acts,
+                captures: vec![0; self.chasers.len()],
+                limit_steps: self.limit_steps,
+            };
+            let until = Until::Steps(u64::from(self.decision_steps));
+            self.world.run(until, &mut h).map_err(errors::sim)?;
+            let caps = h.captures;
             let terminated = self.world.all_captured();
-            let truncated = !terminated && self.world.time_ms() >= self.limit_ms;
+            let truncated = !terminated && self.world.steps() >= self.limit_steps;
             let (st, p, r) = self.observe(py)?;
             let info = PyDict::new(py);
             info.set_item("time_ms", self.world.time_ms())?;

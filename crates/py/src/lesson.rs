@@ -1,16 +1,20 @@
 //! Teaching from Python, in the lab's one teaching session.
 //!
-//! `teachbots.Lesson` is `teachbots_lab::lesson::Lesson<SimPupil>` — the very session E3, E5,
-//! the teaching page and `teachbots emulate` step — with the teacher chosen in Python: one of
-//! the lab's (`"scripted"`, `"simulated_human"`, `"none"`) or any Python callable
-//! `teacher(now_ms, lights) -> action | None`, which is put behind the lab's `Teacher` trait.
-//! The session's `Tally` then keeps the numbers by the lab's rules, so a Python teacher's
-//! criterion time is the same kind of number as E3's.
+//! `teachbots.Lesson` is `teachbots_lab::lesson::Lesson` over the lab's `SimPupil` — the very
+//! session E3, E5, the teaching page and `teachbots emulate` step — with the teacher chosen in
+//! Python: one of the lab's (`"scripted"`, `"simulated_human"`, `"none"`) or any Python
+//! callable `teacher(now_ms, lights) -> action | None`, which is put behind the lab's `Teacher`
+//! trait. `Lesson.step` is the lab's `Lesson::step` and `Lesson.run` the lab's `Lesson::run`
+//! (for a Python teacher in chunks, so that Ctrl-C and its exception reach Python:
+//! [`Halting`]). The session's `Tally` then keeps the numbers by the lab's rules, so a Python
+//! teacher's criterion time is the same kind of number as E3's.
 //!
 //! `teachbots.teach` runs E3's own function (`teachbots_lab::follow::teach`) for one of the
 //! lab's teachers, so the two can be compared (the tests do).
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
@@ -21,12 +25,15 @@ use teachbots_lab::lesson::{self as lab, Pupil, SimPupil, Tally, initial_follow}
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::{Nobody, Scripted, SimulatedHuman, Teacher};
 use teachbots_lab::trainer::Trainer;
-use teachbots_sim::{Kind, Scenario};
+use teachbots_sim::{Kind, Scenario, SimError};
 
-use crate::arrays;
 use crate::errors::{self, guard};
-use crate::render;
 use crate::world::{scenario, table};
+use crate::{arrays, render};
+
+/// Control steps of a chunk of `Lesson.run` with a Python teacher (signals are checked
+/// between chunks; a lab teacher's run is one chunk).
+const PYTHON_CHUNK_STEPS: u64 = 256;
 
 /// Who holds the remote.
 enum Who {
@@ -37,10 +44,53 @@ enum Who {
 }
 
 /// A Python callable behind the lab's `Teacher` trait. An exception it raises is kept and
-/// raised in Python after the step (the step itself runs with no button held).
+/// raised in Python after the step (the step itself runs with no button held); asked again
+/// (the next step of a run), it raises `stop`, so that the [`Halting`] pupil ends the run.
 struct PyTeacher<'a, 'py> {
     f: &'a Bound<'py, PyAny>,
     err: &'a mut Option<PyErr>,
+    stop: &'a AtomicBool,
+}
+
+/// The lab's [`SimPupil`], which refuses to step once `stop` is raised: how a Python
+/// teacher's exception ends the lab's `Lesson::run`, which has no other way out than an error
+/// of its pupil.
+pub struct Halting {
+    sim: SimPupil,
+    stop: Arc<AtomicBool>,
+}
+
+/// Why a step of the pupil did not happen.
+pub enum Refused {
+    /// The simulator refused.
+    Sim(SimError),
+    /// The Python teacher has failed.
+    Teacher,
+}
+
+impl Pupil for Halting {
+    type Error = Refused;
+    fn now_ms(&self) -> u64 {
+        self.sim.now_ms()
+    }
+    fn lights(&self) -> Lights {
+        self.sim.lights()
+    }
+    fn learning(&self) -> bool {
+        self.sim.learning()
+    }
+    fn set_learning(&mut self, learning: bool) -> Result<(), Refused> {
+        self.sim.set_learning(learning).map_err(Refused::Sim)
+    }
+    fn table(&self) -> Option<FollowTable> {
+        self.sim.table()
+    }
+    fn step(&mut self, button: Option<FollowAction>) -> Result<lab::Seen, Refused> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(Refused::Teacher);
+        }
+        self.sim.step(button).map_err(Refused::Sim)
+    }
 }
 
 /// An action from Python: None, an index 0..=3, or a name (`right`, `left`, `forward`,
@@ -75,6 +125,7 @@ pub fn parse_action(v: &Bound<'_, PyAny>) -> PyResult<Option<FollowAction>> {
 impl Teacher for PyTeacher<'_, '_> {
     fn advise(&mut self, now_ms: u32, lights: Lights) -> Option<FollowAction> {
         if self.err.is_some() {
+            self.stop.store(true, Ordering::Relaxed);
             return None;
         }
         match self
@@ -104,31 +155,75 @@ impl Teacher for PyTeacher<'_, '_> {
 /// `(9, 4)`; default: small random values from the seed, as E3 starts).
 #[pyclass(module = "teachbots._core")]
 pub struct Lesson {
-    lesson: lab::Lesson<SimPupil>,
+    lesson: lab::Lesson<Halting>,
     who: Who,
+    /// The pupil's `stop` (see [`PyTeacher`]).
+    stop: Arc<AtomicBool>,
     name: String,
     scenario: Scenario,
     start_ms: u64,
 }
 
+/// The Python exception of a refused step.
+fn refused(e: Refused) -> PyErr {
+    match e {
+        Refused::Sim(e) => errors::sim(e),
+        Refused::Teacher => {
+            errors::InternalError::new_err("the lesson stopped for a teacher with no error")
+        }
+    }
+}
+
 impl Lesson {
-    fn step_once(&mut self, py: Python<'_>) -> PyResult<lab::Seen> {
+    /// `f` with the teacher: the lab's own, or the Python callable behind [`PyTeacher`]; an
+    /// exception the callable raised is returned after `f`, and the pupil steps again.
+    fn with_teacher<T>(
+        &mut self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut lab::Lesson<Halting>, &mut dyn Teacher) -> Result<T, Refused>,
+    ) -> PyResult<T> {
         let r = match &mut self.who {
-            Who::Scripted(t) => self.lesson.step(t),
-            Who::Human(t) => self.lesson.step(t),
-            Who::Nobody(t) => self.lesson.step(t),
-            Who::Python(f) => {
+            Who::Scripted(t) => f(&mut self.lesson, t),
+            Who::Human(t) => f(&mut self.lesson, t),
+            Who::Nobody(t) => f(&mut self.lesson, t),
+            Who::Python(callable) => {
                 let mut err = None;
-                let f = f.bind(py);
-                let mut t = PyTeacher { f, err: &mut err };
-                let r = self.lesson.step(&mut t);
+                let mut t = PyTeacher {
+                    f: callable.bind(py),
+                    err: &mut err,
+                    stop: &self.stop,
+                };
+                let r = f(&mut self.lesson, &mut t);
+                self.stop.store(false, Ordering::Relaxed);
                 if let Some(e) = err {
                     return Err(e);
                 }
                 r
             }
         };
-        r.map_err(errors::sim)
+        r.map_err(refused)
+    }
+
+    /// One chunk of [`Lesson::run`](lab::Lesson::run): the lab's, with the GIL released for a
+    /// lab teacher.
+    fn run_chunk(&mut self, py: Python<'_>, seconds: f64, stop_at_criterion: bool) -> PyResult<()> {
+        if matches!(self.who, Who::Python(_)) {
+            return self.with_teacher(py, |l, t| l.run(t, seconds, stop_at_criterion));
+        }
+        let (lesson, who) = (&mut self.lesson, &mut self.who);
+        py.detach(|| {
+            let t: &mut dyn Teacher = match who {
+                Who::Scripted(t) => t,
+                Who::Human(t) => t,
+                Who::Nobody(t) => t,
+                Who::Python(_) => {
+                    return Err(errors::InternalError::new_err(
+                        "a Python teacher stepped without the interpreter",
+                    ));
+                }
+            };
+            guard(|| lesson.run(t, seconds, stop_at_criterion).map_err(refused))
+        })
     }
 }
 
@@ -184,11 +279,17 @@ impl Lesson {
             let chaser = lab::first_of(&w, Kind::Chaser).unwrap_or(0);
             let t = given.unwrap_or_else(|| initial_follow(seed, chaser));
             let trainer = training.then(|| Trainer::new(lab.training, seed));
-            let pupil = SimPupil::new(w, Some(t), trainer).map_err(errors::sim)?;
-            let start_ms = pupil.now_ms();
+            let sim = SimPupil::new(w, Some(t), trainer).map_err(errors::sim)?;
+            let start_ms = sim.now_ms();
+            let stop = Arc::new(AtomicBool::new(false));
+            let pupil = Halting {
+                sim,
+                stop: Arc::clone(&stop),
+            };
             Ok(Self {
                 lesson: lab::Lesson::new(pupil),
                 who,
+                stop,
                 name,
                 scenario: s,
                 start_ms,
@@ -208,7 +309,7 @@ impl Lesson {
     #[allow(clippy::type_complexity)]
     fn step(&mut self, py: Python<'_>) -> PyResult<(u64, Option<u8>, u8, u8, u8, Option<i8>)> {
         guard(|| {
-            let s = self.step_once(py)?;
+            let s = self.with_teacher(py, |l, t| l.step(t))?;
             let o = s.output.map(|o| o.report);
             Ok((
                 s.t_ms,
@@ -222,49 +323,35 @@ impl Lesson {
         })
     }
 
-    /// Teach for `seconds` of simulated time (stopping at the follow criterion if asked).
+    /// Teach for `seconds` of simulated time (stopping at the follow criterion if asked): the
+    /// lab's `Lesson::run`; with a Python teacher in chunks between which Ctrl-C is heard
+    /// (`KeyboardInterrupt`; the lesson keeps the steps it made). A teacher's exception ends
+    /// it after the step it was raised in.
     #[pyo3(signature = (seconds, stop_at_criterion = false))]
     fn run(&mut self, py: Python<'_>, seconds: f64, stop_at_criterion: bool) -> PyResult<()> {
         if !(0.0..=1e7).contains(&seconds) {
             return Err(errors::value("seconds must be a non-negative number"));
         }
+        // The lab's end of the run, which the chunks add up to: each runs the lab's run to
+        // its own end, and the next begins where it stopped, so the steps are those of one
+        // run of `seconds` (ms are whole, so `ms / 1000` seconds come back to `ms`).
         let end = self.lesson.pupil().now_ms() + (seconds * 1000.0).round() as u64;
-        let python = matches!(self.who, Who::Python(_));
-        let mut go = |py: Option<Python<'_>>| -> PyResult<()> {
-            let mut n = 0_u32;
-            while self.lesson.pupil().now_ms() < end {
-                match py {
-                    Some(py) => {
-                        self.step_once(py)?;
-                        n += 1;
-                        if n % 256 == 0 {
-                            py.check_signals()?;
-                        }
-                    }
-                    None => {
-                        match &mut self.who {
-                            Who::Scripted(t) => self.lesson.step(t),
-                            Who::Human(t) => self.lesson.step(t),
-                            Who::Nobody(t) => self.lesson.step(t),
-                            Who::Python(_) => {
-                                return Err(errors::InternalError::new_err(
-                                    "a Python teacher stepped without the interpreter",
-                                ));
-                            }
-                        }
-                        .map_err(errors::sim)?;
-                    }
-                }
-                if stop_at_criterion && self.lesson.tally().criterion_ms.is_some() {
-                    break;
-                }
-            }
-            Ok(())
+        let step_ms = u64::from(self.lesson.pupil().sim.world().step_ms().max(1));
+        let chunk_ms = match self.who {
+            Who::Python(_) => PYTHON_CHUNK_STEPS * step_ms,
+            _ => u64::MAX,
         };
-        if python {
-            guard(|| go(Some(py)))
-        } else {
-            py.detach(|| guard(|| go(None)))
+        loop {
+            let now = self.lesson.pupil().now_ms();
+            if now >= end {
+                return Ok(());
+            }
+            let ms = (end - now).min(chunk_ms);
+            guard(|| self.run_chunk(py, ms as f64 / 1000.0, stop_at_criterion))?;
+            if stop_at_criterion && self.lesson.tally().criterion_ms.is_some() {
+                return Ok(());
+            }
+            py.check_signals()?;
         }
     }
 
@@ -279,7 +366,7 @@ impl Lesson {
         self.lesson
             .pupil_mut()
             .set_learning(learning)
-            .map_err(errors::sim)
+            .map_err(refused)
     }
 
     /// Simulated time, ms.
@@ -316,7 +403,7 @@ impl Lesson {
     /// follow test of the taught table (E3's 2-minute test is `test_s=120`).
     #[pyo3(signature = (test_s = None))]
     fn result<'py>(&self, py: Python<'py>, test_s: Option<f64>) -> PyResult<Bound<'py, PyAny>> {
-        let pupil = self.lesson.pupil();
+        let pupil = &self.lesson.pupil().sim;
         let t = pupil.table().unwrap_or_else(FollowTable::zeroed);
         let step_ms = pupil.world().step_ms();
         let teach_s = (pupil.now_ms() - self.start_ms) as f64 / 1000.0;
@@ -344,7 +431,7 @@ impl Lesson {
     /// The arena with the trails, `(H, W, 3)` uint8.
     #[pyo3(signature = (max_px = 480))]
     fn render<'py>(&self, py: Python<'py>, max_px: u32) -> PyResult<Bound<'py, PyArrayDyn<u8>>> {
-        render::rgb(py, self.lesson.pupil().world(), max_px)
+        render::rgb(py, self.lesson.pupil().sim.world(), max_px)
     }
 }
 

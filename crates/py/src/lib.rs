@@ -12,8 +12,10 @@
 //! * **numpy in and out, no copies per robot.** Every reading is one flat buffer for all
 //!   robots (and all worlds) handed to numpy as it is ([`arrays`]).
 //! * **One path through the world.** Nothing here simulates or learns on its own: the worlds
-//!   are `teachbots_sim::World`s, the teaching is the lab's `Lesson`, the runs are the lab's
-//!   `reproduce`, the baseline agent is the brain's `QTable`.
+//!   are `teachbots_sim::World`s stepped by its one loop, `World::run` (the environments'
+//!   agents and training target are its hooks), the teaching is the lab's `Lesson` and its
+//!   `run`, the runs are the lab's `reproduce`, the baseline agent is the brain's `QTable`;
+//!   what a chaser perceives and where a segment ends are the brain's own functions.
 //! * **No crash of the interpreter.** Errors keep the crates' messages (file, line, field) as
 //!   Python exceptions; panics are caught at every entry point ([`errors`]).
 //!

@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use teachbots_brain::MotorCommand;
-use teachbots_sim::World;
+use teachbots_sim::{SimError, Until, World};
 
 use crate::arrays::{self, CARRIERS};
 use crate::errors::{self, guard};
@@ -65,12 +65,13 @@ impl VecWorld {
     }
 }
 
-/// Step consecutive worlds `k` steps each, one after another; `caps[i]`: the captures of
-/// world `i`.
-fn step_run(worlds: &mut [World], caps: &mut [u64], k: u64) {
+/// Step consecutive worlds `k` steps each, one after another; adds the captures of world `i`
+/// to `caps[i]`.
+fn step_run(worlds: &mut [World], caps: &mut [u64], k: u64) -> Result<(), SimError> {
     for (w, c) in worlds.iter_mut().zip(caps) {
-        *c = (0..k).map(|_| w.step() as u64).sum();
+        *c += w.run(Until::Steps(k), ())?.captures as u64;
     }
+    Ok(())
 }
 
 /// One run of consecutive worlds and their capture counts, taken by the thread that steps it.
@@ -88,7 +89,7 @@ fn step_blocks(
     k: u64,
     threads: usize,
     broadcast: impl FnOnce(&(dyn Fn(usize) + Sync)),
-) {
+) -> Result<(), SimError> {
     let block = worlds.len().div_ceil(threads).max(1);
     // A few runs per block, so that there is something left to take from a held-back thread.
     let run = block.div_ceil(4).max(1);
@@ -103,6 +104,7 @@ fn step_blocks(
         })
         .collect();
     let next: Vec<AtomicUsize> = blocks.iter().map(|_| AtomicUsize::new(0)).collect();
+    let failed: Mutex<Option<SimError>> = Mutex::new(None);
     broadcast(&|t: usize| {
         for b in (0..blocks.len()).map(|j| (t + j) % blocks.len()) {
             loop {
@@ -110,11 +112,18 @@ fn step_blocks(
                 let Some(slot) = blocks[b].get(i) else { break };
                 let taken = slot.lock().unwrap_or_else(|e| e.into_inner()).take();
                 if let Some((ws, cs)) = taken {
-                    step_run(ws, cs, k);
+                    if let Err(e) = step_run(ws, cs, k) {
+                        let mut f = failed.lock().unwrap_or_else(|e| e.into_inner());
+                        f.get_or_insert(e);
+                    }
                 }
             }
         }
     });
+    match failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 #[pymethods]
@@ -214,8 +223,8 @@ impl VecWorld {
                             rayon::broadcast(each);
                         }
                     }
-                });
-                Ok(())
+                })
+                .map_err(errors::sim)
             })
         })?;
         arrays::array(py, &[caps.len()], caps)

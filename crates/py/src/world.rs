@@ -9,7 +9,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use teachbots_brain::{AvoidTable, FollowAction, FollowTable, Mode, MotorCommand, Q_MAX};
-use teachbots_sim::{Pose, Scenario};
+use teachbots_sim::{Pose, Scenario, Until};
 
 use crate::arrays::{self, CARRIERS};
 use crate::errors::{self, guard};
@@ -119,11 +119,12 @@ impl World {
     #[pyo3(signature = (n = 1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<usize> {
         let w = &mut self.w;
+        let mut run = || guard(|| Ok(w.run(Until::Steps(n), ()).map_err(errors::sim)?.captures));
         if n <= 16 {
             // Short calls keep the GIL: releasing it costs more than such a step.
-            return guard(|| Ok((0..n).map(|_| w.step()).sum()));
+            return run();
         }
-        py.detach(|| guard(|| Ok((0..n).map(|_| w.step()).sum())))
+        py.detach(run)
     }
 
     /// Start trial `trial` (default: the same one again): new placement, brains' episodes
