@@ -5,9 +5,9 @@
 //! Python: one of the lab's (`"scripted"`, `"simulated_human"`, `"none"`) or any Python
 //! callable `teacher(now_ms, lights) -> action | None`, which is put behind the lab's `Teacher`
 //! trait. `Lesson.step` is the lab's `Lesson::step` and `Lesson.run` the lab's `Lesson::run`
-//! (for a Python teacher in chunks, so that Ctrl-C and its exception reach Python:
-//! [`Halting`]). The session's `Tally` then keeps the numbers by the lab's rules, so a Python
-//! teacher's criterion time is the same kind of number as E3's.
+//! (in chunks, so that Ctrl-C and a Python teacher's exception reach Python: [`Halting`]).
+//! The session's `Tally` then keeps the numbers by the lab's rules, so a Python teacher's
+//! criterion time is the same kind of number as E3's.
 //!
 //! `teachbots.teach` runs E3's own function (`teachbots_lab::follow::teach`) for one of the
 //! lab's teachers, so the two can be compared (the tests do).
@@ -29,10 +29,10 @@ use teachbots_sim::{Kind, Scenario, SimError};
 
 use crate::errors::{self, guard};
 use crate::world::{scenario, table};
-use crate::{arrays, render};
+use crate::{arrays, chunks, render};
 
 /// Control steps of a chunk of `Lesson.run` with a Python teacher (signals are checked
-/// between chunks; a lab teacher's run is one chunk).
+/// between chunks; a lab teacher's chunks are [`chunks::steps_per_chunk`]).
 const PYTHON_CHUNK_STEPS: u64 = 256;
 
 /// Who holds the remote.
@@ -324,9 +324,9 @@ impl Lesson {
     }
 
     /// Teach for `seconds` of simulated time (stopping at the follow criterion if asked): the
-    /// lab's `Lesson::run`; with a Python teacher in chunks between which Ctrl-C is heard
-    /// (`KeyboardInterrupt`; the lesson keeps the steps it made). A teacher's exception ends
-    /// it after the step it was raised in.
+    /// lab's `Lesson::run`, in chunks between which Ctrl-C is heard (`KeyboardInterrupt`; the
+    /// lesson keeps the steps it made). A teacher's exception ends it after the step it was
+    /// raised in.
     #[pyo3(signature = (seconds, stop_at_criterion = false))]
     fn run(&mut self, py: Python<'_>, seconds: f64, stop_at_criterion: bool) -> PyResult<()> {
         if !(0.0..=1e7).contains(&seconds) {
@@ -336,11 +336,12 @@ impl Lesson {
         // its own end, and the next begins where it stopped, so the steps are those of one
         // run of `seconds` (ms are whole, so `ms / 1000` seconds come back to `ms`).
         let end = self.lesson.pupil().now_ms() + (seconds * 1000.0).round() as u64;
-        let step_ms = u64::from(self.lesson.pupil().sim.world().step_ms().max(1));
-        let chunk_ms = match self.who {
-            Who::Python(_) => PYTHON_CHUNK_STEPS * step_ms,
-            _ => u64::MAX,
+        let world = self.lesson.pupil().sim.world();
+        let steps = match self.who {
+            Who::Python(_) => PYTHON_CHUNK_STEPS,
+            _ => chunks::steps_per_chunk(world.robots().len()),
         };
+        let chunk_ms = steps * u64::from(world.step_ms().max(1));
         loop {
             let now = self.lesson.pupil().now_ms();
             if now >= end {

@@ -17,11 +17,12 @@
 //!   `run`, the runs are the lab's `reproduce`, the baseline agent is the brain's `QTable`;
 //!   what a chaser perceives and where a segment ends are the brain's own functions.
 //! * **No crash of the interpreter.** Errors keep the crates' messages (file, line, field) as
-//!   Python exceptions; panics are caught at every entry point ([`errors`]).
+//!   Python exceptions; panics are caught at every entry point ([`errors`]); Ctrl-C reaches
+//!   long calls ([`chunks`]).
 //!
 //! Modules: [`world`] (`World`), [`vec_world`] (`VecWorld`), [`envs`] (the environments'
 //! cores), [`lesson`] (`Lesson`, `teach`), [`agent`] (`CompactQ`), [`lab`] (`reproduce`,
-//! `merge`, table files), [`render`], [`arrays`], [`errors`].
+//! `merge`, table files), [`render`], [`arrays`], [`chunks`], [`errors`].
 #![deny(missing_docs)]
 
 use pyo3::prelude::*;
@@ -29,6 +30,7 @@ use teachbots_brain::{FollowState, Lights};
 
 pub mod agent;
 pub mod arrays;
+pub mod chunks;
 pub mod envs;
 pub mod errors;
 pub mod lab;

@@ -19,6 +19,7 @@ use teachbots_brain::MotorCommand;
 use teachbots_sim::{SimError, Until, World};
 
 use crate::arrays::{self, CARRIERS};
+use crate::chunks;
 use crate::errors::{self, guard};
 use crate::world::{action, build, command, scenario};
 
@@ -203,17 +204,20 @@ impl VecWorld {
     /// Step every world `k` control steps; returns the captures per world, `(n,)`.
     ///
     /// Each thread steps its own block of worlds (the same at every call, so they stay in its
-    /// core's cache), in runs of consecutive worlds, one world after another (a world's `k`
-    /// steps in a row); a thread done early takes the runs left in the other blocks.
+    /// core's cache), in runs of consecutive worlds, one world after another (a world's steps
+    /// of a chunk in a row); a thread done early takes the runs left in the other blocks. A
+    /// large `k` is stepped in chunks, and Ctrl-C stops the call between two of them
+    /// (`KeyboardInterrupt`; every world has then made the same number of steps).
     #[pyo3(signature = (k = 1))]
     fn step<'py>(&mut self, py: Python<'py>, k: u64) -> PyResult<Bound<'py, PyArrayDyn<u64>>> {
         let threads = self.threads();
+        let chunk = chunks::steps_per_chunk(self.worlds.len() * self.robots);
         let worlds = &mut self.worlds;
         let pool = &self.pool;
         let mut caps = vec![0_u64; worlds.len()];
-        py.detach(|| {
+        chunks::detached(py, k, chunk, |n| {
             guard(|| {
-                step_blocks(worlds, &mut caps, k, threads, |f| {
+                step_blocks(worlds, &mut caps, n, threads, |f| {
                     let each = |c: rayon::BroadcastContext<'_>| f(c.index());
                     match pool {
                         Some(p) => {

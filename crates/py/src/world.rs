@@ -13,7 +13,7 @@ use teachbots_sim::{Pose, Scenario, Until};
 
 use crate::arrays::{self, CARRIERS};
 use crate::errors::{self, guard};
-use crate::render;
+use crate::{chunks, render};
 
 /// A built-in scenario name or a TOML path, with an optional seed.
 pub fn scenario(name_or_path: &Path, seed: Option<u64>) -> PyResult<Scenario> {
@@ -115,16 +115,28 @@ impl World {
         })
     }
 
-    /// Step `n` control steps (32 ms each by default); returns the captures in them.
+    /// Step `n` control steps (32 ms each by default); returns the captures in them. Ctrl-C
+    /// stops a long call between chunks of steps (`KeyboardInterrupt`; the world keeps the
+    /// steps it made).
     #[pyo3(signature = (n = 1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<usize> {
+        let chunk = chunks::steps_per_chunk(self.w.robots().len());
         let w = &mut self.w;
-        let mut run = || guard(|| Ok(w.run(Until::Steps(n), ()).map_err(errors::sim)?.captures));
+        let mut captures = 0;
+        let mut run = |k: u64| {
+            guard(|| {
+                let ran = w.run(Until::Steps(k), ()).map_err(errors::sim)?;
+                captures += ran.captures;
+                Ok(())
+            })
+        };
         if n <= 16 {
             // Short calls keep the GIL: releasing it costs more than such a step.
-            return run();
+            run(n)?;
+        } else {
+            chunks::detached(py, n, chunk, run)?;
         }
-        py.detach(run)
+        Ok(captures)
     }
 
     /// Start trial `trial` (default: the same one again): new placement, brains' episodes
