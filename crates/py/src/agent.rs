@@ -3,7 +3,7 @@
 //! no α, no γ: the step bonus `f(max Q(s′))` in their place), with its roulette-wheel
 //! selection and xorshift32 generator. A baseline beside float learners.
 
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use teachbots_brain::{AvoidTable, FollowTable, XorShift32};
 
@@ -158,9 +158,9 @@ impl CompactQ {
         arrays::array(py, &[n, k], v)
     }
 
-    /// Replace the table (uint8, values at most 240).
+    /// Replace the table (an integer array, values 0..=240).
     #[setter]
-    fn set_table(&mut self, a: PyReadonlyArrayDyn<'_, u8>) -> PyResult<()> {
+    fn set_table(&mut self, a: Bound<'_, PyAny>) -> PyResult<()> {
         self.table = match self.table {
             Table::Follow(_) => Table::Follow(table(&a, "follow")?),
             Table::Avoid(_) => Table::Avoid(table(&a, "avoid")?),

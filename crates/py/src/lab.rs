@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use teachbots_lab::reproduce::{self as lab_run, Options};
@@ -111,8 +111,8 @@ pub fn load_tables<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, P
 #[pyo3(signature = (path, avoid = None, follow = None, note = String::new()))]
 pub fn save_tables(
     path: PathBuf,
-    avoid: Option<PyReadonlyArrayDyn<'_, u8>>,
-    follow: Option<PyReadonlyArrayDyn<'_, u8>>,
+    avoid: Option<Bound<'_, PyAny>>,
+    follow: Option<Bound<'_, PyAny>>,
     note: String,
 ) -> PyResult<()> {
     if avoid.is_none() && follow.is_none() {

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use teachbots_brain::{FollowAction, FollowTable, Lights};
@@ -151,8 +151,8 @@ impl Teacher for PyTeacher<'_, '_> {
 /// `teacher` is `"scripted"`, `"simulated_human"` (the scenario's `[teacher]`), `"none"`, a
 /// callable `teacher(now_ms, lights) -> action | None`, or an object with such an `advise`
 /// method; `training` moves the first target as the scenario's `[training]` target (the
-/// paper's special training environment); `table` is the follow table to start from (uint8
-/// `(9, 4)`; default: small random values from the seed, as E3 starts).
+/// paper's special training environment); `table` is the follow table to start from (an integer
+/// array `(9, 4)`; default: small random values from the seed, as E3 starts).
 #[pyclass(module = "teachbots._core")]
 pub struct Lesson {
     lesson: lab::Lesson<Halting>,
@@ -236,7 +236,7 @@ impl Lesson {
         scenario: PathBuf,
         seed: u64,
         training: bool,
-        table: Option<PyReadonlyArrayDyn<'_, u8>>,
+        table: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let s = self::scenario(&scenario, Some(seed))?;
         let lab = LabSections::of(&s).map_err(errors::scenario)?;

@@ -17,18 +17,19 @@
 //!   `run`, the runs are the lab's `reproduce`, the baseline agent is the brain's `QTable`;
 //!   what a chaser perceives and where a segment ends are the brain's own functions.
 //! * **No crash of the interpreter.** Errors keep the crates' messages (file, line, field) as
-//!   Python exceptions; panics are caught at every entry point ([`errors`]); Ctrl-C reaches
-//!   long calls ([`chunks`]).
+//!   Python exceptions; panics are caught at every entry point ([`errors`]); array arguments
+//!   are checked where they come in ([`args`]); Ctrl-C reaches long calls ([`chunks`]).
 //!
 //! Modules: [`world`] (`World`), [`vec_world`] (`VecWorld`), [`envs`] (the environments'
 //! cores), [`lesson`] (`Lesson`, `teach`), [`agent`] (`CompactQ`), [`lab`] (`reproduce`,
-//! `merge`, table files), [`render`], [`arrays`], [`chunks`], [`errors`].
+//! `merge`, table files), [`render`], [`arrays`], [`args`], [`chunks`], [`errors`].
 #![deny(missing_docs)]
 
 use pyo3::prelude::*;
 use teachbots_brain::{FollowState, Lights};
 
 pub mod agent;
+pub mod args;
 pub mod arrays;
 pub mod chunks;
 pub mod envs;

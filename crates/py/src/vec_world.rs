@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use numpy::ndarray::ArrayD;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -19,9 +20,9 @@ use teachbots_brain::MotorCommand;
 use teachbots_sim::{SimError, Until, World};
 
 use crate::arrays::{self, CARRIERS};
-use crate::chunks;
 use crate::errors::{self, guard};
 use crate::world::{action, build, command, scenario};
+use crate::{args, chunks};
 
 /// A batch of worlds.
 ///
@@ -321,17 +322,17 @@ impl VecWorld {
         Ok(d)
     }
 
-    /// Hold buttons for every chaser: `actions` `(n, R)` int, -1 for none (ignored for
-    /// targets, which have no remote).
-    fn set_advice(&mut self, actions: PyReadonlyArrayDyn<'_, i64>) -> PyResult<()> {
+    /// Hold buttons for every chaser: `actions` `(n, R)`, an integer array, -1 for none
+    /// (ignored for targets, which have no remote).
+    fn set_advice(&mut self, actions: Bound<'_, PyAny>) -> PyResult<()> {
         let want = [self.worlds.len(), self.robots];
-        if actions.shape() != want {
+        let a: ArrayD<i64> = args::ints(&actions, "actions")?;
+        if a.shape() != want {
             return Err(errors::value(format!(
                 "actions must have shape {want:?}, not {:?}",
-                actions.shape()
+                a.shape()
             )));
         }
-        let a = actions.as_array();
         guard(|| {
             for (k, w) in self.worlds.iter_mut().enumerate() {
                 for i in 0..self.robots {
@@ -347,22 +348,23 @@ impl VecWorld {
         })
     }
 
-    /// Hold wheels: `wheels` `(n, R, 2)` int (% of max speed) where `mask` `(n, R)` is true;
-    /// robots where it is false get their wheels back.
+    /// Hold wheels: `wheels` `(n, R, 2)`, an integer array (% of max speed), where `mask`
+    /// `(n, R)` (bool) is true; robots where it is false get their wheels back.
     fn set_manual(
         &mut self,
-        wheels: PyReadonlyArrayDyn<'_, i64>,
+        wheels: Bound<'_, PyAny>,
         mask: PyReadonlyArrayDyn<'_, bool>,
     ) -> PyResult<()> {
         let (n, r) = (self.worlds.len(), self.robots);
-        if wheels.shape() != [n, r, 2] || mask.shape() != [n, r] {
+        let wv: ArrayD<i64> = args::ints(&wheels, "wheels")?;
+        if wv.shape() != [n, r, 2] || mask.shape() != [n, r] {
             return Err(errors::value(format!(
                 "wheels must have shape ({n}, {r}, 2) and mask ({n}, {r}), not {:?} and {:?}",
-                wheels.shape(),
+                wv.shape(),
                 mask.shape()
             )));
         }
-        let (wv, mv) = (wheels.as_array(), mask.as_array());
+        let mv = mask.as_array();
         let mut cmds: Vec<Option<MotorCommand>> = Vec::with_capacity(n * r);
         for k in 0..n {
             for i in 0..r {

@@ -3,9 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use numpy::{
-    PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyReadwriteArrayDyn, PyUntypedArrayMethods,
-};
+use numpy::PyArrayDyn;
+use numpy::ndarray::ArrayD;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use teachbots_brain::{AvoidTable, FollowAction, FollowTable, Mode, MotorCommand, Q_MAX};
@@ -13,7 +12,7 @@ use teachbots_sim::{Pose, Scenario, Until};
 
 use crate::arrays::{self, CARRIERS};
 use crate::errors::{self, guard};
-use crate::{chunks, render};
+use crate::{args, chunks, render};
 
 /// A built-in scenario name or a TOML path, with an optional seed.
 pub fn scenario(name_or_path: &Path, seed: Option<u64>) -> PyResult<Scenario> {
@@ -59,18 +58,19 @@ pub fn command(left: i64, right: i64) -> PyResult<MotorCommand> {
     })
 }
 
-/// A `(S, A)` table from a numpy array, every value checked against `Q_MAX`.
+/// A `(S, A)` table from the array argument `what` (any integer dtype, [`args::ints`]), every
+/// value checked against `Q_MAX`.
 pub fn table<const S: usize, const A: usize>(
-    a: &PyReadonlyArrayDyn<'_, u8>,
+    a: &Bound<'_, PyAny>,
     what: &str,
 ) -> PyResult<teachbots_brain::QTable<S, A>> {
-    if a.shape() != [S, A] {
+    let v: ArrayD<u8> = args::ints(a, what)?;
+    if v.shape() != [S, A] {
         return Err(errors::value(format!(
             "{what} table must have shape ({S}, {A}), not {:?}",
-            a.shape()
+            v.shape()
         )));
     }
-    let v = a.as_array();
     let mut rows = [[0_u8; A]; S];
     for (s, row) in rows.iter_mut().enumerate() {
         for (k, q) in row.iter_mut().enumerate() {
@@ -208,31 +208,25 @@ impl World {
         arrays::array(py, &[self.n_robots()], v.collect())
     }
 
-    /// Poses, shape `(R, 3)`: x cm, y cm, heading rad. With `out` (float64, `(R, 3)`), fills
-    /// it and returns it.
+    /// Poses, shape `(R, 3)`: x cm, y cm, heading rad. With `out` (a writeable, C-contiguous
+    /// float64 array of shape `(R, 3)`), fills it and returns it.
     #[pyo3(signature = (out = None))]
     fn poses<'py>(
         &self,
         py: Python<'py>,
-        out: Option<Bound<'py, PyArrayDyn<f64>>>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.n_robots();
         match out {
             Some(o) => {
                 {
-                    let mut rw: PyReadwriteArrayDyn<'_, f64> = o.readwrite();
-                    if rw.shape() != [n, 3] {
-                        return Err(errors::value(format!(
-                            "out must have shape ({n}, 3), not {:?}",
-                            rw.shape()
-                        )));
-                    }
+                    let mut rw = args::out_f64(&o, "out", &[n, 3])?;
                     let s = rw
                         .as_slice_mut()
-                        .map_err(|e| errors::value(e.to_string()))?;
+                        .map_err(|e| errors::value(format!("out: {e}")))?;
                     arrays::poses(&self.w, s);
                 }
-                Ok(o)
+                Ok(o.cast_into::<PyArrayDyn<f64>>()?)
             }
             None => {
                 let mut v = vec![0.0; n * 3];
@@ -396,14 +390,14 @@ impl World {
         Ok(d)
     }
 
-    /// Replace robot `i`'s tables (uint8 arrays, values at most 240; None keeps one). The
+    /// Replace robot `i`'s tables (integer arrays, values 0..=240; None keeps one). The
     /// brain's learning history is forgotten.
     #[pyo3(signature = (i, avoid = None, follow = None))]
     fn set_tables(
         &mut self,
         i: usize,
-        avoid: Option<PyReadonlyArrayDyn<'_, u8>>,
-        follow: Option<PyReadonlyArrayDyn<'_, u8>>,
+        avoid: Option<Bound<'_, PyAny>>,
+        follow: Option<Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         self.check(i)?;
         let a: AvoidTable = match &avoid {
