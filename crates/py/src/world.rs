@@ -333,7 +333,9 @@ impl World {
     }
 
     /// Put robot `i` at `(x, y)` cm facing `heading` rad; its wheels stop. Every chaser's
-    /// segment in progress ends unrewarded (the jump is no transition an action caused).
+    /// segment in progress ends unrewarded (the jump is no transition an action caused). A
+    /// spot where its body would overlap a wall, a box or a cylinder, or stand inside one or
+    /// outside the arena, is refused (`SimError`) and nothing moves.
     fn place(&mut self, i: usize, x: f64, y: f64, heading: f64) -> PyResult<()> {
         if !(x.is_finite() && y.is_finite() && heading.is_finite()) {
             return Err(errors::value(

@@ -226,3 +226,26 @@ def test_unknown_scenario_and_a_caught_panic():
         teachbots._core._panic_for_test("boom")
     # The interpreter is fine afterwards.
     assert World("open").n_robots >= 1
+
+
+def test_place_and_random_placement_keep_out_of_a_wide_box(tmp_path):
+    """A box is four segments to the simulator; inside one is still no place for a robot,
+    neither at random placement nor by hand (the simulator's one test of a free spot)."""
+    root = Path(__file__).resolve().parents[3]
+    text = (root / "scenarios" / "multi-target.toml").read_text()
+    thin = "center = [60.0, 140.0]\nsize = [30.0, 12.0]\nangle_deg = 30.0"
+    assert thin in text
+    f = tmp_path / "wide-box.toml"
+    f.write_text(text.replace(thin, "center = [60.0, 140.0]\nsize = [70.0, 50.0]\nangle_deg = 0.0"))
+
+    def inside(x, y):
+        return abs(x - 60.0) < 35.0 and abs(y - 140.0) < 25.0
+
+    for trial in range(30):
+        w = World(f, trial=trial)
+        assert not any(inside(x, y) for x, y, _ in w.poses()), f"trial {trial}"
+    before = w.poses()
+    with pytest.raises(teachbots.SimError, match="cannot put robot 0"):
+        w.place(0, 60.0, 140.0, 0.0)
+    assert np.array_equal(w.poses(), before)  # nothing moved
+    w.place(0, 60.0, 140.0 - 25.0 - 10.0, 0.0)  # just below the box: free
