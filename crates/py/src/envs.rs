@@ -397,6 +397,8 @@ impl FollowCore {
                 // Lost (or never seen): the brain's avoidance drives until it is back.
                 lost = v.is_none();
                 if lost {
+                    // The reward of losing sight, whatever the steps before it reached.
+                    r = LOST_REWARD;
                     if let Some(s) = self.until_in_view()? {
                         self.state = Some(s);
                     }

@@ -128,3 +128,21 @@ def test_multi_target_random_placement_per_trial():
     p3 = env._core.render(100)
     assert not np.array_equal(p1, p2)
     assert np.array_equal(p1, p3)
+
+
+def test_follow_a_step_that_loses_the_target_gets_minus_one():
+    """The reward of a step in which the target leaves view is -1 (LOST_REWARD), also when
+    the action had been held for some control steps before it did."""
+    env = Follow(episode_s=120.0)
+    rng = np.random.default_rng(0)
+    lost = 0
+    for seed in (1, 2, 3):
+        env.reset(seed=seed)
+        done = False
+        while not done:
+            _, r, term, trunc, info = env.step(int(rng.integers(4)))
+            done = term or trunc
+            if info["lost"]:
+                lost += 1
+                assert r == teachbots.LOST_REWARD, (seed, info)
+    assert lost >= 10
