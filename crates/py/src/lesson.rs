@@ -175,8 +175,9 @@ fn refused(e: Refused) -> PyErr {
 }
 
 impl Lesson {
-    /// `f` with the teacher: the lab's own, or the Python callable behind [`PyTeacher`]; an
-    /// exception the callable raised is returned after `f`, and the pupil steps again.
+    /// `f` with the teacher: the lab's own, or the Python callable behind [`PyTeacher`]. An
+    /// exception the callable raised is returned after `f`, and `stop` is lowered again, so
+    /// that a later call steps on.
     fn with_teacher<T>(
         &mut self,
         py: Python<'_>,
