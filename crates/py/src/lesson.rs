@@ -21,11 +21,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use teachbots_brain::{FollowAction, FollowTable, Lights};
 use teachbots_lab::follow::{Arm, TeachResult, TeacherKind, follow_test, teach as lab_teach};
-use teachbots_lab::lesson::{self as lab, Pupil, SimPupil, Tally, initial_follow};
+use teachbots_lab::lesson::{self as lab, Pupil, SimPupil, Tally};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::{Nobody, Scripted, SimulatedHuman, Teacher};
-use teachbots_lab::trainer::Trainer;
-use teachbots_sim::{Kind, Scenario, SimError};
+use teachbots_sim::{Scenario, SimError};
 
 use crate::errors::{self, guard};
 use crate::world::{scenario, table};
@@ -275,12 +274,13 @@ impl Lesson {
             None => None,
         };
         guard(|| {
-            let w = teachbots_sim::World::new(&s).map_err(errors::sim)?;
-            // The lab's start: the first chaser's small random table of the session's root.
-            let chaser = lab::first_of(&w, Kind::Chaser).unwrap_or(0);
-            let t = given.unwrap_or_else(|| initial_follow(seed, chaser));
-            let trainer = training.then(|| Trainer::new(lab.training, seed));
-            let sim = SimPupil::new(w, Some(t), trainer).map_err(errors::sim)?;
+            // The lab's one recipe of a taught pupil: the first chaser from its small random
+            // table of the session's root (the seed), unless one is given.
+            let sim = SimPupil::recipe(&s)
+                .table(given)
+                .training(training.then_some(lab.training))
+                .build()
+                .map_err(errors::sim)?;
             let start_ms = sim.now_ms();
             let stop = Arc::new(AtomicBool::new(false));
             let pupil = Halting {
