@@ -41,7 +41,9 @@ pub struct Settings {
     pub human: HumanParams,
     /// How the training target moves in follow-training (`reproduce` takes it from
     /// follow-training's `[training]`).
-    #[serde(rename = "drive")]
+    /// Serialised as `training` (the name of the `[training]` section it comes from);
+    /// summaries and shards written before read under the old key, `drive`.
+    #[serde(alias = "drive")]
     pub training: TrainingTarget,
 }
 
@@ -164,4 +166,26 @@ pub(crate) fn with_seed(s: &Scenario, seed: u64) -> Scenario {
     let mut s = s.clone();
     s.seed = seed;
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Settings are written with the training target under `training`, and files written
+    /// before, under `drive`, still read.
+    #[test]
+    fn the_training_target_is_written_as_training_and_read_under_its_old_name() {
+        let set = Settings::full(1);
+        let v = serde_json::to_value(&set).unwrap();
+        assert!(
+            v.get("training").is_some() && v.get("drive").is_none(),
+            "{v}"
+        );
+        let mut old = v.as_object().unwrap().clone();
+        let t = old.remove("training").unwrap();
+        old.insert("drive".into(), t);
+        let back: Settings = serde_json::from_value(serde_json::Value::Object(old)).unwrap();
+        assert_eq!(back.training, set.training);
+    }
 }

@@ -104,14 +104,6 @@ impl World {
         (ms as u64).div_ceil(u64::from(self.step_ms().max(1)))
     }
 
-    /// One control step with `hooks` around it; returns the captures of the step.
-    pub fn step_with(&mut self, hooks: &mut dyn StepHooks) -> Result<usize, SimError> {
-        hooks.pre_step(self)?;
-        let captures = self.step();
-        hooks.post_step(self)?;
-        Ok(captures)
-    }
-
     /// Step with `hooks` around every step for as long as `until` says: the one loop around
     /// the world. Every measure of the lab, the CLI's `run` and `bench`, and Python's worlds
     /// and environments are hooks of this loop.
