@@ -199,7 +199,7 @@ pub fn kind_code(k: Kind) -> u8 {
 /// readings, and the follow state of the brain's report. None when it follows no target (or
 /// is not a chaser).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Seen {
+pub struct Following {
     /// `D`, cm (0 with the tone model, which has no distance figure).
     pub distance_cm: u8,
     /// `cos φ × 100`, positive to the left (0 with the tone model).
@@ -208,14 +208,14 @@ pub struct Seen {
     pub state: FollowState,
 }
 
-/// [`Seen`] for robot `i` after a step.
+/// [`Following`] for robot `i` after a step.
 ///
 /// The brain keeps no percept between steps, so `D` and `cos φ` are its view of the locked
 /// carrier made again from the same readings: `sense::follow_view`, the function its
 /// perception calls (the locator, per sensor model). Only the locator's figures are taken
 /// from it; its follow state would need the brain's trigger history, so the bank here is a
 /// fresh one and the state comes from the brain's report.
-pub fn seen(w: &World, i: usize) -> Option<Seen> {
+pub fn seen(w: &World, i: usize) -> Option<Following> {
     let r = w.robots().get(i)?;
     let o = r.output()?;
     if o.report.behaviour != Behaviour::Follow {
@@ -230,7 +230,7 @@ pub fn seen(w: &World, i: usize) -> Option<Seen> {
         .iter()
         .find(|c| c.carrier == lock)
         .and_then(|ch| follow_view(&mut TriggerBank::new(), ch, &w.config().sense));
-    Some(Seen {
+    Some(Following {
         distance_cm: view.map_or(0, |v| v.distance),
         cos100: view.map_or(0, |v| v.cos100),
         state,

@@ -24,7 +24,7 @@ use teachbots_lab::trainer::{Trainer, TrainingTarget};
 use teachbots_sim::rng::{Stream, seed_for};
 use teachbots_sim::{Kind, Scenario, SimError, StepHooks, Until, World};
 
-use crate::arrays::{self, Seen, level, seen};
+use crate::arrays::{self, Following, level, seen};
 use crate::errors::{self, guard};
 use crate::render;
 use crate::world::{action, build, scenario};
@@ -83,7 +83,7 @@ fn wheels_for(world: &World, chaser: usize, a: Option<FollowAction>) -> Option<M
 
 /// The percept of one chaser: `[D cm, cos φ, P_θ, P_d, ds0..ds3]` (zeros for the target's
 /// part when none is in view).
-fn percept(world: &World, i: usize, v: Option<Seen>, out: &mut [f32]) {
+fn percept(world: &World, i: usize, v: Option<Following>, out: &mut [f32]) {
     let d = world.robots()[i].raw().distance;
     let (dist, cos, pa, pd) = match v {
         Some(v) => (
