@@ -37,7 +37,7 @@ pub fn run(_: Args) -> anyhow::Result<()> {
 #[cfg(feature = "avr")]
 pub fn run(a: Args) -> anyhow::Result<()> {
     use teachbots_lab::follow::TeachResult;
-    use teachbots_simavr::arm::{Pupil, e3};
+    use teachbots_simavr::arm::{TaughtChaser, e3};
     use teachbots_simavr::pil::Quantiser;
 
     let elf = a
@@ -51,9 +51,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     let ft = teachbots_sim::Scenario::builtin("follow-training")?;
     let q = Quantiser::for_world(teachbots_sim::World::new(&ft)?.config());
-    let float = e3(Pupil::Simulator, a.seed, a.teach_s, a.test_s)?;
-    let host = e3(Pupil::HostChip, a.seed, a.teach_s, a.test_s)?;
-    let avr = e3(Pupil::Avr(&elf), a.seed, a.teach_s, a.test_s)?;
+    let float = e3(TaughtChaser::Simulator, a.seed, a.teach_s, a.test_s)?;
+    let host = e3(TaughtChaser::HostChip, a.seed, a.teach_s, a.test_s)?;
+    let avr = e3(TaughtChaser::Avr(&elf), a.seed, a.teach_s, a.test_s)?;
     let same = serde_json::to_string(&avr)? == serde_json::to_string(&host)?;
     let arms: [(&str, &TeachResult); 3] = [
         ("simulator's brain, float sensors", &float),

@@ -135,7 +135,7 @@ pub fn ablations(
                   teacher: TeacherKind,
                   secs: f64,
                   stop: bool,
-                  drive: bool|
+                  as_training_target: bool|
      -> Result<Vec<TeachResult>, SimError> {
         seeds
             .par_iter()
@@ -145,16 +145,17 @@ pub fn ablations(
                     teacher,
                     teach_s: secs,
                     stop_at_criterion: stop,
-                    training: drive.then_some(set.training),
+                    training: as_training_target.then_some(set.training),
                     config,
                 };
                 teach(&arm, human, sd, None).map(|r| r.0)
             })
             .collect()
     };
-    let run = |sc: &Scenario, teacher: TeacherKind, secs: f64, stop: bool, drive: bool| {
-        run_as(set.human, sc, None, teacher, secs, stop, drive)
-    };
+    let run =
+        |sc: &Scenario, teacher: TeacherKind, secs: f64, stop: bool, as_training_target: bool| {
+            run_as(set.human, sc, None, teacher, secs, stop, as_training_target)
+        };
     // An E5 switch: the same scenario (world, training target), another brain configuration.
     let run_cfg = |cfg: teachbots_brain::Config, teacher: TeacherKind, secs: f64| {
         run_as(

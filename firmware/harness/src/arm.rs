@@ -19,7 +19,7 @@ use crate::pil::{AvrChip, Chip, ChipController, HostChip, MemEeprom};
 
 /// Which chaser E3 teaches.
 #[derive(Clone, Copy, Debug)]
-pub enum Pupil<'a> {
+pub enum TaughtChaser<'a> {
     /// The simulator's own brain (E3 as `reproduce` runs it).
     Simulator,
     /// The robot program for teaching (`TeachChaser`) compiled for the host, on the chip's
@@ -32,8 +32,13 @@ pub enum Pupil<'a> {
 /// The simulated human's index among E3's teachers (`TeacherKind::ALL`).
 pub const E3_HUMAN: u32 = 1;
 
-/// E3 with the simulated human teaching `pupil` for `teach_s`, then a `test_s` test.
-pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Result<TeachResult> {
+/// E3 with the simulated human teaching `chaser` for `teach_s`, then a `test_s` test.
+pub fn e3(
+    chaser: TaughtChaser<'_>,
+    seed: u64,
+    teach_s: f64,
+    test_s: f64,
+) -> anyhow::Result<TeachResult> {
     let ft = Scenario::builtin("follow-training")?;
     let lab = LabSections::of(&ft)?;
     let arm = Arm {
@@ -54,16 +59,16 @@ pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Res
         // The EEPROM holds the world's starting tables, as if saved on the robot; the lesson
         // then loads its starting follow table as it does into any chaser.
         let e = MemEeprom::with_tables(&TableImage::of(r.avoid_table(), &follow));
-        let chip: Box<dyn Chip> = match pupil {
-            Pupil::Avr(elf) => Box::new(AvrChip::load(elf, Some(&e))?),
+        let chip: Box<dyn Chip> = match chaser {
+            TaughtChaser::Avr(elf) => Box::new(AvrChip::load(elf, Some(&e))?),
             _ => Box::new(HostChip::<TeachChaser>::new(e)),
         };
         let c = ChipController::new(chip, w.config());
         w.set_controller(i, Controller::External(Box::new(c)))?;
         Ok(())
     };
-    let put: Option<PutController<'_, anyhow::Error>> = match pupil {
-        Pupil::Simulator => None,
+    let put: Option<PutController<'_, anyhow::Error>> = match chaser {
+        TaughtChaser::Simulator => None,
         _ => Some(&put),
     };
     let (r, world) = teach_with(&arm, lab.teacher, s, Some(test_s), put)?;

@@ -4,12 +4,12 @@
 
 use std::path::PathBuf;
 
-use teachbots_simavr::arm::{Pupil, e3};
+use teachbots_simavr::arm::{TaughtChaser, e3};
 
 #[test]
 fn e3_on_the_avr_is_e3_on_the_host_build_of_the_program_bit_for_bit() {
-    let host = e3(Pupil::HostChip, 1, 300.0, 120.0).unwrap();
-    let float = e3(Pupil::Simulator, 1, 300.0, 120.0).unwrap();
+    let host = e3(TaughtChaser::HostChip, 1, 300.0, 120.0).unwrap();
+    let float = e3(TaughtChaser::Simulator, 1, 300.0, 120.0).unwrap();
     // Both boards' teaching images: the same program on two cores and clocks (the 328P's
     // 16 ms half ticks, its 74HC595 lights) must teach and test exactly as the host build.
     for board in ["atmega16", "atmega328p"] {
@@ -20,7 +20,7 @@ fn e3_on_the_avr_is_e3_on_the_host_build_of_the_program_bit_for_bit() {
             "{} is missing: run scripts/firmware build",
             elf.display()
         );
-        let avr = e3(Pupil::Avr(&elf), 1, 300.0, 120.0).unwrap();
+        let avr = e3(TaughtChaser::Avr(&elf), 1, 300.0, 120.0).unwrap();
         // What the chip changes against the simulator's float sensor model (printed with
         // --nocapture; `teachbots e3-chip` prints the same arms for the README's table).
         for (name, r) in [

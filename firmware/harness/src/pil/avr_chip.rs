@@ -61,7 +61,7 @@ impl AvrChip {
             // (clock) = PB3, PB4, PB5.
             c.sim.watch_595('B', 3, 4, 5);
         }
-        c.drive(&Readings::default());
+        c.feed(&Readings::default());
         c.boot()?;
         // The program publishes its own ID (its payload's sender) before its set-up.
         let id = c.sim.peek(c.ir_at + ir::TX_FROM as u16, 1).first().copied();
@@ -148,7 +148,7 @@ impl AvrChip {
     }
 
     /// Set the pins and the ADC to these readings.
-    fn drive(&mut self, r: &Readings) {
+    fn feed(&mut self, r: &Readings) {
         for (ch, &d) in (0_u8..).zip(r.distance.iter()) {
             // The program reads the top 8 bits of the 10-bit conversion.
             self.sim.adc(ch, millivolts(u16::from(d) << 2));
@@ -212,7 +212,7 @@ impl AvrChip {
 
 impl Chip for AvrChip {
     fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
-        self.drive(r);
+        self.feed(r);
         if let Some(p) = heard {
             // As a receiver driver: sender and captive first, then the flag.
             self.sim
