@@ -16,6 +16,7 @@ pub mod cal;
 pub mod inputs;
 pub mod ir;
 pub mod link;
+pub mod pins;
 pub mod probe;
 pub mod report;
 pub mod robot;

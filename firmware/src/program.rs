@@ -15,18 +15,19 @@
 use teachbots_firmware::brains::Brain;
 use teachbots_firmware::inputs::Readings;
 use teachbots_firmware::link::Link;
+use teachbots_firmware::pins::Board;
 use teachbots_firmware::robot::Robot;
 
-use crate::board;
+use crate::board::{self, This};
 use crate::shared::{self, RX, TX};
 
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,
 /// used by the main loop only (never by an interrupt).
 pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
-    let mut eeprom = board::Eeprom::take();
+    let mut eeprom = This::eeprom();
     robot.restore(&mut eeprom, rx);
     shared::ir_publish(robot.last().payload);
-    board::init(B::ID);
+    This::init(B::ID);
     let mut ticks_done = shared::ticks();
     let mut readings = Readings::default();
     unsafe { avr_device::interrupt::enable() };
@@ -38,15 +39,15 @@ pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
             if let Some(reply) = robot.receive(rx, b) {
                 // The reply goes out of the receiver's own buffer (free until the next frame).
                 TX.start(reply);
-                board::start_tx();
+                This::start_tx();
             }
         }
         let now = shared::ticks();
         if now != ticks_done {
             ticks_done = now;
-            board::read(&mut readings);
+            This::read(&mut readings);
             let out = robot.control_step(&readings, shared::ir_heard());
-            board::output(out.motor, out.lights);
+            This::output(out.motor, out.lights);
             shared::ir_publish(out.payload);
             robot.report_with(shared::publish_report);
             robot.eeprom_work(&mut eeprom);

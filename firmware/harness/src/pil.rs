@@ -33,6 +33,7 @@ use teachbots_brain::{
 };
 use teachbots_firmware::brains::Brain;
 use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::pins::{self, Role};
 use teachbots_firmware::robot::Robot;
 use teachbots_firmware::store::{self, Eeprom};
 use teachbots_firmware::{cal, ir, report};
@@ -79,54 +80,32 @@ impl Board {
         }
     }
 
+    /// Its pin map (with its name, clock and register addresses): `firmware/src/pins.rs`,
+    /// the table the board's own code is checked against.
+    pub fn map(self) -> &'static pins::Map {
+        match self {
+            Self::Atmega16 => &pins::ATMEGA16,
+            Self::Atmega328p => &pins::ATMEGA328P,
+        }
+    }
+
     /// Its name (= simavr's core).
     pub fn name(self) -> &'static str {
-        match self {
-            Self::Atmega16 => "atmega16",
-            Self::Atmega328p => "atmega328p",
-        }
+        self.map().name
     }
 
     /// CPU clock, Hz.
     pub fn freq(self) -> u32 {
-        match self {
-            Self::Atmega16 => 8_000_000,
-            Self::Atmega328p => 16_000_000,
-        }
-    }
-
-    /// Data address of UCSRB / UCSR0B (the UART's enables).
-    fn ucsrb(self) -> u16 {
-        match self {
-            Self::Atmega16 => 0x2A,
-            Self::Atmega328p => 0xC1,
-        }
-    }
-
-    /// Data addresses of OCR1AL (left wheel) and OCR1BL (right wheel).
-    fn ocr1(self) -> (u16, u16) {
-        match self {
-            Self::Atmega16 => (0x4A, 0x48),
-            Self::Atmega328p => (0x88, 0x8A),
-        }
-    }
-
-    /// Data address of the IR carrier timer's register holding its clock select (bits 0–2):
-    /// Timer 0's TCCR0 / TCCR0B.
-    fn carrier_clock(self) -> u16 {
-        match self {
-            Self::Atmega16 => 0x53,
-            Self::Atmega328p => 0x45,
-        }
+        self.map().f_cpu
     }
 
     /// The input pins (port, bit) of the remote's buttons, in [`button`]'s bit order
     /// (right, left, forward, stop, learn, test); all active low.
     fn buttons(self) -> [(char, u8); 6] {
-        match self {
-            Self::Atmega16 => [('D', 2), ('D', 3), ('A', 6), ('A', 7), ('C', 6), ('C', 7)],
-            Self::Atmega328p => [('D', 2), ('D', 3), ('D', 4), ('D', 5), ('D', 7), ('B', 0)],
-        }
+        Role::BUTTONS.map(|r| {
+            let (port, bit) = self.map().port_bit(r);
+            (char::from(port), bit)
+        })
     }
 }
 

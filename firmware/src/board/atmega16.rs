@@ -1,51 +1,90 @@
 //! ATmega16 at 8 MHz (crystal), pin-compatible with the paper's ATmega8535.
 //!
-//! | pins | use |
-//! |---|---|
-//! | PA0–PA3 (ADC0–3) | distance sensors front-left, front-right, left, right |
-//! | PA4, PA5 (ADC4, 5) | receiver pair left, right magnitude; tone model: PA4 = averaged magnitude |
-//! | PA6, PA7 | buttons forward, stop (active low, pull-ups) |
-//! | PB0–PB2 | tone detectors left, middle, right (active low, e.g. LM567) |
-//! | PB3 (OC0) | IR transmitter: the robot's carrier |
-//! | PB5–PB7 | ISP (MOSI, MISO, SCK) |
-//! | PC0–PC5 | lights: target, left, right, too close, too far, capture (active high) |
-//! | PC6, PC7 | buttons learn, test |
-//! | PD0, PD1 | UART RXD, TXD: the link (RF serial module) |
-//! | PD2, PD3 | buttons right, left |
-//! | PD4 (OC1B), PD5 (OC1A) | PWM right, left wheel |
-//! | PD6, PD7 | direction left, right wheel (high = backwards) |
+//! The pins: [`teachbots_firmware::pins::ATMEGA16`] (firmware/README.md shows it); the port
+//! masks below come from it, and each pin the code reads or writes by its bit is checked
+//! against it at compile time.
 
 use avr_device::atmega16::Peripherals;
 use teachbots_brain::{Lights, MotorCommand};
 use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::pins::{self, Role};
 use teachbots_firmware::{cal, store};
 
 use crate::shared::{RX, TX};
 
+/// The pin map.
+const MAP: &pins::Map = &pins::ATMEGA16;
+
 /// CPU clock.
-pub const F_CPU: u32 = 8_000_000;
+const F_CPU: u32 = MAP.f_cpu;
+
+/// Each port's outputs (its DDR value) and pulled-up inputs (its PORT value at set-up), A to
+/// D, from the pin map (constants: the map's functions run at compile time only).
+const OUTPUTS: [u8; 4] = [
+    MAP.outputs(b'A'),
+    MAP.outputs(b'B'),
+    MAP.outputs(b'C'),
+    MAP.outputs(b'D'),
+];
+const PULL_UPS: [u8; 4] = [
+    MAP.pull_ups(b'A'),
+    MAP.pull_ups(b'B'),
+    MAP.pull_ups(b'C'),
+    MAP.pull_ups(b'D'),
+];
+/// The ADC channels of the receiver pair's left and right magnitudes.
+const RECEIVERS: [u8; 2] = [MAP.adc(Role::ReceiverLeft), MAP.adc(Role::ReceiverRight)];
 
 fn dp() -> Peripherals {
     // SAFETY: single-core; each register is used by one context (main loop or one interrupt).
     unsafe { Peripherals::steal() }
 }
 
+/// The board: the robot program's calls, as [`pins::Board`] says them.
+pub struct Atmega16;
+
+impl pins::Board for Atmega16 {
+    const PINS: &'static pins::Map = MAP;
+    type Eeprom = Eeprom;
+    #[inline(always)]
+    fn init(id: u8) {
+        init(id);
+    }
+    #[inline(always)]
+    fn read(r: &mut Readings) {
+        read(r);
+    }
+    #[inline(always)]
+    fn output(m: MotorCommand, l: Lights) {
+        output(m, l);
+    }
+    #[inline(always)]
+    fn start_tx() {
+        start_tx();
+    }
+    #[inline(always)]
+    fn eeprom() -> Eeprom {
+        Eeprom
+    }
+}
+
 /// Set up ports, timers, ADC and UART (interrupts still disabled); the IR carrier of robot
 /// `id`.
-pub fn init(id: u8) {
+fn init(id: u8) {
     let p = dp();
     // JTAG off (it owns PC2–PC5 on a new ATmega16): JTD written twice within four cycles.
     let m = p.CPU.mcucsr().read().bits() | 0x80;
     p.CPU.mcucsr().write(|w| unsafe { w.bits(m) });
     p.CPU.mcucsr().write(|w| unsafe { w.bits(m) });
     // Ports: outputs, and pull-ups on the inputs.
-    p.PORTA.porta().write(|w| unsafe { w.bits(0xC0) });
-    p.PORTB.ddrb().write(|w| unsafe { w.bits(0x08) });
-    p.PORTB.portb().write(|w| unsafe { w.bits(0x07) });
-    p.PORTC.ddrc().write(|w| unsafe { w.bits(0x3F) });
-    p.PORTC.portc().write(|w| unsafe { w.bits(0xC0) });
-    p.PORTD.ddrd().write(|w| unsafe { w.bits(0xF2) });
-    p.PORTD.portd().write(|w| unsafe { w.bits(0x0C) });
+    const _: () = assert!(MAP.outputs(b'A') == 0);
+    p.PORTA.porta().write(|w| unsafe { w.bits(PULL_UPS[0]) });
+    p.PORTB.ddrb().write(|w| unsafe { w.bits(OUTPUTS[1]) });
+    p.PORTB.portb().write(|w| unsafe { w.bits(PULL_UPS[1]) });
+    p.PORTC.ddrc().write(|w| unsafe { w.bits(OUTPUTS[2]) });
+    p.PORTC.portc().write(|w| unsafe { w.bits(PULL_UPS[2]) });
+    p.PORTD.ddrd().write(|w| unsafe { w.bits(OUTPUTS[3]) });
+    p.PORTD.portd().write(|w| unsafe { w.bits(PULL_UPS[3]) });
     // Timer 0: the IR carrier, CTC toggling OC0, clk/8.
     let ocr0 = (F_CPU / 16 / cal::carrier_hz(id)).saturating_sub(1);
     p.TC0
@@ -88,12 +127,15 @@ fn adc(ch: u8, top: bool) -> u16 {
 
 /// Read the sensors, tone detectors and buttons into `r` (in place: a `Readings` returned
 /// by value is staged on the stack and copied, which costs flash on an 8-bit chip).
-pub fn read(r: &mut Readings) {
+fn read(r: &mut Readings) {
     let p = dp();
     for (ch, d) in (0..4).zip(r.distance.iter_mut()) {
         *d = adc(ch, true) as u8;
     }
-    r.magnitude = [adc(4, false), adc(5, false)];
+    const _: () =
+        assert!(MAP.adc(Role::DistanceFrontLeft) == 0 && MAP.adc(Role::DistanceFrontRight) == 1);
+    const _: () = assert!(MAP.adc(Role::DistanceLeft) == 2 && MAP.adc(Role::DistanceRight) == 3);
+    r.magnitude = [adc(RECEIVERS[0], false), adc(RECEIVERS[1], false)];
     // Active low: a pressed button or a firing detector reads 0.
     let (a, b, c, d) = (
         !p.PORTA.pina().read().bits(),
@@ -101,23 +143,45 @@ pub fn read(r: &mut Readings) {
         !p.PORTC.pinc().read().bits(),
         !p.PORTD.pind().read().bits(),
     );
+    const _: () = assert!(
+        MAP.is(Role::ToneLeft, b'B', 0)
+            && MAP.is(Role::ToneMiddle, b'B', 1)
+            && MAP.is(Role::ToneRight, b'B', 2)
+    );
     r.tones = b & 0x07;
     // PD2, PD3 right, left (bits 0, 1); PA6, PA7 forward, stop (2, 3); PC6, PC7 learn,
     // test (4, 5).
     const _: () = assert!(button::RIGHT == 1 && button::LEFT == 2 && button::FORWARD == 4);
     const _: () = assert!(button::STOP == 8 && button::LEARN == 16 && button::TEST == 32);
+    const _: () = assert!(MAP.is(Role::ButtonRight, b'D', 2) && MAP.is(Role::ButtonLeft, b'D', 3));
+    const _: () =
+        assert!(MAP.is(Role::ButtonForward, b'A', 6) && MAP.is(Role::ButtonStop, b'A', 7));
+    const _: () = assert!(MAP.is(Role::ButtonLearn, b'C', 6) && MAP.is(Role::ButtonTest, b'C', 7));
     r.buttons = (d >> 2) & 0x03 | (a >> 4) & 0x0C | (c >> 2) & 0x30;
 }
 
 /// Drive the wheels and lights.
-pub fn output(m: MotorCommand, l: Lights) {
+fn output(m: MotorCommand, l: Lights) {
     let p = dp();
     let ((ld, lb), (rd, rb)) = super::wheels(m);
     p.TC1.ocr1a().write(|w| unsafe { w.bits(u16::from(ld)) });
     p.TC1.ocr1b().write(|w| unsafe { w.bits(u16::from(rd)) });
-    let dirs = if lb { 0x40 } else { 0 } | if rb { 0x80 } else { 0 };
-    let d = p.PORTD.portd().read().bits() & 0x3F;
+    const _: () = assert!(
+        MAP.port_bit(Role::DirectionLeft).0 == b'D' && MAP.port_bit(Role::DirectionRight).0 == b'D'
+    );
+    const LEFT_BACK: u8 = MAP.mask(Role::DirectionLeft);
+    const RIGHT_BACK: u8 = MAP.mask(Role::DirectionRight);
+    let dirs = if lb { LEFT_BACK } else { 0 } | if rb { RIGHT_BACK } else { 0 };
+    let d = p.PORTD.portd().read().bits() & !(LEFT_BACK | RIGHT_BACK);
     p.PORTD.portd().write(|w| unsafe { w.bits(d | dirs) });
+    // The lights on PC0–PC5 in the order of their bits in `Lights`.
+    const _: () = {
+        let mut i = 0;
+        while i < 6 {
+            assert!(MAP.is(Role::LIGHTS[i], b'C', i as u8));
+            i += 1;
+        }
+    };
     let c = p.PORTC.portc().read().bits() & 0xC0;
     p.PORTC
         .portc()
@@ -125,7 +189,7 @@ pub fn output(m: MotorCommand, l: Lights) {
 }
 
 /// Start sending the transmit buffer (the data-register-empty interrupt sends each byte).
-pub fn start_tx() {
+fn start_tx() {
     let p = dp();
     let b = p.USART.ucsrb().read().bits();
     p.USART.ucsrb().write(|w| unsafe { w.bits(b | 0x20) });
@@ -157,13 +221,6 @@ fn USART_UDRE() {
 
 /// The EEPROM (512 bytes; the two table records take the first 185).
 pub struct Eeprom;
-
-impl Eeprom {
-    /// The one EEPROM.
-    pub fn take() -> Self {
-        Self
-    }
-}
 
 const _: () = assert!(store::EEPROM_BYTES <= 512);
 

@@ -1,41 +1,84 @@
 //! ATmega328P at 16 MHz: an Arduino Uno or Nano. The six lights and the two direction pins
 //! are on a 74HC595 shift register (the Uno has too few pins for them and the buttons).
 //!
-//! | pins (Arduino) | use |
-//! |---|---|
-//! | PC0–PC3 (A0–A3) | distance sensors front-left, front-right, left, right |
-//! | PC4, PC5 (A4, A5) | receiver pair left, right magnitude; tone model: A4 = averaged magnitude |
-//! | ADC6, ADC7 (Nano A6, A7), PC5 (A5) | tone model: detectors middle, right, left (read as analog, high = not fired) |
-//! | PD0, PD1 (D0, D1) | UART: the link (RF serial module; unplug it to flash over USB) |
-//! | PD2–PD5 (D2–D5) | buttons right, left, forward, stop (active low, pull-ups) |
-//! | PD7 (D7), PB0 (D8) | buttons learn, test |
-//! | PD6 (D6, OC0A) | IR transmitter: the robot's carrier |
-//! | PB1 (D9, OC1A), PB2 (D10, OC1B) | PWM left, right wheel |
-//! | PB3 (D11), PB4 (D12), PB5 (D13) | 74HC595 data, latch, clock: Q0–Q5 lights (target, left, right, too close, too far, capture), Q6 left and Q7 right direction (high = backwards) |
+//! The pins: [`teachbots_firmware::pins::ATMEGA328P`] (firmware/README.md shows it); the
+//! port masks below come from it, and each pin the code reads or writes by its bit is
+//! checked against it at compile time.
 
 use avr_device::atmega328p::Peripherals;
 use teachbots_brain::{Lights, MotorCommand};
 use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::pins::{self, Role};
 use teachbots_firmware::{cal, store};
 
 use crate::shared::{RX, TX};
 
+/// The pin map.
+const MAP: &pins::Map = &pins::ATMEGA328P;
+
 /// CPU clock.
-pub const F_CPU: u32 = 16_000_000;
+const F_CPU: u32 = MAP.f_cpu;
+
+/// Each port's outputs (its DDR value) and pulled-up inputs (its PORT value at set-up), A to
+/// D, from the pin map (constants: the map's functions run at compile time only).
+const OUTPUTS: [u8; 4] = [
+    MAP.outputs(b'A'),
+    MAP.outputs(b'B'),
+    MAP.outputs(b'C'),
+    MAP.outputs(b'D'),
+];
+const PULL_UPS: [u8; 4] = [
+    MAP.pull_ups(b'A'),
+    MAP.pull_ups(b'B'),
+    MAP.pull_ups(b'C'),
+    MAP.pull_ups(b'D'),
+];
+/// The ADC channels of the receiver pair's left and right magnitudes.
+const RECEIVERS: [u8; 2] = [MAP.adc(Role::ReceiverLeft), MAP.adc(Role::ReceiverRight)];
 
 fn dp() -> Peripherals {
     // SAFETY: single-core; each register is used by one context (main loop or one interrupt).
     unsafe { Peripherals::steal() }
 }
 
+/// The board: the robot program's calls, as [`pins::Board`] says them.
+pub struct Atmega328p;
+
+impl pins::Board for Atmega328p {
+    const PINS: &'static pins::Map = MAP;
+    type Eeprom = Eeprom;
+    #[inline(always)]
+    fn init(id: u8) {
+        init(id);
+    }
+    #[inline(always)]
+    fn read(r: &mut Readings) {
+        read(r);
+    }
+    #[inline(always)]
+    fn output(m: MotorCommand, l: Lights) {
+        output(m, l);
+    }
+    #[inline(always)]
+    fn start_tx() {
+        start_tx();
+    }
+    #[inline(always)]
+    fn eeprom() -> Eeprom {
+        Eeprom
+    }
+}
+
 /// Set up ports, timers, ADC and UART (interrupts still disabled); the IR carrier of robot
 /// `id`.
-pub fn init(id: u8) {
+fn init(id: u8) {
     let p = dp();
-    p.PORTB.ddrb().write(|w| unsafe { w.bits(0x3E) });
-    p.PORTB.portb().write(|w| unsafe { w.bits(0x01) });
-    p.PORTD.ddrd().write(|w| unsafe { w.bits(0x42) });
-    p.PORTD.portd().write(|w| unsafe { w.bits(0xBC) });
+    // Port C: the analog inputs only (no pull-ups, inputs after reset).
+    const _: () = assert!(MAP.outputs(b'C') == 0 && MAP.pull_ups(b'C') == 0);
+    p.PORTB.ddrb().write(|w| unsafe { w.bits(OUTPUTS[1]) });
+    p.PORTB.portb().write(|w| unsafe { w.bits(PULL_UPS[1]) });
+    p.PORTD.ddrd().write(|w| unsafe { w.bits(OUTPUTS[3]) });
+    p.PORTD.portd().write(|w| unsafe { w.bits(PULL_UPS[3]) });
     // Timer 0: the IR carrier, CTC toggling OC0A, clk/8.
     let ocr0 = (F_CPU / 16 / cal::carrier_hz(id)).saturating_sub(1);
     p.TC0
@@ -78,27 +121,39 @@ fn adc(ch: u8, top: bool) -> u16 {
 
 /// Read the sensors, tone detectors and buttons into `r` (in place: a `Readings` returned
 /// by value is staged on the stack and copied, which costs flash on an 8-bit chip).
-pub fn read(r: &mut Readings) {
+fn read(r: &mut Readings) {
     let p = dp();
     for (ch, d) in (0..4).zip(r.distance.iter_mut()) {
         *d = adc(ch, true) as u8;
     }
-    r.magnitude = [adc(4, false), adc(5, false)];
+    const _: () =
+        assert!(MAP.adc(Role::DistanceFrontLeft) == 0 && MAP.adc(Role::DistanceFrontRight) == 1);
+    const _: () = assert!(MAP.adc(Role::DistanceLeft) == 2 && MAP.adc(Role::DistanceRight) == 3);
+    r.magnitude = [adc(RECEIVERS[0], false), adc(RECEIVERS[1], false)];
     if cfg!(feature = "tones") {
         // Active-low detector outputs through the ADC (A6 and A7 have no digital input).
         let fired = |ch: u8| adc(ch, false) < 512;
-        r.tones = u8::from(fired(5)) | u8::from(fired(6)) << 1 | u8::from(fired(7)) << 2;
+        const L: u8 = MAP.adc(Role::ToneLeft);
+        const M: u8 = MAP.adc(Role::ToneMiddle);
+        const R: u8 = MAP.adc(Role::ToneRight);
+        r.tones = u8::from(fired(L)) | u8::from(fired(M)) << 1 | u8::from(fired(R)) << 2;
     }
     // Active low: a pressed button reads 0. D2-D5 right, left, forward, stop (bits 0-3);
     // D7 learn (4); B0 test (5).
     let (b, d) = (!p.PORTB.pinb().read().bits(), !p.PORTD.pind().read().bits());
     const _: () = assert!(button::RIGHT == 1 && button::LEFT == 2 && button::FORWARD == 4);
     const _: () = assert!(button::STOP == 8 && button::LEARN == 16 && button::TEST == 32);
+    const _: () = assert!(MAP.is(Role::ButtonRight, b'D', 2) && MAP.is(Role::ButtonLeft, b'D', 3));
+    const _: () =
+        assert!(MAP.is(Role::ButtonForward, b'D', 4) && MAP.is(Role::ButtonStop, b'D', 5));
+    const _: () = assert!(MAP.is(Role::ButtonLearn, b'D', 7) && MAP.is(Role::ButtonTest, b'B', 0));
     r.buttons = (d >> 2) & 0x0F | (d >> 3) & 0x10 | (b << 5) & 0x20;
 }
 
 /// Clock a byte into the 74HC595 (Q7 first) and latch it.
 fn shift_out(v: u8) {
+    const _: () = assert!(MAP.is(Role::ShiftData, b'B', 3) && MAP.is(Role::ShiftLatch, b'B', 4));
+    const _: () = assert!(MAP.is(Role::ShiftClock, b'B', 5));
     let p = dp();
     let port = |data: bool, latch: bool, clock: bool| {
         let keep = p.PORTB.portb().read().bits() & !0x38;
@@ -115,16 +170,25 @@ fn shift_out(v: u8) {
 }
 
 /// Drive the wheels and lights.
-pub fn output(m: MotorCommand, l: Lights) {
+fn output(m: MotorCommand, l: Lights) {
     let p = dp();
     let ((ld, lb), (rd, rb)) = super::wheels(m);
     p.TC1.ocr1a().write(|w| unsafe { w.bits(u16::from(ld)) });
     p.TC1.ocr1b().write(|w| unsafe { w.bits(u16::from(rd)) });
+    // Q0–Q5 the lights in the order of their bits in `Lights`, Q6 and Q7 the directions.
+    const _: () = {
+        let mut i = 0;
+        while i < 6 {
+            assert!(MAP.is_shift(Role::LIGHTS[i], i as u8));
+            i += 1;
+        }
+        assert!(MAP.is_shift(Role::DirectionLeft, 6) && MAP.is_shift(Role::DirectionRight, 7));
+    };
     shift_out((l.0 & 0x3F) | u8::from(lb) << 6 | u8::from(rb) << 7);
 }
 
 /// Start sending the transmit buffer (the data-register-empty interrupt sends each byte).
-pub fn start_tx() {
+fn start_tx() {
     let p = dp();
     let b = p.USART0.ucsr0b().read().bits();
     p.USART0.ucsr0b().write(|w| unsafe { w.bits(b | 0x20) });
@@ -163,13 +227,6 @@ fn USART_UDRE() {
 
 /// The EEPROM (1 KiB; the two table records take the first 185 bytes).
 pub struct Eeprom;
-
-impl Eeprom {
-    /// The one EEPROM.
-    pub fn take() -> Self {
-        Self
-    }
-}
 
 const _: () = assert!(store::EEPROM_BYTES <= 1024);
 

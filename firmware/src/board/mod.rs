@@ -1,16 +1,17 @@
-//! The boards: registers through the `avr-device` crate. Each board module gives the same
-//! small interface (`init`, `read`, `output`, `start_tx`, `sleep_unless`, `Eeprom`) and its
-//! own interrupts; the pin maps are in `firmware/README.md`.
+//! The boards: registers through the `avr-device` crate. Each board module implements the
+//! same interface, [`teachbots_firmware::pins::Board`] (set-up, readings, outputs, the UART's
+//! transmit start, the EEPROM), as [`This`], and has its own interrupts; its pins are its
+//! table in [`teachbots_firmware::pins`].
 
 #[cfg(feature = "atmega16")]
 mod atmega16;
 #[cfg(feature = "atmega16")]
-pub use atmega16::*;
+pub use atmega16::Atmega16 as This;
 
 #[cfg(feature = "atmega328p")]
 mod atmega328p;
 #[cfg(feature = "atmega328p")]
-pub use atmega328p::*;
+pub use atmega328p::Atmega328p as This;
 
 pub use teachbots_firmware::wheels::wheels;
 

@@ -56,10 +56,12 @@ impl AvrChip {
         // The buttons right and left are on INT0/INT1's pins (PD2, PD3), and the program
         // enables no external interrupt: a held button need not be polled every cycle.
         c.sim.level_poll(false);
-        if board == Board::Atmega328p {
-            // Lights and direction pins through a 74HC595 on D11 (data), D12 (latch), D13
-            // (clock) = PB3, PB4, PB5.
-            c.sim.watch_595('B', 3, 4, 5);
+        let map = board.map();
+        if map.at(Role::ShiftData).is_some() {
+            // Lights and direction pins through a 74HC595 (data, latch, clock pins).
+            let [(port, data), (_, latch), (_, clock)] =
+                [Role::ShiftData, Role::ShiftLatch, Role::ShiftClock].map(|r| map.port_bit(r));
+            c.sim.watch_595(char::from(port), data, latch, clock);
         }
         c.feed(&Readings::default());
         c.boot()?;
@@ -86,7 +88,7 @@ impl AvrChip {
     /// robot being switched on).
     fn boot(&mut self) -> anyhow::Result<()> {
         self.sim.poke(self.step_at, &[0; 4]);
-        let ucsrb = self.board.ucsrb();
+        let ucsrb = self.board.map().regs.ucsrb;
         self.sim.poke(ucsrb, &[0]);
         let started = self
             .sim
@@ -110,7 +112,7 @@ impl AvrChip {
     /// loop took 3.1× the host instructions (callgrind, `bench firmware`). The E3 arm's test (`tests/e3.rs`, the AVR chaser bit for bit with
     /// the host build) checks that the chip decides the same.
     fn stop_carrier(&mut self) {
-        let at = self.board.carrier_clock();
+        let at = self.board.map().regs.carrier_clock;
         let v = self.sim.peek(at, 1)[0];
         self.sim.io_write(at, v & !0x07);
     }
@@ -147,33 +149,43 @@ impl AvrChip {
         )
     }
 
-    /// Set the pins and the ADC to these readings.
+    /// Set the pins and the ADC to these readings, where the board's pin map puts them.
     fn feed(&mut self, r: &Readings) {
-        for (ch, &d) in (0_u8..).zip(r.distance.iter()) {
+        let map = self.board.map();
+        for (&role, &d) in Role::DISTANCE.iter().zip(r.distance.iter()) {
             // The program reads the top 8 bits of the 10-bit conversion.
-            self.sim.adc(ch, millivolts(u16::from(d) << 2));
+            self.sim.adc(map.adc(role), millivolts(u16::from(d) << 2));
         }
-        self.sim.adc(4, millivolts(r.magnitude[0]));
-        let fired = |i: u8| r.tones & (1 << i) != 0;
-        match self.board {
-            Board::Atmega16 => {
-                self.sim.adc(5, millivolts(r.magnitude[1]));
-                for i in 0..3 {
-                    // Active-low detector outputs on PB0–PB2.
-                    self.sim.pin('B', i, !fired(i));
-                }
+        let tones = self.tones_image();
+        self.sim
+            .adc(map.adc(Role::ReceiverLeft), millivolts(r.magnitude[0]));
+        let right = map.at(Role::ReceiverRight);
+        // A pin that is the right receiver in one model and a tone detector in the other
+        // (the ATmega328P's A5) takes the right receiver's reading in the pair model only.
+        let shared = |role: Role| map.at(role) == right;
+        if !(tones && Role::TONES.into_iter().any(shared)) {
+            self.sim
+                .adc(map.adc(Role::ReceiverRight), millivolts(r.magnitude[1]));
+        }
+        for (i, role) in (0_u8..).zip(Role::TONES) {
+            let fired = r.tones & (1 << i) != 0;
+            if shared(role) && !tones {
+                continue;
             }
-            Board::Atmega328p => {
-                // Active-low detector outputs on A5–A7, read through the ADC; in the tone
-                // model A5 is the left detector, else the right receiver.
-                let detector = |on: bool| if on { 0 } else { 5000 };
-                if self.tones_image() {
-                    self.sim.adc(5, detector(fired(0)));
-                } else {
-                    self.sim.adc(5, millivolts(r.magnitude[1]));
+            match map.at(role) {
+                // Active-low detector outputs read through the ADC.
+                Some(pins::At::Adc(ch) | pins::At::Port { adc: Some(ch), .. }) => {
+                    self.sim.adc(ch, if fired { 0 } else { 5000 });
                 }
-                self.sim.adc(6, detector(fired(1)));
-                self.sim.adc(7, detector(fired(2)));
+                // Active-low detector outputs on port pins.
+                Some(pins::At::Port {
+                    port,
+                    bit,
+                    adc: None,
+                }) => {
+                    self.sim.pin(char::from(port), bit, !fired);
+                }
+                Some(pins::At::Shift(_)) | None => {}
             }
         }
         for (i, (port, bit)) in self.board.buttons().into_iter().enumerate() {
@@ -185,25 +197,32 @@ impl AvrChip {
         self.mailbox().is_some_and(|m| m.tones)
     }
 
-    /// The wheels and lights as the pins show them.
+    /// The wheels and lights as the pins show them, where the board's pin map puts them.
     fn pins(&self) -> (MotorCommand, Lights) {
-        let (a, b) = self.board.ocr1();
-        let (left, right) = (self.sim.peek(a, 1)[0], self.sim.peek(b, 1)[0]);
-        let (lights, lb, rb) = match self.board {
-            Board::Atmega16 => {
-                let c = self.sim.peek(0x35, 1)[0];
-                let d = self.sim.peek(0x32, 1)[0];
-                (c & 0x3F, d & 0x40 != 0, d & 0x80 != 0)
-            }
-            Board::Atmega328p => {
-                let q = self.sim.shift_register();
-                (q & 0x3F, q & 0x40 != 0, q & 0x80 != 0)
-            }
+        let map = self.board.map();
+        let (left, right) = (
+            self.sim.peek(map.regs.ocr1al, 1)[0],
+            self.sim.peek(map.regs.ocr1bl, 1)[0],
+        );
+        let q = if map.at(Role::ShiftData).is_some() {
+            self.sim.shift_register()
+        } else {
+            0
         };
+        let high = |role: Role| match map.at(role) {
+            Some(pins::At::Port { port, bit, .. }) => map
+                .port_register(port)
+                .is_some_and(|at| self.sim.peek(at, 1)[0] & (1 << bit) != 0),
+            Some(pins::At::Shift(b)) => q & (1 << b) != 0,
+            Some(pins::At::Adc(_)) | None => false,
+        };
+        let lights = (0_u8..)
+            .zip(Role::LIGHTS)
+            .fold(0, |l, (i, role)| l | u8::from(high(role)) << i);
         (
             MotorCommand {
-                left: wheel_speed(left, lb),
-                right: wheel_speed(right, rb),
+                left: wheel_speed(left, high(Role::DirectionLeft)),
+                right: wheel_speed(right, high(Role::DirectionRight)),
             },
             Lights(lights),
         )
