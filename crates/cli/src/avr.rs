@@ -9,7 +9,7 @@ use anyhow::{Context as _, bail};
 use teachbots_brain::{AvoidTable, FollowTable};
 use teachbots_lab::lesson::{Lesson, SimPupil};
 use teachbots_lab::teacher::Nobody;
-use teachbots_link::emu::Served;
+use teachbots_link::emu::SerialRobot;
 use teachbots_link::wire::{Receiver, TableImage};
 use teachbots_sim::{Controller, World};
 use teachbots_simavr::pil::{AvrChip, ChipController, MemEeprom};
@@ -105,7 +105,7 @@ impl AvrHost {
     }
 }
 
-impl Served for AvrHost {
+impl SerialRobot for AvrHost {
     fn control_step(&mut self) {
         if let Err(e) = self.lesson.step(&mut Nobody) {
             eprintln!("teachbots emulate: {e}");

@@ -22,7 +22,9 @@ use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, initial_follow};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Nobody;
 use teachbots_lab::trainer::Trainer;
-use teachbots_link::emu::{Body, Emulator, InWorld, STEP_MS, Served, StandIn, serve as link_serve};
+use teachbots_link::emu::{
+    Body, Emulator, OrbitArena, STEP_MS, SerialRobot, WorldSlot, serve as link_serve,
+};
 use teachbots_link::serial::Pty;
 use teachbots_link::wire::Receiver;
 use teachbots_sim::rng::{Stream, at, seed32_for};
@@ -74,7 +76,7 @@ pub const NO_AVR: &str = "this teachbots was built without the AVR simulator. In
 
 /// The emulated firmware in a world robot's controller slot.
 #[derive(Clone, Debug)]
-struct Firmware(Emulator<InWorld>);
+struct Firmware(Emulator<WorldSlot>);
 
 impl ExternalController for Firmware {
     fn control_step(&mut self, input: ControlInput<'_>) -> Output {
@@ -98,7 +100,7 @@ pub(crate) struct SimHost {
 }
 
 impl SimHost {
-    fn firmware(&mut self) -> Option<&mut Emulator<InWorld>> {
+    fn firmware(&mut self) -> Option<&mut Emulator<WorldSlot>> {
         let i = self.index;
         let w = self.lesson.pupil_mut().world_mut();
         w.external_mut::<Firmware>(i).map(|f| &mut f.0)
@@ -115,7 +117,7 @@ impl SimHost {
     }
 }
 
-impl Served for SimHost {
+impl SerialRobot for SimHost {
     fn control_step(&mut self) {
         // The teacher is at the other end of the serial line: its advice reaches the firmware
         // directly, so the session holds no button of its own.
@@ -131,7 +133,7 @@ impl Served for SimHost {
 }
 
 fn serve(
-    robot: &mut dyn Served,
+    robot: &mut dyn SerialRobot,
     a: &Args,
     id: u8,
     scenario: &str,
@@ -177,7 +179,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         let brain = ChaserBrain::new(a.id, avoid, follow);
         let seed = brain_seed(root, 0);
-        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, seed, StandIn::new());
+        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, seed, OrbitArena::new());
         let body = emu.body().describe();
         return serve(
             &mut emu,
@@ -318,6 +320,6 @@ pub(crate) fn world_host(
         lesson: Lesson::new(pupil),
         index,
     };
-    Served::control_step(&mut host);
+    SerialRobot::control_step(&mut host);
     Ok(host)
 }

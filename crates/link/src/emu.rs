@@ -4,7 +4,7 @@
 //! runs [`ChaserBrain::step`] and drives its wheels; between steps it answers frames from the
 //! serial line. The body is behind the small [`Body`] trait (sense → [`Raw`], act ←
 //! [`MotorCommand`], advance one control step), so the same emulator runs on the simulator's
-//! world or on the stand-in [`StandIn`] body.
+//! world or on the stand-in [`OrbitArena`] body.
 //!
 //! Timing: a request is answered as soon as it is read. Advice received while step `k` is the
 //! latest drives step `k + 1`, so it acts within one control step; its [`Message::Ack`] carries
@@ -60,12 +60,12 @@ pub struct Emulator<B> {
 /// world senses and acts, and steps the firmware in the robot's controller slot through
 /// [`Emulator::firmware_step`]; there is no second brain.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct InWorld;
+pub struct WorldSlot;
 
-impl Emulator<InWorld> {
+impl Emulator<WorldSlot> {
     /// Firmware for a world's robot: nothing runs until the world steps it.
     pub fn in_world(brain: ChaserBrain, cfg: Config, seed: u32) -> Self {
-        Self::unstepped(brain, cfg, seed, InWorld)
+        Self::unstepped(brain, cfg, seed, WorldSlot)
     }
 }
 
@@ -99,7 +99,7 @@ impl<B: Body> Emulator<B> {
     }
 }
 
-impl<B: Body> Served for Emulator<B> {
+impl<B: Body> SerialRobot for Emulator<B> {
     fn control_step(&mut self) {
         Emulator::control_step(self);
     }
@@ -110,7 +110,7 @@ impl<B: Body> Served for Emulator<B> {
 
 /// What [`serve`] runs: something that takes a 32 ms control step (the firmware and the body
 /// it lives in) and answers the bytes of the serial line.
-pub trait Served {
+pub trait SerialRobot {
     /// One control step of the robot and its world.
     fn control_step(&mut self);
     /// Feed received bytes; the replies to send, encoded, are appended to `out`.
@@ -300,7 +300,7 @@ impl<B> Emulator<B> {
 /// Run `robot` in real time × `speed` on a serial port (the robot's end of a pty), answering
 /// requests, until `stop` is set or `max_steps` steps have run.
 pub fn serve(
-    robot: &mut dyn Served,
+    robot: &mut dyn SerialRobot,
     port: &mut dyn SerialPort,
     speed: f64,
     stop: &AtomicBool,
@@ -369,7 +369,7 @@ pub fn serve(
 ///   heading and 150 cm, each with strength `K / L²` (`K = 2^26`, the brain's default
 ///   calibration).
 #[derive(Clone, Debug)]
-pub struct StandIn {
+pub struct OrbitArena {
     /// Chaser position (cm) and heading (rad, 0 = +x, counter-clockwise).
     pub chaser: (f64, f64, f64),
     /// Target angle on its circle (rad).
@@ -377,7 +377,7 @@ pub struct StandIn {
     motor: MotorCommand,
 }
 
-impl Default for StandIn {
+impl Default for OrbitArena {
     fn default() -> Self {
         Self::new()
     }
@@ -393,7 +393,7 @@ const TARGET_SPEED: f64 = 4.0;
 /// The target's ID (= IR carrier), one of the brain's default target carriers.
 pub const TARGET_ID: u8 = 4;
 
-impl StandIn {
+impl OrbitArena {
     /// The chaser at (100, 40) facing the target, which starts at the top of its circle,
     /// (100, 140), 100 cm away: "too far" until taught to close in.
     pub fn new() -> Self {
@@ -431,7 +431,7 @@ impl StandIn {
     }
 }
 
-impl Body for StandIn {
+impl Body for OrbitArena {
     fn sense(&mut self) -> Raw {
         let (x, y, th) = self.chaser;
         let mut raw = Raw::default();

@@ -11,7 +11,7 @@ use teachbots_brain::{
     Behaviour, ChaserBrain, DEFAULT_CONFIG, FollowAction, Mode, QTable, XorShift32,
 };
 use teachbots_link::client::{Client, LinkError};
-use teachbots_link::emu::{Emulator, STEP_MS, StandIn};
+use teachbots_link::emu::{Emulator, OrbitArena, STEP_MS};
 use teachbots_link::fault::{FaultInjector, FaultRates};
 use teachbots_link::serial::{self, Pty};
 use teachbots_link::wire::{self, ErrorCode, Frame, Message, Receiver, TableImage};
@@ -22,7 +22,7 @@ use crate::util::pattern_image;
 struct Robot {
     path: String,
     stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<Emulator<StandIn>>>,
+    thread: Option<JoinHandle<Emulator<OrbitArena>>>,
 }
 
 impl Robot {
@@ -35,7 +35,7 @@ impl Robot {
             ChaserBrain::new(0, avoid, follow),
             DEFAULT_CONFIG,
             seed,
-            StandIn::new(),
+            OrbitArena::new(),
         );
         if record {
             emu.record();
@@ -67,7 +67,7 @@ impl Robot {
         Client::new(serial::open(&self.path, 115_200).expect("open the pty slave"))
     }
 
-    fn stop(mut self) -> Emulator<StandIn> {
+    fn stop(mut self) -> Emulator<OrbitArena> {
         self.stop.store(true, Ordering::Relaxed);
         self.thread.take().unwrap().join().expect("emulator thread")
     }

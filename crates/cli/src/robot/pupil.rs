@@ -215,7 +215,7 @@ mod tests {
     use teachbots_lab::lesson::{Lesson, SimPupil, initial_follow};
     use teachbots_lab::sections::LabSections;
     use teachbots_lab::teacher::Scripted;
-    use teachbots_link::emu::Served;
+    use teachbots_link::emu::SerialRobot;
     use teachbots_link::wire::{Message, Receiver};
     use teachbots_sim::Scenario;
 
