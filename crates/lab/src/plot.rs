@@ -264,6 +264,51 @@ pub fn histogram(
     })
 }
 
+/// The follow table as a [`qtable_heatmap`]: its nine states by name, its four actions.
+pub fn follow_table_heatmap(
+    path: &Path,
+    title: &str,
+    t: &teachbots_brain::FollowTable,
+) -> Result<(), PlotError> {
+    let labels: Vec<String> = (0..9)
+        .map(|i| {
+            teachbots_brain::FollowState::from_index(i)
+                .label()
+                .to_string()
+        })
+        .collect();
+    let rows: Vec<Vec<u8>> = t.rows().iter().map(|r| r.to_vec()).collect();
+    qtable_heatmap(
+        path,
+        title,
+        &labels,
+        &["right", "left", "forward", "stop"],
+        &rows,
+    )
+}
+
+/// The avoidance table as a [`qtable_heatmap`]: its sixteen states by the sensors on
+/// (`FL+R`, …, `clear`), its three actions.
+pub fn avoid_table_heatmap(
+    path: &Path,
+    title: &str,
+    t: &teachbots_brain::AvoidTable,
+) -> Result<(), PlotError> {
+    let labels: Vec<String> = (0..16)
+        .map(|i| {
+            let n = ["FL", "FR", "L", "R"];
+            let on: Vec<&str> = (0..4).filter(|b| i & (1 << b) != 0).map(|b| n[b]).collect();
+            if on.is_empty() {
+                "clear".to_string()
+            } else {
+                on.join("+")
+            }
+        })
+        .collect();
+    let rows: Vec<Vec<u8>> = t.rows().iter().map(|r| r.to_vec()).collect();
+    qtable_heatmap(path, title, &labels, &["right", "left", "forward"], &rows)
+}
+
 /// A Q-table as a heat map: one row per state, one column per action, the value written in
 /// each cell and the greedy action outlined.
 pub fn qtable_heatmap(

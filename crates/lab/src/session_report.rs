@@ -13,9 +13,7 @@ use teachbots_tables::{Tables, to_c_header};
 use crate::follow::{TeachResult, follow_test};
 use crate::lesson::Tally;
 use crate::plot::{self, Series};
-use crate::reproduce::{
-    LabError, file_err, follow_labels, opt_s, test_cells, write, write_png_bytes,
-};
+use crate::reproduce::{LabError, file_err, opt_s, test_cells, write, write_png_bytes};
 
 /// The test length of the report, s (E3's).
 pub const TEST_S: f64 = 120.0;
@@ -58,16 +56,10 @@ pub fn write_session_report(
         &out.join("figures/track.png"),
         &render::png(&world, 900).map_err(|e| file_err(out, e))?,
     )?;
-    plot::qtable_heatmap(
+    plot::follow_table_heatmap(
         &out.join("figures/follow_table.png"),
         &format!("{}: the taught follow table (greedy outlined)", info.name),
-        &follow_labels(),
-        &["right", "left", "forward", "stop"],
-        &r.table
-            .rows()
-            .iter()
-            .map(|x| x.to_vec())
-            .collect::<Vec<_>>(),
+        &r.table,
     )?;
     plot::line_chart(
         &out.join("figures/learning.png"),

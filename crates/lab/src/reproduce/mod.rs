@@ -15,7 +15,6 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use teachbots_brain::FollowState;
 use teachbots_sim::{Scenario, render};
 
 use crate::ablations::{Ablation, ablations};
@@ -133,26 +132,6 @@ pub struct Shard {
     pub e5: Vec<Ablation>,
 }
 
-pub(crate) fn follow_labels() -> Vec<String> {
-    (0..9)
-        .map(|i| FollowState::from_index(i).label().to_string())
-        .collect()
-}
-
-fn avoid_labels() -> Vec<String> {
-    (0..16)
-        .map(|i| {
-            let n = ["FL", "FR", "L", "R"];
-            let on: Vec<&str> = (0..4).filter(|b| i & (1 << b) != 0).map(|b| n[b]).collect();
-            if on.is_empty() {
-                "clear".to_string()
-            } else {
-                on.join("+")
-            }
-        })
-        .collect()
-}
-
 /// Run E1–E5 (or one shard of E4) and write the folder; returns the report's path and its
 /// summary, or the shard file's path.
 pub fn run(opts: &Options) -> Result<Written, LabError> {
@@ -198,16 +177,10 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
         &render::png(&e1_track, 900).map_err(|e| file_err(out, e))?,
     )?;
     let e1_avoid = e1.tables[0];
-    plot::qtable_heatmap(
+    plot::avoid_table_heatmap(
         &out.join("figures/e1_avoid_table.png"),
         "E1: learned avoidance table (greedy action outlined)",
-        &avoid_labels(),
-        &["right", "left", "forward"],
-        &e1.tables[0]
-            .rows()
-            .iter()
-            .map(|r| r.to_vec())
-            .collect::<Vec<_>>(),
+        &e1.tables[0],
     )?;
 
     say("E2: avoidance, 4 robots");
@@ -261,19 +234,13 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
                 &render::png(&t, 900).map_err(|e| file_err(out, e))?,
             )?;
         }
-        plot::qtable_heatmap(
+        plot::follow_table_heatmap(
             &out.join(format!("figures/e3_follow_{}.png", teacher.name())),
             &format!(
                 "E3: follow table taught by {} (greedy outlined)",
                 teacher.name()
             ),
-            &follow_labels(),
-            &["right", "left", "forward", "stop"],
-            &r.table
-                .rows()
-                .iter()
-                .map(|x| x.to_vec())
-                .collect::<Vec<_>>(),
+            &r.table,
         )?;
         curves.push(Series {
             label: teacher.name().into(),
@@ -305,17 +272,10 @@ pub fn run(opts: &Options) -> Result<Written, LabError> {
             &render::png(&t, 900).map_err(|e| file_err(out, e))?,
         )?;
     }
-    plot::qtable_heatmap(
+    plot::follow_table_heatmap(
         &out.join("figures/e3_follow_tones.png"),
         "E3b: follow table, tone detectors (greedy outlined)",
-        &follow_labels(),
-        &["right", "left", "forward", "stop"],
-        &e3_tones
-            .table
-            .rows()
-            .iter()
-            .map(|x| x.to_vec())
-            .collect::<Vec<_>>(),
+        &e3_tones.table,
     )?;
 
     let follow = e3[0].table;
