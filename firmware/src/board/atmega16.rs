@@ -40,33 +40,7 @@ fn dp() -> Peripherals {
     unsafe { Peripherals::steal() }
 }
 
-/// The board: the robot program's calls, as [`pins::Board`] says them.
-pub struct Atmega16;
-
-impl pins::Board for Atmega16 {
-    const PINS: &'static pins::Map = MAP;
-    type Eeprom = Eeprom;
-    #[inline(always)]
-    fn init(id: u8) {
-        init(id);
-    }
-    #[inline(always)]
-    fn read(r: &mut Readings) {
-        read(r);
-    }
-    #[inline(always)]
-    fn output(m: MotorCommand, l: Lights) {
-        output(m, l);
-    }
-    #[inline(always)]
-    fn start_tx() {
-        start_tx();
-    }
-    #[inline(always)]
-    fn eeprom() -> Eeprom {
-        Eeprom
-    }
-}
+super::board!(Atmega16, MAP);
 
 /// Set up ports, timers, ADC and UART (interrupts still disabled); the IR carrier of robot
 /// `id`.

@@ -3,6 +3,41 @@
 //! transmit start, the EEPROM), as [`This`], and has its own interrupts; its pins are its
 //! table in [`teachbots_firmware::pins`].
 
+/// The board's type and its [`Board`](teachbots_firmware::pins::Board) implementation: the
+/// module's own `init`, `read`, `output`, `start_tx` and `Eeprom`, with its pin map.
+macro_rules! board {
+    ($name:ident, $map:expr) => {
+        /// The board: the robot program's calls, as [`pins::Board`] says them.
+        pub struct $name;
+
+        impl pins::Board for $name {
+            const PINS: &'static pins::Map = $map;
+            type Eeprom = Eeprom;
+            #[inline(always)]
+            fn init(id: u8) {
+                init(id);
+            }
+            #[inline(always)]
+            fn read(r: &mut Readings) {
+                read(r);
+            }
+            #[inline(always)]
+            fn output(m: MotorCommand, l: Lights) {
+                output(m, l);
+            }
+            #[inline(always)]
+            fn start_tx() {
+                start_tx();
+            }
+            #[inline(always)]
+            fn eeprom() -> Eeprom {
+                Eeprom
+            }
+        }
+    };
+}
+use board;
+
 #[cfg(feature = "atmega16")]
 mod atmega16;
 #[cfg(feature = "atmega16")]
