@@ -5,7 +5,7 @@
 //! It answers byte for byte as the codec's robot side (`teachbots_link::wire::Receiver::
 //! push_request`, `Request::parse` and `Receiver::encode`) does: the same replies, the same
 //! errors for intact frames that cannot be obeyed, the same silence for corrupt ones. The
-//! host tests in `robot.rs` run both on the same byte streams and compare every reply.
+//! host tests in `robot/tests.rs` run both on the same byte streams and compare every reply.
 //! What it leaves out is the codec's generality: no `Frame`, no `Message`, no error values
 //! with offsets for corrupt frames (which get no reply), only the requests a robot takes.
 
