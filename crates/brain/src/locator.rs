@@ -17,7 +17,7 @@
 //! * Lengths are in the calibration's distance unit (the built-in scenarios use 1 cm).
 //! * `L_i²` is computed in 1/16 unit² (`FRAC_BITS = 4`): `L_i²·16 = (16·K) / S_i`, one 32-bit
 //!   division. `K` must therefore be at most `2^27` ([`K_MAX`]).
-//! * `D` comes from a binary search for the largest `k ≤ 250` with `k² ≤ D²`
+//! * `D` comes from a bitwise search (8 steps) for the largest `k ≤ 250` with `k² ≤ D²`
 //!   ([`isqrt_floor`]); each `k²` is computed (one 8 × 8-bit multiply on the megaAVR), not
 //!   looked up: a 500-byte table of squares would be copied into the SRAM of a Harvard-machine
 //!   microcontroller, which the paper's ATmega8535 (512 B) does not have. The whole-unit
@@ -64,7 +64,7 @@ pub struct Fix {
     pub cos100: i8,
 }
 
-/// `⌊√x⌋` for `x` up to 62 500 (= 250²) by binary search; 250 for anything larger.
+/// `⌊√x⌋` for `x` up to 62 500 (= 250²), one result bit at a time; 250 for anything larger.
 ///
 /// The squares are computed as the search goes (8 steps), so no table is needed: the same
 /// results as a search in a table of the squares 1..=250, proven for every `x` in
@@ -73,20 +73,18 @@ pub fn isqrt_floor(x: u32) -> u8 {
     // Every x from 250² on gives 250, so the search runs on x capped there, in 16 bits
     // (an 8-bit chip compares two bytes instead of four).
     let x = x.min(62_500) as u16;
-    // Invariant: lo² ≤ x, and hi² > x or hi = 251 (so the answer is in lo..hi).
-    let mut lo = 0_u8;
-    let mut hi = 251_u16;
-    while hi.wrapping_sub(u16::from(lo)) > 1 {
-        // lo < hi ≤ 251, so neither the difference nor the sum can wrap.
-        let mid = u16::from(lo).wrapping_add(hi.wrapping_sub(u16::from(lo)) >> 1);
-        // mid ≤ 250, so mid² ≤ 62 500 fits u16.
-        if mid.wrapping_mul(mid) <= x {
-            lo = mid as u8;
-        } else {
-            hi = mid;
+    // Invariant: r² ≤ x, and r is ⌊√x⌋ in its bits above `bit`. Each candidate is at most
+    // 255, so its square (≤ 65 025) fits u16 and is one 8 × 8-bit multiply on the megaAVR.
+    let mut r = 0_u8;
+    let mut bit = 0x80_u8;
+    while bit != 0 {
+        let c = r | bit;
+        if u16::from(c).wrapping_mul(u16::from(c)) <= x {
+            r = c;
         }
+        bit >>= 1;
     }
-    lo
+    r
 }
 
 /// `L² · 16 = 16·K / S`; None for a zero strength or an out-of-range `K`.
@@ -194,6 +192,23 @@ mod tests {
 
     /// The search of the original firmware: a binary search in a table of the squares
     /// 1..=250 (`SQUARES[i] = (i+1)²`). The table-free search must agree with it everywhere.
+    /// [`isqrt_floor`] as it was before the bitwise search (a binary search on `lo..hi`,
+    /// 9 steps): the new one must equal it for every `x`.
+    fn isqrt_binary_search(x: u32) -> u8 {
+        let x = x.min(62_500) as u16;
+        let mut lo = 0_u8;
+        let mut hi = 251_u16;
+        while hi - u16::from(lo) > 1 {
+            let mid = u16::from(lo) + (hi - u16::from(lo)) / 2;
+            if mid * mid <= x {
+                lo = mid as u8;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
     fn isqrt_by_table(x: u32) -> u8 {
         let squares: Vec<u32> = (1..=250_u32).map(|k| k * k).collect();
         let (mut lo, mut hi) = (0_usize, squares.len());
@@ -384,6 +399,24 @@ mod tests {
         for x in 0..=62_500_u32 {
             let r = u32::from(isqrt_floor(x));
             assert!(r * r <= x && (r + 1) * (r + 1) > x, "x = {x}");
+        }
+    }
+
+    /// Every `u32`: both searches start from `x.min(62 500)`, so every `x` above 62 500 is the
+    /// case `x = 62 500`, and the 62 501 capped values are all compared; the whole range is
+    /// also swept (every 65 537th value, and the first and last million) without the cap's
+    /// help.
+    #[test]
+    fn bitwise_isqrt_equals_the_old_binary_search_for_every_input() {
+        for x in 0..=62_500_u32 {
+            assert_eq!(isqrt_floor(x), isqrt_binary_search(x), "x = {x}");
+        }
+        let sweep = (0..=u32::MAX / 65_537).map(|i| i * 65_537);
+        for x in sweep
+            .chain(0..1_000_000)
+            .chain(u32::MAX - 1_000_000..=u32::MAX)
+        {
+            assert_eq!(isqrt_floor(x), isqrt_binary_search(x), "x = {x}");
         }
     }
 
