@@ -93,9 +93,10 @@ fn len_sq_q4(k: u32, s: u32) -> Option<u32> {
     num.checked_div(s)
 }
 
-/// `n / d` (0 for `d = 0`), in 16-bit arithmetic when both fit: an 8-bit chip has no divider,
-/// and its software division takes about a third of the time for 16-bit numbers. Below 250
-/// units the interpolation's `n` is under `16·(2k + 1) ≤ 8016`, so it always fits there.
+/// `n / d` (0 for `d = 0`), in 16-bit arithmetic when both fit. The interpolation took its
+/// quotient this way until one 32-bit division proved 42 B smaller on the 8-bit chip (and a
+/// few hundred cycles slower); kept as the reference of the tests.
+#[cfg(test)]
 fn div_narrow(n: u32, d: u32) -> u32 {
     match (u16::try_from(n), u16::try_from(d)) {
         (Ok(n), Ok(d)) => n.checked_div(d).map_or(0, u32::from),
@@ -118,7 +119,10 @@ fn distance_from_sq_q4(dd_q4: u32) -> (u8, u32) {
     let k_q4 = k16 << FRAC_BITS;
     let up = rem > u32::from(k_q4.wrapping_add(4));
     let rounded = k.wrapping_add(u8::from(up)).min(MAX_DISTANCE);
-    let frac = div_narrow(rem, u32::from(k16.wrapping_mul(2).wrapping_add(1)));
+    // The divisor 2k + 1 is odd, so never zero (and the zero check compiles away).
+    let frac = rem
+        .checked_div(u32::from(k16.wrapping_shl(1) | 1))
+        .unwrap_or(0);
     (rounded, u32::from(k_q4).wrapping_add(frac))
 }
 
