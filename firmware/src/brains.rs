@@ -10,7 +10,7 @@
 //! [`Robot`]: crate::robot::Robot
 
 use teachbots_brain::{
-    ChaserBrain, FollowAction, IrChannel, Mode, Output, QTable, TargetBrain, XorShift32,
+    ChaserBrain, Config, FollowAction, IrChannel, Mode, Output, QTable, TargetBrain, XorShift32,
 };
 
 use crate::cal;
@@ -24,6 +24,8 @@ pub trait Brain {
     const ID: u8;
     /// The mode the remote's learn button sets.
     const LEARN: Mode;
+    /// The configuration it steps with.
+    const CONFIG: Config;
     /// Whether the receivers hear the target in these readings, and then its strengths
     /// written into `s` (`inputs::target_strengths_into`; a target senses no target).
     fn hears(r: &Readings, s: &mut [u32; 3]) -> bool;
@@ -73,6 +75,7 @@ impl Brain for ChaserBrain {
     const NEW: Self = ChaserBrain::new(cal::CHASER_ID, QTable::zeroed(), QTable::zeroed());
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
+    const CONFIG: Config = cal::CONFIG;
 
     fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
         inputs::target_strengths_into(r, &cal::MODEL, s)
@@ -124,7 +127,7 @@ pub fn chaser_step_tones(
 }
 
 /// The chaser for teaching: a [`ChaserBrain`] stepped with [`cal::TEACH_CONFIG`] (captures
-/// off), the program of `<board>-teach.elf`.
+/// and escape off), the program of `<board>-teach.elf`.
 #[derive(Clone, Debug)]
 pub struct TeachChaser(pub ChaserBrain);
 
@@ -132,6 +135,7 @@ impl Brain for TeachChaser {
     const NEW: Self = TeachChaser(ChaserBrain::NEW);
     const ID: u8 = cal::CHASER_ID;
     const LEARN: Mode = FOLLOW_LEARNS;
+    const CONFIG: Config = cal::TEACH_CONFIG;
 
     fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
         ChaserBrain::hears(r, s)
@@ -176,6 +180,7 @@ impl Brain for TargetBrain {
         learn_avoid: true,
         learn_follow: false,
     };
+    const CONFIG: Config = cal::CONFIG;
 
     fn hears(_: &Readings, _: &mut [u32; 3]) -> bool {
         false

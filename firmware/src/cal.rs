@@ -80,14 +80,35 @@ pub const fn config_for(model: SensorModel) -> Config {
 }
 
 /// The configuration of the chaser for teaching (`<board>-teach.elf`, the `teach` cargo
-/// feature, `brains::TeachChaser`): captures off (`capture_hold_ms` 0). A chaser taught with
-/// one target would capture it, know it taken and stop following it, as `follow-training`
-/// turns captures off for the same reason.
-pub const TEACH_CONFIG: Config = {
-    let mut c = CONFIG;
+/// feature, `brains::TeachChaser`): `follow-training`'s brain settings, the world it is taught
+/// in. Captures off (`capture_hold_ms` 0): a chaser taught with one target would capture it,
+/// know it taken and stop following it, as `follow-training` turns captures off for the same
+/// reason. Escape off (`escape_ms` 0), as `follow-training` has it (the lab sets the target
+/// down in front of the chaser every 1.5–3 s, so no robot stays caught anywhere): so the
+/// image fits the scenario it is taught in, which `teachbots emulate --firmware`, `teach
+/// --firmware` and `e3-chip` require.
+pub const TEACH_CONFIG: Config = teach_config(CONFIG);
+
+/// `c` as the chaser for teaching has it ([`TEACH_CONFIG`]).
+const fn teach_config(mut c: Config) -> Config {
     c.capture_hold_ms = 0;
+    c.escape_ms = 0;
     c
-};
+}
+
+/// The configuration of a chaser image: with the tone detectors or the receiver pair, the
+/// image for teaching or not ([`CONFIG`] of a `tones` build or not, [`TEACH_CONFIG`]). An
+/// image names which in absolute symbols of its ELF, `TEACHBOTS_TONES`, `TEACHBOTS_TEACH` and
+/// `TEACHBOTS_STEP_MS` (`src/program.rs`: no flash, no RAM), so that a harness knows the
+/// settings the chip runs with and refuses a world that does not match them.
+pub const fn image_config(tones: bool, teach: bool) -> Config {
+    let c = config_for(if tones {
+        SensorModel::Tones(TONES)
+    } else {
+        SensorModel::Pair(PAIR)
+    });
+    if teach { teach_config(c) } else { c }
+}
 
 /// Wheel drive: the PWM compare value (0..=255) of 100 % speed.
 pub const PWM_FULL: u16 = 255;
@@ -109,4 +130,22 @@ pub const BAUD: u32 = 9600;
 /// 20.8 kHz (ID 15), so the tone detectors of a chaser can be tuned to one target.
 pub const fn carrier_hz(id: u8) -> u32 {
     500_000 / (9 + id as u32 % 16)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The settings an image's symbols name are those it is built with.
+    #[test]
+    fn image_config_is_the_builds_own() {
+        let tones = cfg!(feature = "tones");
+        assert_eq!(image_config(tones, false), CONFIG);
+        assert_eq!(image_config(tones, true), TEACH_CONFIG);
+        assert_eq!(image_config(true, false), TONES_CONFIG);
+        assert_eq!(
+            image_config(false, false).sense.model,
+            SensorModel::Pair(PAIR)
+        );
+    }
 }

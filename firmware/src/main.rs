@@ -33,7 +33,8 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 /// robot-sized value on the stack).
 #[cfg(not(feature = "teach"))]
 static mut ROBOT: Robot<ChaserBrain> = Robot::new();
-/// The image for teaching (`--features teach`): captures off.
+/// The image for teaching (`--features teach`): captures and escape off, `follow-training`'s
+/// settings.
 #[cfg(feature = "teach")]
 static mut ROBOT: Robot<teachbots_firmware::brains::TeachChaser> = Robot::new();
 /// The link's receiver: each request is read in its buffer, and the reply encoded and sent

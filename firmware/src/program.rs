@@ -20,6 +20,21 @@ use teachbots_firmware::robot::Robot;
 use crate::board;
 use crate::shared::{self, RX, TX};
 
+// What this image is built as, for a harness to read from the ELF: absolute symbols, which
+// take no flash and no RAM (`cal::image_config` gives the settings they name).
+#[cfg(target_arch = "avr")]
+core::arch::global_asm!(
+    ".globl TEACHBOTS_TONES",
+    ".set TEACHBOTS_TONES, {tones}",
+    ".globl TEACHBOTS_TEACH",
+    ".set TEACHBOTS_TEACH, {teach}",
+    ".globl TEACHBOTS_STEP_MS",
+    ".set TEACHBOTS_STEP_MS, {step}",
+    tones = const cfg!(feature = "tones") as u8,
+    teach = const cfg!(feature = "teach") as u8,
+    step = const teachbots_firmware::cal::STEP_MS,
+);
+
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,
 /// used by the main loop only (never by an interrupt).
 pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {

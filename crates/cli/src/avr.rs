@@ -15,7 +15,8 @@ use teachbots_sim::{Controller, World};
 use teachbots_simavr::pil::{AvrChip, ChipController, MemEeprom};
 
 /// Put `elf` on a simulated chip in robot `index`'s controller slot, its EEPROM holding
-/// these tables (as if they had been saved on the robot).
+/// these tables (as if they had been saved on the robot); refused, naming what differs, if
+/// the image's sensor model, control step or brain settings are not the world's.
 pub fn put_chip(
     world: &mut World,
     index: usize,
@@ -42,7 +43,9 @@ pub fn put_chip(
     };
     let chip = AvrChip::load(elf, Some(&e))
         .with_context(|| format!("cannot run {} on simavr", elf.display()))?;
-    let c = ChipController::new(Box::new(chip), world.config());
+    // Refused with what differs unless the image runs with the world's sensor model, control
+    // step and brain settings.
+    let c = ChipController::fitted(Box::new(chip), world)?;
     let what = teachbots_sim::ExternalController::describe(&c);
     world.set_controller(index, Controller::External(Box::new(c)))?;
     Ok(what)

@@ -36,6 +36,7 @@ pub fn run(_: Args) -> anyhow::Result<()> {
 
 #[cfg(feature = "avr")]
 pub fn run(a: Args) -> anyhow::Result<()> {
+    use anyhow::Context as _;
     use teachbots_lab::follow::TeachResult;
     use teachbots_simavr::arm::{Pupil, e3};
     use teachbots_simavr::pil::Quantiser;
@@ -50,7 +51,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         elf.display()
     );
     let ft = teachbots_sim::Scenario::builtin("follow-training")?;
-    let q = Quantiser::for_world(teachbots_sim::World::new(&ft)?.config());
+    let world = teachbots_sim::World::new(&ft)?;
+    // Before any arm runs: refused, naming what differs, unless the image runs with
+    // follow-training's sensor model, control step and brain settings (the image for
+    // teaching does; the chaser's program, with captures and escape on, does not).
+    let chip = teachbots_simavr::pil::AvrChip::load(&elf, None)
+        .with_context(|| format!("cannot run {} on simavr", elf.display()))?;
+    teachbots_simavr::pil::ChipController::fitted(Box::new(chip), &world)
+        .with_context(|| format!("e3-chip --elf {}", elf.display()))?;
+    let q = Quantiser::for_world(world.config());
     let float = e3(Pupil::Simulator, a.seed, a.teach_s, a.test_s)?;
     let host = e3(Pupil::HostChip, a.seed, a.teach_s, a.test_s)?;
     let avr = e3(Pupil::Avr(&elf), a.seed, a.teach_s, a.test_s)?;

@@ -55,10 +55,12 @@ pub struct Args {
     /// Stop after this many control steps (default: run until interrupted).
     #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
-    /// Run this robot program's ELF (firmware/target/<board>.elf, built by `scripts/firmware
-    /// build`) on a simulated AVR (simavr) in the world's chaser instead of the emulated
-    /// firmware: processor in the loop, its UART on the pty. Needs a teachbots built with
-    /// `--features avr`.
+    /// Run this robot program's ELF (built by `scripts/firmware build`) on a simulated AVR
+    /// (simavr) in the world's chaser instead of the emulated firmware: processor in the loop,
+    /// its UART on the pty. The image must run with the scenario's sensor model, control step
+    /// and brain settings, else it is refused, naming what differs: firmware/target/<board>-
+    /// teach.elf fits follow-training, <board>.elf a scenario with the default settings
+    /// (multi-target). Needs a teachbots built with `--features avr`.
     #[arg(long, conflicts_with = "stand_in")]
     firmware: Option<PathBuf>,
     /// With --firmware: keep the simulated chip's EEPROM in this file (read at start if it

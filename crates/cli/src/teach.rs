@@ -30,7 +30,7 @@ pub struct Args {
     bind: IpAddr,
     /// Teach the robot program's ELF on a simulated AVR (simavr) in the chaser's controller
     /// slot instead of the simulator's brain (processor in the loop;
-    /// firmware/target/<board>-teach.elf: captures off). Needs `--features avr`.
+    /// firmware/target/<board>-teach.elf: captures and escape off). Needs `--features avr`.
     #[arg(long)]
     firmware: Option<PathBuf>,
 }

@@ -1,5 +1,5 @@
 //! The robot program's AVR image on the wire (`--features avr`): `teachbots emulate
-//! --firmware firmware/target/atmega328p.elf` runs it on simavr in the simulated world's
+//! --firmware firmware/target/atmega328p-teach.elf` runs it on simavr in the simulated world's
 //! chaser, its UART on a pty; `teachbots robot --port PTY` and the link's client talk to it
 //! over that pty, as to a robot on a USB-serial adapter. Needs `scripts/firmware build`.
 
@@ -34,9 +34,10 @@ fn temp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-/// `teachbots emulate --firmware atmega328p.elf ARGS`.
+/// `teachbots emulate --firmware atmega328p-teach.elf ARGS` (the image that fits emulate's
+/// default scenario, follow-training).
 fn start_chip(args: &[&str]) -> Emulated {
-    let elf = image("atmega328p.elf");
+    let elf = image("atmega328p-teach.elf");
     let mut e = Emulated::start(&[&["--firmware", elf.to_str().unwrap()], args].concat())
         // A table image takes about 100 ms of the chip's 9600 baud each way.
         .robot_flags(&["--timeout-ms", "1500"]);
@@ -315,5 +316,96 @@ fn e3_chip_prints_the_three_arms_and_the_chip_equals_its_host_build() {
     assert!(
         v["quantisation"].as_str().unwrap().contains("10-bit ADC"),
         "{v}"
+    );
+}
+
+/// What `teachbots ARGS` says on stderr when it fails (it must).
+fn refused(args: &[&str]) -> String {
+    let out = Command::new(BIN).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "{args:?} ran: {}{err}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    err
+}
+
+/// `emulate --firmware` refuses an image whose sensor model, control step or brain settings
+/// are not the scenario's, naming each difference.
+#[test]
+fn emulate_refuses_an_image_that_does_not_fit_the_scenario() {
+    let elf = |name: &str| image(name).to_str().unwrap().to_string();
+    // The chaser's program (captures and escape on) in follow-training (both off).
+    let err = refused(&["emulate", "--firmware", &elf("atmega328p.elf")]);
+    assert!(
+        err.contains("does not fit the world of scenario `follow-training`")
+            && err.contains("brain.capture_hold_ms: the image's is 2000, the world's 0")
+            && err.contains("brain.escape_ms: the image's is 5000, the world's 0"),
+        "{err}"
+    );
+    // The tone-detector chaser in multi-target, a world of receiver pairs.
+    let err = refused(&[
+        "emulate",
+        "--firmware",
+        &elf("atmega328p-tones.elf"),
+        "--scenario",
+        "multi-target",
+    ]);
+    assert!(
+        err.contains("sensor model (brain.sense.model): the image senses the target with the tone detectors (`tones`), the world with the receiver pair (`pair`)"),
+        "{err}"
+    );
+    // The image for teaching in follow-training stepped every 16 ms.
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/follow-training.toml"),
+    )
+    .unwrap();
+    assert!(text.contains("control_step_ms = 32"));
+    let fast = temp("fast-steps.toml");
+    std::fs::write(
+        &fast,
+        text.replace("control_step_ms = 32", "control_step_ms = 16"),
+    )
+    .unwrap();
+    let err = refused(&[
+        "emulate",
+        "--firmware",
+        &elf("atmega328p-teach.elf"),
+        "--scenario",
+        fast.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains(
+            "control step (physics.control_step_ms): the image's is 32 ms, the world's 16 ms"
+        ),
+        "{err}"
+    );
+}
+
+/// `teach --firmware` and `e3-chip` refuse the chaser's program (captures and escape on) for
+/// follow-training, before anything runs.
+#[test]
+fn teach_and_e3_chip_refuse_an_image_that_does_not_fit_follow_training() {
+    let elf = image("atmega16.elf");
+    let session = temp("refused-session");
+    let err = refused(&[
+        "teach",
+        "--port",
+        "0",
+        "--firmware",
+        elf.to_str().unwrap(),
+        "--session",
+        session.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("brain.capture_hold_ms: the image's is 2000, the world's 0"),
+        "{err}"
+    );
+    let err = refused(&["e3-chip", "--elf", elf.to_str().unwrap()]);
+    assert!(
+        err.contains("e3-chip --elf")
+            && err.contains("brain.capture_hold_ms: the image's is 2000, the world's 0"),
+        "{err}"
     );
 }

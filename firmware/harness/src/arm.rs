@@ -58,7 +58,9 @@ pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Res
             Pupil::Avr(elf) => Box::new(AvrChip::load(elf, Some(&e))?),
             _ => Box::new(HostChip::<TeachChaser>::new(e)),
         };
-        let c = ChipController::new(chip, w.config());
+        // Refused unless the chip runs with follow-training's sensor model, control step and
+        // brain settings (the image for teaching does).
+        let c = ChipController::fitted(chip, w)?;
         w.set_controller(i, Controller::External(Box::new(c)))?;
         Ok(())
     };

@@ -313,6 +313,9 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>>;
     /// The EEPROM's bytes (the firmware's records, `store::EEPROM_BYTES`).
     fn eeprom(&self) -> Vec<u8>;
+    /// The brain's settings the program runs with (its sensor model among them) and its
+    /// control step, ms.
+    fn settings(&self) -> (Config, u32);
     /// Clock cycles run since power-on (0 for a chip that has no clock).
     fn cycles(&self) -> u64 {
         0
@@ -386,6 +389,83 @@ impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostCh
     fn eeprom(&self) -> Vec<u8> {
         self.eeprom.0.clone()
     }
+    fn settings(&self) -> (Config, u32) {
+        (B::CONFIG, cal::STEP_MS)
+    }
+}
+
+/// What differs between the settings a robot program runs with (`image`, its control step
+/// `image_step_ms`) and those of the world it is put in, one line each (empty: it fits).
+///
+/// The sensor model must be the same kind (receiver pair or tone detectors); its calibration
+/// (`K`, the tone levels) may differ, since the [`Quantiser`] translates the world's strengths
+/// into the chip's ADC counts. Every other brain setting and the control step must be equal.
+pub fn misfit(
+    image: &Config,
+    image_step_ms: u32,
+    world: &Config,
+    world_step_ms: u32,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let model = |c: &Config| match c.sense.model {
+        SensorModel::Pair(_) => "the receiver pair (`pair`)",
+        SensorModel::Tones(_) => "the tone detectors (`tones`)",
+    };
+    if model(image) != model(world) {
+        out.push(format!(
+            "sensor model (brain.sense.model): the image senses the target with {}, the world with {}",
+            model(image),
+            model(world)
+        ));
+    }
+    if image_step_ms != world_step_ms {
+        out.push(format!(
+            "control step (physics.control_step_ms): the image's is {image_step_ms} ms, the world's {world_step_ms} ms"
+        ));
+    }
+    macro_rules! fields {
+        ($($($f:ident).+),* $(,)?) => {$(
+            if image.$($f).+ != world.$($f).+ {
+                out.push(format!(
+                    "brain.{}: the image's is {:?}, the world's {:?}",
+                    stringify!($($f).+).replace(' ', ""),
+                    image.$($f).+,
+                    world.$($f).+
+                ));
+            }
+        )*};
+    }
+    fields!(
+        sense.proximity,
+        sense.angle,
+        sense.too_close,
+        sense.too_far,
+        sense.targets,
+        test_selection,
+        follow_rule,
+        follow_reward,
+        avoid_reward,
+        avoid_gain,
+        follow_gain,
+        capture_hold_ms,
+        lock_limit_ms,
+        give_way_ms,
+        escape_ms,
+        hold_steps,
+        advice_grace_steps,
+        drive.forward,
+        drive.turn,
+        drive.follow_turn,
+    );
+    // A setting added to `Config` later and not named above still counts.
+    let mut same_model = *world;
+    same_model.sense.model = image.sense.model;
+    if out.is_empty() && same_model != *image {
+        out.push(format!(
+            "brain settings: the image's are {image:?}, the world's {world:?}"
+        ));
+    }
+    out
 }
 
 /// A chip in a world robot's controller slot: the world's readings in (through a
@@ -421,6 +501,23 @@ impl ChipController {
         };
         c.refresh();
         c
+    }
+
+    /// `chip` in robot `index`'s slot of `world`, refused with a message naming each
+    /// difference ([`misfit`]) unless the chip's program runs with the world's sensor model,
+    /// control step and brain settings.
+    pub fn fitted(chip: Box<dyn Chip>, world: &teachbots_sim::World) -> anyhow::Result<Self> {
+        let (cfg, step_ms) = chip.settings();
+        let diff = misfit(&cfg, step_ms, world.config(), world.step_ms());
+        if !diff.is_empty() {
+            bail!(
+                "{} does not fit the world of scenario `{}`: {}",
+                chip.describe(),
+                world.scenario().name,
+                diff.join("; ")
+            );
+        }
+        Ok(Self::new(chip, world.config()))
     }
 
     fn refresh(&mut self) {

@@ -4,8 +4,11 @@
 
 use std::path::PathBuf;
 
+use teachbots_brain::{Levels, SensorModel, ToneCal};
+use teachbots_firmware::cal;
+use teachbots_sim::{Scenario, World};
 use teachbots_simavr::Sim;
-use teachbots_simavr::pil::AvrChip;
+use teachbots_simavr::pil::{AvrChip, ChipController, misfit};
 
 fn image(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -101,4 +104,125 @@ fn the_target_image_is_refused_in_the_chasers_slot() {
         AvrChip::load(&image(&format!("{board}.elf")), None).unwrap();
         AvrChip::load(&image(&format!("{board}-teach.elf")), None).unwrap();
     }
+}
+
+/// `follow-training` (the teaching scenario) with `edit` applied: a world to put a chip in.
+fn follow_training(edit: impl FnOnce(&mut Scenario)) -> World {
+    let mut s = Scenario::builtin("follow-training").unwrap();
+    edit(&mut s);
+    World::new(&s).unwrap()
+}
+
+/// Why `elf` is refused in `world`'s chaser slot (None: it fits).
+fn refusal(elf: &str, world: &World) -> Option<String> {
+    let chip = AvrChip::load(&image(elf), None).unwrap();
+    ChipController::fitted(Box::new(chip), world)
+        .err()
+        .map(|e| format!("{e:#}"))
+}
+
+#[test]
+fn an_image_fits_only_a_world_with_its_settings() {
+    for board in ["atmega16", "atmega328p"] {
+        // The image for teaching runs with follow-training's settings (captures and escape
+        // off), the chaser's program with the defaults (captures after 2 s, escape after 5 s).
+        let teach = format!("{board}-teach.elf");
+        let chaser = format!("{board}.elf");
+        assert_eq!(refusal(&teach, &follow_training(|_| {})), None);
+        let defaults = follow_training(|s| {
+            s.brain.capture_hold_ms = 2000;
+            s.brain.escape_ms = 5000;
+        });
+        assert_eq!(refusal(&chaser, &defaults), None);
+        let msg = refusal(&chaser, &follow_training(|_| {})).expect("refused");
+        assert!(
+            msg.contains("does not fit the world of scenario `follow-training`"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("brain.capture_hold_ms: the image's is 2000, the world's 0"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("brain.escape_ms: the image's is 5000, the world's 0"),
+            "{msg}"
+        );
+        assert!(
+            !msg.contains("sensor model") && !msg.contains("control step"),
+            "{msg}"
+        );
+        let msg =
+            refusal(&teach, &follow_training(|s| s.brain.drive.follow_turn = 30)).expect("refused");
+        assert!(
+            msg.contains("brain.drive.follow_turn: the image's is 25, the world's 30"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn an_image_with_another_sensor_model_is_refused() {
+    for board in ["atmega16", "atmega328p"] {
+        let pair = |s: &mut Scenario| {
+            s.brain.capture_hold_ms = 2000;
+            s.brain.escape_ms = 5000;
+        };
+        // The tone-detector chaser in a world of receiver pairs.
+        let msg = refusal(&format!("{board}-tones.elf"), &follow_training(pair)).expect("refused");
+        assert!(
+            msg.contains(
+                "sensor model (brain.sense.model): the image senses the target with the tone detectors (`tones`), the world with the receiver pair (`pair`)"
+            ),
+            "{msg}"
+        );
+        // ... and the receiver-pair chaser in a world of tone detectors; each fits its own.
+        let tones = |s: &mut Scenario| {
+            pair(s);
+            s.brain.sense.model = SensorModel::Tones(ToneCal {
+                detect: Levels::new(8000, 7000),
+                close: Levels::new(250_000, 200_000),
+                far: Levels::new(50_000, 60_000),
+            });
+        };
+        let msg = refusal(&format!("{board}.elf"), &follow_training(tones)).expect("refused");
+        assert!(
+            msg.contains("the image senses the target with the receiver pair"),
+            "{msg}"
+        );
+        assert_eq!(
+            refusal(&format!("{board}-tones.elf"), &follow_training(tones)),
+            None
+        );
+    }
+}
+
+#[test]
+fn an_image_with_another_control_step_is_refused() {
+    for board in ["atmega16", "atmega328p"] {
+        let world = follow_training(|s| s.physics.control_step_ms = 16);
+        let msg = refusal(&format!("{board}-teach.elf"), &world).expect("refused");
+        assert!(
+            msg.contains(
+                "control step (physics.control_step_ms): the image's is 32 ms, the world's 16 ms"
+            ),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn misfit_ignores_only_the_models_calibration() {
+    // Every field named: a world equal but for the model's calibration fits.
+    let image = cal::image_config(false, false);
+    let mut world = image;
+    world.sense.model = SensorModel::Pair(teachbots_brain::LocatorCal {
+        k: 1 << 26,
+        half_sep: 3,
+    });
+    assert!(misfit(&image, 32, &world, 32).is_empty());
+    world.follow_gain = 2;
+    assert_eq!(
+        misfit(&image, 32, &world, 32),
+        ["brain.follow_gain: the image's is 1, the world's 2"]
+    );
 }

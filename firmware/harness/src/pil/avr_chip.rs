@@ -18,13 +18,16 @@ pub struct AvrChip {
     patience: u64,
     /// Bytes the program sent on its UART, not taken yet.
     sent: Vec<u8>,
+    /// The brain's settings and the control step (ms) the image is built with.
+    settings: (Config, u32),
 }
 
 impl AvrChip {
     /// Load `elf` on simavr for its board, with this EEPROM (None: erased, a new chip), and
     /// run it to its first control step. The chip takes a chaser's slot: an image whose
     /// program is another robot's (the target's, read from the ID it transmits after boot) is
-    /// refused with a message.
+    /// refused with a message. The settings it runs with are read from its symbols
+    /// ([`Chip::settings`]; [`ChipController::fitted`] refuses a world that does not match).
     pub fn load(elf_path: &Path, eeprom: Option<&MemEeprom>) -> anyhow::Result<Self> {
         let board = Board::of_elf(elf_path)?;
         let syms = elf::symbols(elf_path)?;
@@ -37,6 +40,10 @@ impl AvrChip {
                 )
             })
         };
+        // The image names what it is built as in absolute symbols (`src/program.rs`).
+        let flag = |name: &str| at(name).map(|v| v != 0);
+        let config = cal::image_config(flag("TEACHBOTS_TONES")?, flag("TEACHBOTS_TEACH")?);
+        let step_ms = u32::from(at("TEACHBOTS_STEP_MS")?);
         let mut c = Self {
             sim,
             board,
@@ -47,6 +54,7 @@ impl AvrChip {
             next: 0,
             patience: u64::from(board.freq()) * 64 / 1000,
             sent: Vec::new(),
+            settings: (config, step_ms),
         };
         if let Some(e) = eeprom {
             c.sim.set_eeprom(0, &e.0);
@@ -293,6 +301,12 @@ impl Chip for AvrChip {
 
     fn eeprom(&self) -> Vec<u8> {
         self.sim.eeprom(0, u32::from(store::EEPROM_BYTES))
+    }
+
+    /// Named by the image's symbols `TEACHBOTS_TONES`, `TEACHBOTS_TEACH` and
+    /// `TEACHBOTS_STEP_MS` ([`cal::image_config`]).
+    fn settings(&self) -> (Config, u32) {
+        self.settings
     }
 
     fn cycles(&self) -> u64 {
