@@ -31,12 +31,12 @@ pub struct Board {
     ram_bar: u32,
     /// The chip's own SRAM.
     sram: u32,
-    /// Bar: the flash of the chaser program with the receiver pair (`<board>.elf`) and of its
-    /// teaching image (`-teach.elf`).
+    /// Bar: the flash of the chaser program with the receiver pair (`<board>.elf`).
     flash_bar: u32,
-    /// Bar: the flash of the target program and of the chaser with the tone detectors (on
-    /// the atmega16 the ATmega8535's 8 KiB, which both meet; the receiver-pair chaser's bar
-    /// stays 16 KiB until it meets the goal too).
+    /// Bar: the flash of the target program, of the chaser with the tone detectors and of the
+    /// chaser's teaching image (`-teach.elf`) (on the atmega16 the ATmega8535's 8 KiB, which
+    /// all three meet; the receiver-pair chaser's bar stays 16 KiB until it meets the goal
+    /// too).
     target_flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
@@ -215,15 +215,15 @@ fn main() -> anyhow::Result<()> {
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
         program_cycles(b, "chaser", &run, &mut failures);
-        // The teaching image (captures off): the same program but for its configuration, held
-        // to the chaser's flash bar (its RAM and cycles are the chaser's: the end-to-end run
-        // and the processor-in-the-loop tests run it).
+        // The teaching image (captures and escape off): the same program but for its
+        // configuration, held to the 8535's flash (its RAM and cycles are the chaser's: the
+        // end-to-end run and the processor-in-the-loop tests run it).
         let (e_text, e_data, _) = elf::sizes(&teach_elf)?;
         let teach_flash = e_text + e_data;
-        if teach_flash > b.flash_bar {
+        if teach_flash > b.target_flash_bar {
             failures.push(format!(
                 "{name} teach chaser: flash_bytes = {teach_flash} > {} (bar)",
-                b.flash_bar
+                b.target_flash_bar
             ));
         }
         let (t_text, t_data, t_bss) = elf::sizes(&target_elf)?;
@@ -349,8 +349,8 @@ fn main() -> anyhow::Result<()> {
                 n_run.ticks.2
             );
             println!(
-                "{name}: chaser program for teaching (captures off): flash {teach_flash} B (bar {}, goal {}: margin {})",
-                b.flash_bar,
+                "{name}: chaser program for teaching (captures and escape off): flash {teach_flash} B (bar {}, goal {}: margin {})",
+                b.target_flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(teach_flash),
             );
