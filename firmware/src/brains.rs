@@ -169,6 +169,51 @@ impl Brain for TeachChaser {
     }
 }
 
+/// The chaser for teaching as a `tones` build runs it (`<board>-teach-tones.elf`: the tone
+/// detectors, captures and escape off, [`cal::image_config`]`(true, true)`), in any build: the
+/// host build that E3 with the tone detectors holds the AVR image to (`teachbots e3-chip
+/// --model tones`). In a `tones` build it is [`TeachChaser`].
+#[derive(Clone, Debug)]
+pub struct TeachChaserTones(pub ChaserBrain);
+
+impl Brain for TeachChaserTones {
+    const NEW: Self = TeachChaserTones(ChaserBrain::NEW);
+    const ID: u8 = cal::CHASER_ID;
+    const LEARN: Mode = FOLLOW_LEARNS;
+    const CONFIG: Config = cal::image_config(true, true);
+
+    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
+        inputs::target_strengths_into(r, &Self::CONFIG.sense.model, s)
+    }
+    fn mode(&self) -> Mode {
+        self.0.mode
+    }
+    fn set_mode(&mut self, m: Mode) {
+        self.0.mode = m;
+    }
+    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+        self.0.avoid_table().rows()
+    }
+    fn follow_rows(&self) -> &[[u8; 4]; 9] {
+        self.0.follow_table().rows()
+    }
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+        self.0.load_tables_with(value);
+    }
+    #[inline(never)]
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        advice: Option<FollowAction>,
+    ) -> Output {
+        self.0
+            .step_from(now_ms, distance, heard, advice, &Self::CONFIG, rng)
+    }
+}
+
 /// A target has no follow table: the rows it reports.
 static NO_FOLLOW: [[u8; 4]; 9] = [[0; 4]; 9];
 

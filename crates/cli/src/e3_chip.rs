@@ -5,16 +5,32 @@
 //! sees (ADC bits, the receivers' magnitude scale), and the robot program's ELF on simavr. The
 //! last two must agree bit for bit (`firmware/harness/tests/e3.rs` asserts it); the first two
 //! differ by what the quantisation changes and by what the README lists besides (the chip
-//! takes no relocation interrupts, sees the button through its debounce, draws from its own
-//! generator and keeps its own configuration).
+//! takes no relocation interrupts, sees the button through its debounce and draws from its
+//! own generator; its configuration is built into the image, and an image whose settings are
+//! not follow-training's is refused). `--model tones` runs E3b: follow-training with the tone
+//! detectors, the image `<board>-teach-tones.elf` and its host build (`TeachChaserTones`).
 
 use std::path::PathBuf;
 
+/// The target sensors E3 runs with.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// The receiver pair (follow-training as it is: E3).
+    Pair,
+    /// The three tone detectors, the paper's real robot (follow-training with
+    /// `model = "tones"`: E3b).
+    Tones,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The robot program for teaching (default: firmware/target/atmega16-teach.elf).
+    /// The robot program for teaching (default: firmware/target/atmega16-teach.elf, with
+    /// --model tones firmware/target/atmega16-teach-tones.elf).
     #[arg(long)]
     elf: Option<PathBuf>,
+    /// The target sensors of the world, the host build and the image.
+    #[arg(long, value_enum, default_value_t = Model::Pair)]
+    model: Model,
     /// The seed, as `reproduce --seed`.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -38,19 +54,25 @@ pub fn run(_: Args) -> anyhow::Result<()> {
 pub fn run(a: Args) -> anyhow::Result<()> {
     use anyhow::Context as _;
     use teachbots_lab::follow::TeachResult;
-    use teachbots_simavr::arm::{Pupil, e3};
+    use teachbots_simavr::arm::{self, Pupil, e3_with};
     use teachbots_simavr::pil::Quantiser;
 
-    let elf = a
-        .elf
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("firmware/target/atmega16-teach.elf"));
+    let model = match a.model {
+        Model::Pair => arm::Model::Pair,
+        Model::Tones => arm::Model::Tones,
+    };
+    let elf = a.elf.clone().unwrap_or_else(|| {
+        PathBuf::from(match a.model {
+            Model::Pair => "firmware/target/atmega16-teach.elf",
+            Model::Tones => "firmware/target/atmega16-teach-tones.elf",
+        })
+    });
     anyhow::ensure!(
         elf.exists(),
         "{} is missing: run scripts/firmware build",
         elf.display()
     );
-    let ft = teachbots_sim::Scenario::builtin("follow-training")?;
+    let ft = arm::follow_training(model)?;
     let world = teachbots_sim::World::new(&ft)?;
     // Before any arm runs: refused, naming what differs, unless the image runs with
     // follow-training's sensor model, control step and brain settings (the image for
@@ -60,9 +82,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     teachbots_simavr::pil::ChipController::fitted(Box::new(chip), &world)
         .with_context(|| format!("e3-chip --elf {}", elf.display()))?;
     let q = Quantiser::for_world(world.config());
-    let float = e3(Pupil::Simulator, a.seed, a.teach_s, a.test_s)?;
-    let host = e3(Pupil::HostChip, a.seed, a.teach_s, a.test_s)?;
-    let avr = e3(Pupil::Avr(&elf), a.seed, a.teach_s, a.test_s)?;
+    let float = e3_with(model, Pupil::Simulator, a.seed, a.teach_s, a.test_s)?;
+    let host = e3_with(model, Pupil::HostChip, a.seed, a.teach_s, a.test_s)?;
+    let avr = e3_with(model, Pupil::Avr(&elf), a.seed, a.teach_s, a.test_s)?;
     let same = serde_json::to_string(&avr)? == serde_json::to_string(&host)?;
     let arms: [(&str, &TeachResult); 3] = [
         ("simulator's brain, float sensors", &float),
@@ -76,6 +98,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .collect();
         let out = serde_json::json!({
             "seed": a.seed,
+            "model": format!("{:?}", a.model).to_lowercase(),
             "teach_s": a.teach_s,
             "test_s": a.test_s,
             "elf": elf.display().to_string(),
@@ -86,8 +109,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!(
-            "E3: the simulated human teaches the chaser in follow-training for {} s, then a {} s test; seed {}",
-            a.teach_s, a.test_s, a.seed
+            "E3{}: the simulated human teaches the chaser in follow-training{} for {} s, then a {} s test; seed {}",
+            if a.model == Model::Tones { "b" } else { "" },
+            if a.model == Model::Tones {
+                " with the tone detectors (model = \"tones\")"
+            } else {
+                ""
+            },
+            a.teach_s,
+            a.test_s,
+            a.seed
         );
         println!("the chip's readings: {}", q.describe());
         println!(

@@ -409,3 +409,46 @@ fn teach_and_e3_chip_refuse_an_image_that_does_not_fit_follow_training() {
         "{err}"
     );
 }
+
+/// `teachbots e3-chip --model tones` (E3b): the tone-detector teaching image equals its host
+/// build in every figure; the receiver pair's teaching image is refused in that world.
+#[test]
+fn e3_chip_with_the_tone_detectors() {
+    let elf = image("atmega328p-teach-tones.elf");
+    let out = Command::new(BIN)
+        .args(["e3-chip", "--model", "tones", "--json", "--teach-s", "40"])
+        .args(["--test-s", "10", "--elf", elf.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["model"], "tones", "{v}");
+    assert_eq!(v["avr_equals_host_build"], true, "{v}");
+    let arms = v["arms"].as_array().unwrap();
+    assert_eq!(arms[1]["result"], arms[2]["result"], "{v}");
+    assert!(
+        v["quantisation"]
+            .as_str()
+            .unwrap()
+            .contains("tone detector"),
+        "{v}"
+    );
+    let pair = image("atmega328p-teach.elf");
+    let err = refused(&[
+        "e3-chip",
+        "--model",
+        "tones",
+        "--elf",
+        pair.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains(
+            "sensor model (brain.sense.model): the image senses the target with the receiver pair"
+        ),
+        "{err}"
+    );
+}

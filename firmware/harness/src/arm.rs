@@ -13,7 +13,7 @@ use teachbots_lab::settings::Part;
 use teachbots_link::wire::TableImage;
 use teachbots_sim::{Controller, Scenario, World};
 
-use teachbots_firmware::brains::TeachChaser;
+use teachbots_firmware::brains::{TeachChaser, TeachChaserTones};
 
 use crate::pil::{AvrChip, Chip, ChipController, HostChip, MemEeprom};
 
@@ -32,9 +32,50 @@ pub enum Pupil<'a> {
 /// The simulated human's index among E3's teachers (`TeacherKind::ALL`).
 pub const E3_HUMAN: u32 = 1;
 
+/// The sensor model E3 runs with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// The receiver pair (`follow-training` as it is; E3).
+    Pair,
+    /// The tone detectors (`follow-training` with `model = "tones"`, the scenario's own tone
+    /// levels; E3b, the paper's real robot).
+    Tones,
+}
+
+/// `follow-training` with the sensor model `model`.
+pub fn follow_training(model: Model) -> anyhow::Result<Scenario> {
+    let ft = Scenario::builtin("follow-training")?;
+    if model == Model::Pair {
+        return Ok(ft);
+    }
+    let pair = "model = \"pair\"";
+    anyhow::ensure!(
+        ft.text.matches(pair).count() == 1,
+        "follow-training: no single `{pair}` to set to tones"
+    );
+    let text = ft.text.replace(pair, "model = \"tones\"");
+    Ok(Scenario::from_toml(
+        &text,
+        "builtin:follow-training (model = \"tones\")",
+        None,
+    )?)
+}
+
 /// E3 with the simulated human teaching `pupil` for `teach_s`, then a `test_s` test.
 pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Result<TeachResult> {
-    let ft = Scenario::builtin("follow-training")?;
+    e3_with(Model::Pair, pupil, seed, teach_s, test_s)
+}
+
+/// [`e3`] with the sensor model `model` (the host build and the image for teaching must
+/// carry it: [`TeachChaserTones`], `<board>-teach-tones.elf`, for the tone detectors).
+pub fn e3_with(
+    model: Model,
+    pupil: Pupil<'_>,
+    seed: u64,
+    teach_s: f64,
+    test_s: f64,
+) -> anyhow::Result<TeachResult> {
+    let ft = follow_training(model)?;
     let lab = LabSections::of(&ft)?;
     let arm = Arm {
         scenario: &ft,
@@ -56,6 +97,7 @@ pub fn e3(pupil: Pupil<'_>, seed: u64, teach_s: f64, test_s: f64) -> anyhow::Res
         let e = MemEeprom::with_tables(&TableImage::of(r.avoid_table(), &follow));
         let chip: Box<dyn Chip> = match pupil {
             Pupil::Avr(elf) => Box::new(AvrChip::load(elf, Some(&e))?),
+            _ if model == Model::Tones => Box::new(HostChip::<TeachChaserTones>::new(e)),
             _ => Box::new(HostChip::<TeachChaser>::new(e)),
         };
         // Refused unless the chip runs with follow-training's sensor model, control step and

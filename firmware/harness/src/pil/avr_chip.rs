@@ -189,8 +189,10 @@ impl AvrChip {
         }
     }
 
+    /// Whether the image senses with the tone detectors (its symbols say so from the start;
+    /// the report mailbox only after its first step).
     fn tones_image(&self) -> bool {
-        self.mailbox().is_some_and(|m| m.tones)
+        matches!(self.settings.0.sense.model, SensorModel::Tones(_))
     }
 
     /// The wheels and lights as the pins show them.
