@@ -139,18 +139,27 @@ impl Grid {
     /// [`around`](Self::around) as an array of three slices (empty past the grid's edge), and
     /// their total length. A grid of at most 2×2 cells gives all its items as one slice (the
     /// same items in the same order: every row, each row's cells one after another).
+    #[inline]
     pub fn around_rows(&self, p: Vec2) -> ([&[u32]; 3], usize) {
         if self.nx <= 2 && self.ny <= 2 {
             return ([&self.items[..], &[], &[]], self.items.len());
         }
         let (cx, cy) = self.coords(p);
-        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.nx - 1));
-        let (y0, y1) = (cy.saturating_sub(1), (cy + 1).min(self.ny - 1));
+        let nx = self.nx;
+        // A row of the block is one run of `items`: from the start of its first cell to the
+        // end of its last (`w` cells wide); the rows are `nx` cells apart in `starts`.
+        let x0 = cx.saturating_sub(1);
+        let w = (cx + 1).min(nx - 1) + 1 - x0;
+        let y0 = cy.saturating_sub(1);
+        let rows_n = (cy + 1).min(self.ny - 1) + 1 - y0;
         let mut rows: [&[u32]; 3] = [&[]; 3];
         let mut total = 0;
-        for (k, y) in (y0..=y1).enumerate() {
-            rows[k] = self.row(y, x0, x1);
-            total += rows[k].len();
+        let mut c = y0 * nx + x0;
+        for row in rows.iter_mut().take(rows_n) {
+            let (a, b) = (self.starts[c] as usize, self.starts[c + w] as usize);
+            *row = &self.items[a..b];
+            total += b - a;
+            c += nx;
         }
         (rows, total)
     }
