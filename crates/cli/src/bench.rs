@@ -17,7 +17,9 @@ use teachbots_sim::{Scenario, Until, World, bench};
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Command {
-    /// The simulator: multi-target 4 v 4, then N = 8, 64, 512, 1024 robots at constant density.
+    /// The simulator: multi-target 4 v 4, then N = 8, 64, 512, 1024, 10000 robots at constant
+    /// density (a repeat builds its world afresh: placing 10,000 robots takes seconds, outside
+    /// the timed steps).
     Sim {
         /// Print a JSON array of rows instead of a table.
         #[arg(long)]
@@ -133,7 +135,13 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
     } = cmd;
     let steps = |base: f64| ((base * scale) as u64).max(10);
     let mut worlds = vec![(Scenario::builtin("multi-target")?, 40_000.0)];
-    for (n, base) in [(8, 40_000.0), (64, 5_000.0), (512, 600.0), (1024, 300.0)] {
+    for (n, base) in [
+        (8, 40_000.0),
+        (64, 5_000.0),
+        (512, 600.0),
+        (1024, 300.0),
+        (10_000, 30.0),
+    ] {
         worlds.push((bench::scaled(n)?, base));
     }
     let names: Vec<&str> = worlds.iter().map(|(s, _)| s.name.as_str()).collect();
