@@ -24,29 +24,49 @@
 //! a wall. Candidate pairs and shapes are culled once per control step with a uniform grid.
 //! A robot's contact counter counts the steps at which it starts touching something.
 
-use crate::geom;
+use rayon::prelude::*;
 
-use super::World;
+use crate::geom;
+use crate::rng::Noise;
+
 use super::robot::Wheel;
+use super::{Robot, World};
 
 impl World {
     // ---- act --------------------------------------------------------------------------
 
     pub(super) fn act(&mut self) {
+        if self.parallel_now() {
+            return self.act_on_pool();
+        }
         let sigma = self.p.speed_noise;
         for (r, noise) in self.robots.iter_mut().zip(&mut self.noise) {
-            if let Some(m) = r.manual {
-                r.command = m;
-            }
-            r.slip = if sigma > 0.0 {
-                [1.0 + sigma * noise.normal(), 1.0 + sigma * noise.normal()]
-            } else {
-                [1.0; 2]
-            };
-            let cmd = [r.command.left, r.command.right];
-            r.target = cmd.map(|c| f64::from(c.clamp(-100, 100)) * 0.01 * r.max_speed);
-            r.touched = false;
+            act_one(r, noise, sigma);
         }
+    }
+
+    /// [`act`](Self::act) on rayon's pool: each robot on its own state and noise stream, so
+    /// the pool changes no bit.
+    #[inline(never)]
+    fn act_on_pool(&mut self) {
+        let sigma = self.p.speed_noise;
+        let cs = self.chunk_len();
+        self.robots
+            .par_chunks_mut(cs)
+            .zip(self.noise.par_chunks_mut(cs))
+            .for_each(|(rs, ns)| {
+                for (r, noise) in rs.iter_mut().zip(ns) {
+                    act_one(r, noise, sigma);
+                }
+            });
+    }
+
+    /// Robots per chunk of the per-robot work on the pool (a few chunks per thread).
+    fn chunk_len(&self) -> usize {
+        self.robots
+            .len()
+            .div_ceil(rayon::current_num_threads() * 4)
+            .max(1)
     }
 
     // ---- physics ----------------------------------------------------------------------
@@ -56,26 +76,24 @@ impl World {
         let p = &*self.p;
         let (dt, wn2, two_zeta_wn, max_accel) = (p.dt, p.wn2, p.two_zeta_wn, p.max_accel);
         let (wheel_base, rad) = (p.wheel_base, p.radius);
-        for r in &mut self.robots {
-            let mut ground = [0.0; 2];
-            for (k, g) in ground.iter_mut().enumerate() {
-                let u = r.target[k];
-                let w = &mut r.wheels[k];
-                let jerk = wn2 * (u - w.v) - two_zeta_wn * w.a;
-                w.a = (w.a + jerk * dt).clamp(-max_accel, max_accel);
-                w.v += w.a * dt;
-                // A wheel at rest decays towards 0 forever; flush it before the values turn
-                // subnormal (which is slow on every CPU, and nothing physical).
-                if u == 0.0 && w.v.abs() < 1e-9 && w.a.abs() < 1e-9 {
-                    *w = Wheel::default();
-                }
-                *g = w.v * r.slip[k];
+        let d = Drive {
+            dt,
+            wn2,
+            two_zeta_wn,
+            max_accel,
+            wheel_base,
+        };
+        if self.parallel_now() {
+            // Each robot on its own state: the pool changes no bit. The collisions below stay
+            // serial (a push moves two robots, in pair order).
+            let cs = self.chunk_len();
+            self.robots
+                .par_chunks_mut(cs)
+                .for_each(|rs| rs.iter_mut().for_each(|r| drive(r, d)));
+        } else {
+            for r in &mut self.robots {
+                drive(r, d);
             }
-            let lin = (ground[0] + ground[1]) * 0.5;
-            let omega = (ground[1] - ground[0]) / wheel_base;
-            let old = r.dir;
-            r.dir = geom::turn_small(old, omega * dt);
-            r.pos = r.pos + (old + r.dir) * (0.5 * lin * dt);
         }
         for &(i, j) in &self.near_pairs {
             let (i, j) = (i as usize, j as usize);
@@ -96,4 +114,61 @@ impl World {
             }
         }
     }
+}
+
+/// The parameters of a robot's wheels and kinematics in one sub-step.
+#[derive(Clone, Copy)]
+struct Drive {
+    dt: f64,
+    wn2: f64,
+    two_zeta_wn: f64,
+    max_accel: f64,
+    wheel_base: f64,
+}
+
+/// One robot's wheel dynamics and kinematics for one sub-step.
+#[inline(always)]
+fn drive(r: &mut Robot, d: Drive) {
+    let Drive {
+        dt,
+        wn2,
+        two_zeta_wn,
+        max_accel,
+        wheel_base,
+    } = d;
+    let mut ground = [0.0; 2];
+    for (k, g) in ground.iter_mut().enumerate() {
+        let u = r.target[k];
+        let w = &mut r.wheels[k];
+        let jerk = wn2 * (u - w.v) - two_zeta_wn * w.a;
+        w.a = (w.a + jerk * dt).clamp(-max_accel, max_accel);
+        w.v += w.a * dt;
+        // A wheel at rest decays towards 0 forever; flush it before the values turn
+        // subnormal (which is slow on every CPU, and nothing physical).
+        if u == 0.0 && w.v.abs() < 1e-9 && w.a.abs() < 1e-9 {
+            *w = Wheel::default();
+        }
+        *g = w.v * r.slip[k];
+    }
+    let lin = (ground[0] + ground[1]) * 0.5;
+    let omega = (ground[1] - ground[0]) / wheel_base;
+    let old = r.dir;
+    r.dir = geom::turn_small(old, omega * dt);
+    r.pos = r.pos + (old + r.dir) * (0.5 * lin * dt);
+}
+
+/// One robot's act phase: its wheel targets from its command (or the hand's), new slips.
+#[inline(always)]
+fn act_one(r: &mut Robot, noise: &mut Noise, sigma: f64) {
+    if let Some(m) = r.manual {
+        r.command = m;
+    }
+    r.slip = if sigma > 0.0 {
+        [1.0 + sigma * noise.normal(), 1.0 + sigma * noise.normal()]
+    } else {
+        [1.0; 2]
+    };
+    let cmd = [r.command.left, r.command.right];
+    r.target = cmd.map(|c| f64::from(c.clamp(-100, 100)) * 0.01 * r.max_speed);
+    r.touched = false;
 }
