@@ -214,6 +214,58 @@ impl Brain for TeachChaserTones {
     }
 }
 
+/// The chaser as a `tones` build runs it (`<board>-tones.elf`: the tone detectors,
+/// [`cal::TONES_CONFIG`] = [`cal::image_config`]`(true, false)`), in any build: the host build
+/// that the whole-robot differential test (`harness/tests/whole_robot.rs`) holds that image
+/// to. In a `tones` build it is [`ChaserBrain`].
+#[derive(Clone)]
+pub struct ChaserTones(pub ChaserBrain);
+
+/// As the [`ChaserBrain`] it is: what a `tones` build's `Robot<ChaserBrain>` shows.
+impl core::fmt::Debug for ChaserTones {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl Brain for ChaserTones {
+    const NEW: Self = ChaserTones(ChaserBrain::NEW);
+    const ID: u8 = cal::CHASER_ID;
+    const LEARN: Mode = FOLLOW_LEARNS;
+    const CONFIG: Config = cal::TONES_CONFIG;
+
+    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
+        inputs::target_strengths_into(r, &Self::CONFIG.sense.model, s)
+    }
+    fn mode(&self) -> Mode {
+        self.0.mode
+    }
+    fn set_mode(&mut self, m: Mode) {
+        self.0.mode = m;
+    }
+    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+        self.0.avoid_table().rows()
+    }
+    fn follow_rows(&self) -> &[[u8; 4]; 9] {
+        self.0.follow_table().rows()
+    }
+    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+        self.0.load_tables_with(value);
+    }
+    #[inline(never)]
+    fn step(
+        &mut self,
+        rng: &mut XorShift32,
+        now_ms: u32,
+        distance: &[u8; 4],
+        heard: &[IrChannel],
+        advice: Option<FollowAction>,
+    ) -> Output {
+        self.0
+            .step_from(now_ms, distance, heard, advice, &Self::CONFIG, rng)
+    }
+}
+
 /// A target has no follow table: the rows it reports.
 static NO_FOLLOW: [[u8; 4]; 9] = [[0; 4]; 9];
 

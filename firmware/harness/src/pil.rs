@@ -33,6 +33,7 @@ use teachbots_brain::{
 };
 use teachbots_firmware::brains::Brain;
 use teachbots_firmware::inputs::{Readings, button};
+use teachbots_firmware::link::Link;
 use teachbots_firmware::pins::{self, Role};
 use teachbots_firmware::robot::Robot;
 use teachbots_firmware::store::{self, Eeprom};
@@ -314,6 +315,11 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
 pub struct HostChip<B = ChaserBrain> {
     robot: Box<Robot<B>>,
     eeprom: MemEeprom,
+    /// The link's receiver (the program's `RECEIVER`: power-on reads the EEPROM through it).
+    link: Box<Link>,
+    /// The replies sent on the UART (`00`, COBS bytes, `00`, as the program's `Tx` sends
+    /// them), not taken yet.
+    sent: Vec<u8>,
 }
 
 impl<B: Brain> HostChip<B> {
@@ -322,9 +328,10 @@ impl<B: Brain> HostChip<B> {
         let mut c = Self {
             robot: Box::new(Robot::new()),
             eeprom,
+            link: Box::new(Link::new()),
+            sent: Vec::new(),
         };
-        c.robot
-            .restore(&mut c.eeprom, &mut teachbots_firmware::link::Link::new());
+        c.robot.restore(&mut c.eeprom, &mut c.link);
         c
     }
 
@@ -336,6 +343,9 @@ impl<B: Brain> HostChip<B> {
 
 impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostChip<B> {
     fn step(&mut self, r: &Readings, heard: Option<Payload>) -> anyhow::Result<Output> {
+        // As the board takes it from the IR mailbox (`shared::ir_heard`): IDs out of range
+        // are line noise, not a payload.
+        let heard = heard.and_then(|p| ir::heard([1, p.from, p.captive]));
         let out = *self.robot.control_step(r, heard);
         // One byte of a pending save per step, as the program does.
         self.robot.eeprom_work(&mut self.eeprom);
@@ -352,8 +362,9 @@ impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostCh
         }
     }
     fn load(&mut self, img: &TableImage) -> anyhow::Result<()> {
-        self.eeprom = MemEeprom::with_tables(img);
-        *self = Self::new(self.eeprom.clone());
+        let sent = std::mem::take(&mut self.sent);
+        *self = Self::new(MemEeprom::with_tables(img));
+        self.sent = sent;
         Ok(())
     }
     fn describe(&self) -> String {
@@ -370,6 +381,21 @@ impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostCh
     }
     fn settings(&self) -> (Config, u32) {
         (B::CONFIG, cal::STEP_MS)
+    }
+    /// Received between two control steps, all of them (the program takes each byte as it
+    /// arrives, and none while a reply is going out: a host that waits for each reply, as
+    /// the protocol's host does, sees the same replies).
+    fn uart_send(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            if let Some(reply) = self.robot.receive(&mut self.link, b) {
+                self.sent.push(0);
+                self.sent.extend_from_slice(reply);
+                self.sent.push(0);
+            }
+        }
+    }
+    fn uart_take(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.sent)
     }
 }
 
