@@ -129,6 +129,9 @@ struct Seen {
     advised: u32,
     rewards: u32,
     moved: u32,
+    power_cycles: u32,
+    /// After the power cycle the tables came from an EEPROM record.
+    restored: bool,
 }
 
 /// Run `avr` and `host` in lock step on the stream of `seed`; every step compare what they
@@ -138,6 +141,7 @@ fn lock_step<H: Chip>(
     avr: &mut AvrChip,
     host: &mut H,
     host_state: impl Fn(&H) -> String,
+    power_cycle: impl Fn(&mut H),
     tones: bool,
     seed: u64,
     steps: u32,
@@ -157,6 +161,8 @@ fn lock_step<H: Chip>(
     let mut seq = 0_u8;
     let mut eeprom = avr.eeprom();
     let mut mode = None;
+    // The step at which the programs were last switched on.
+    let mut on_at = 0;
     for k in 0..steps {
         // Readings: the distances a random walk (so that the brain sees its states held for
         // a while), now and then a jump; the target's magnitudes or tone bits likewise.
@@ -229,7 +235,7 @@ fn lock_step<H: Chip>(
         if oa != oh {
             return Err(format!("{}\n avr  {oa:?}\n host {oh:?}", at("outputs")));
         }
-        if avr.step_number() != k {
+        if avr.step_number() != k - on_at {
             return Err(at("step numbers"));
         }
         let (ma, mh) = (avr.mailbox(), host.mailbox());
@@ -300,6 +306,17 @@ fn lock_step<H: Chip>(
                 };
                 Link::Sending(bytes)
             }
+            // Half way, with the link quiet: switched off and on again (SRAM lost, the
+            // EEPROM kept: the tables restored from the newer intact record, a save cut
+            // short among them).
+            Link::Idle(n) if on_at == 0 && k >= steps / 2 => {
+                avr.reset().map_err(|e| format!("{e:#}"))?;
+                power_cycle(host);
+                seen.restored = !host_state(host).contains("tables: Blank");
+                on_at = k + 1;
+                seen.power_cycles += 1;
+                Link::Idle(n)
+            }
             Link::Idle(n) => Link::Idle(n - 1),
             Link::Sending(mut bytes) => {
                 let rest = bytes.split_off(CHUNK.min(bytes.len()));
@@ -341,7 +358,17 @@ fn run<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static>(
         return Err(format!("{name}: the host build is another program"));
     }
     let state = |h: &HostChip<B>| format!("{:?}", h.robot());
-    lock_step(name, &mut avr, &mut host, state, tones, seed, STEPS)
+    let power_cycle = |h: &mut HostChip<B>| *h = HostChip::new(MemEeprom(h.eeprom()));
+    lock_step(
+        name,
+        &mut avr,
+        &mut host,
+        state,
+        power_cycle,
+        tones,
+        seed,
+        STEPS,
+    )
 }
 
 /// Both boards, both sensor models: the AVR chaser images and the host build of the same
@@ -381,6 +408,7 @@ fn the_whole_robot_program_on_the_chip_is_the_host_program_step_for_step() {
         assert!(seen.advised > 100, "{name}: {seen:?}");
         assert!(seen.rewards > 50, "{name}: {seen:?}");
         assert!(seen.moved > 1000, "{name}: {seen:?}");
+        assert!(seen.power_cycles == 1 && seen.restored, "{name}: {seen:?}");
     }
 }
 
@@ -434,6 +462,17 @@ fn a_perturbed_input_is_caught() {
     let mut avr = AvrChip::load(&image("atmega16.elf"), None).unwrap();
     let mut host = Off(HostChip::new(MemEeprom::erased()), 0);
     let state = |h: &Off| format!("{:?}", h.0.robot());
-    let e = lock_step("atmega16.elf", &mut avr, &mut host, state, false, 16, 2_000).unwrap_err();
+    let power_cycle = |h: &mut Off| h.0 = HostChip::new(MemEeprom(h.0.eeprom()));
+    let e = lock_step(
+        "atmega16.elf",
+        &mut avr,
+        &mut host,
+        state,
+        power_cycle,
+        false,
+        16,
+        2_000,
+    )
+    .unwrap_err();
     assert!(e.contains("differ"), "{e}");
 }
