@@ -134,18 +134,27 @@ struct Seen {
     restored: bool,
 }
 
-/// Run `avr` and `host` in lock step on the stream of `seed`; every step compare what they
-/// output and hold. The first difference is an error (with the step).
+/// The input stream of one run.
+#[derive(Clone, Copy)]
+struct Stream {
+    /// The image senses with the tone detectors (else the receiver pair).
+    tones: bool,
+    seed: u64,
+    steps: u32,
+}
+
+/// Run `avr` and `host` in lock step on `stream`; every step compare what they output and
+/// hold (`host_state`: the host's `Robot` as `{:?}`; `power_cycle`: switch the host build off
+/// and on, its EEPROM kept). The first difference is an error (with the step).
 fn lock_step<H: Chip>(
     name: &str,
     avr: &mut AvrChip,
     host: &mut H,
     host_state: impl Fn(&H) -> String,
     power_cycle: impl Fn(&mut H),
-    tones: bool,
-    seed: u64,
-    steps: u32,
+    stream: Stream,
 ) -> Result<Seen, String> {
+    let Stream { tones, seed, steps } = stream;
     // The whole robot's state on the chip: its `ROBOT` static, read from SRAM and rendered
     // as the host renders its `Robot` (`{:?}`), from the image's DWARF.
     let dwarf = dwarf::Dwarf::of(&image(name))?;
@@ -365,9 +374,11 @@ fn run<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static>(
         &mut host,
         state,
         power_cycle,
-        tones,
-        seed,
-        STEPS,
+        Stream {
+            tones,
+            seed,
+            steps: STEPS,
+        },
     )
 }
 
@@ -469,9 +480,11 @@ fn a_perturbed_input_is_caught() {
         &mut host,
         state,
         power_cycle,
-        false,
-        16,
-        2_000,
+        Stream {
+            tones: false,
+            seed: 16,
+            steps: 2_000,
+        },
     )
     .unwrap_err();
     assert!(e.contains("differ"), "{e}");
