@@ -126,143 +126,89 @@ pub fn chaser_step_tones(
     brain.step_from(now_ms, distance, heard, advice, &cal::TONES_CONFIG, rng)
 }
 
-/// The chaser for teaching: a [`ChaserBrain`] stepped with [`cal::TEACH_CONFIG`] (captures
-/// and escape off), the program of `<board>-teach.elf`.
-#[derive(Clone, Debug)]
-pub struct TeachChaser(pub ChaserBrain);
+/// A newtype over [`ChaserBrain`] that steps it with another configuration: its [`Brain`]
+/// passes everything through, with `CONFIG` (the first expression) folded into the step
+/// (out of line, as [`ChaserBrain`]'s own) and the target heard by the second, a sensor model.
+macro_rules! chaser_with {
+    ($(#[$attr:meta])* $name:ident, $config:expr, $model:expr) => {
+        $(#[$attr])*
+        pub struct $name(pub ChaserBrain);
 
-impl Brain for TeachChaser {
-    const NEW: Self = TeachChaser(ChaserBrain::NEW);
-    const ID: u8 = cal::CHASER_ID;
-    const LEARN: Mode = FOLLOW_LEARNS;
-    const CONFIG: Config = cal::TEACH_CONFIG;
+        impl Brain for $name {
+            const NEW: Self = $name(ChaserBrain::NEW);
+            const ID: u8 = cal::CHASER_ID;
+            const LEARN: Mode = FOLLOW_LEARNS;
+            const CONFIG: Config = $config;
 
-    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
-        ChaserBrain::hears(r, s)
-    }
-    fn mode(&self) -> Mode {
-        self.0.mode
-    }
-    fn set_mode(&mut self, m: Mode) {
-        self.0.mode = m;
-    }
-    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
-        self.0.avoid_table().rows()
-    }
-    fn follow_rows(&self) -> &[[u8; 4]; 9] {
-        self.0.follow_table().rows()
-    }
-    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
-        self.0.load_tables_with(value);
-    }
-    #[inline(never)]
-    fn step(
-        &mut self,
-        rng: &mut XorShift32,
-        now_ms: u32,
-        distance: &[u8; 4],
-        heard: &[IrChannel],
-        advice: Option<FollowAction>,
-    ) -> Output {
-        self.0
-            .step_from(now_ms, distance, heard, advice, &cal::TEACH_CONFIG, rng)
-    }
+            fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
+                inputs::target_strengths_into(r, &$model, s)
+            }
+            fn mode(&self) -> Mode {
+                self.0.mode
+            }
+            fn set_mode(&mut self, m: Mode) {
+                self.0.mode = m;
+            }
+            fn avoid_rows(&self) -> &[[u8; 3]; 16] {
+                self.0.avoid_table().rows()
+            }
+            fn follow_rows(&self) -> &[[u8; 4]; 9] {
+                self.0.follow_table().rows()
+            }
+            fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
+                self.0.load_tables_with(value);
+            }
+            #[inline(never)]
+            fn step(
+                &mut self,
+                rng: &mut XorShift32,
+                now_ms: u32,
+                distance: &[u8; 4],
+                heard: &[IrChannel],
+                advice: Option<FollowAction>,
+            ) -> Output {
+                self.0
+                    .step_from(now_ms, distance, heard, advice, &Self::CONFIG, rng)
+            }
+        }
+    };
 }
 
-/// The chaser for teaching as a `tones` build runs it (`<board>-teach-tones.elf`: the tone
-/// detectors, captures and escape off, [`cal::image_config`]`(true, true)`), in any build: the
-/// host build that E3 with the tone detectors holds the AVR image to (`teachbots e3-chip
-/// --model tones`). In a `tones` build it is [`TeachChaser`].
-#[derive(Clone, Debug)]
-pub struct TeachChaserTones(pub ChaserBrain);
+chaser_with!(
+    /// The chaser for teaching: a [`ChaserBrain`] stepped with [`cal::TEACH_CONFIG`] (captures
+    /// and escape off), the program of `<board>-teach.elf`.
+    #[derive(Clone, Debug)]
+    TeachChaser,
+    cal::TEACH_CONFIG,
+    cal::MODEL
+);
 
-impl Brain for TeachChaserTones {
-    const NEW: Self = TeachChaserTones(ChaserBrain::NEW);
-    const ID: u8 = cal::CHASER_ID;
-    const LEARN: Mode = FOLLOW_LEARNS;
-    const CONFIG: Config = cal::image_config(true, true);
+chaser_with!(
+    /// The chaser for teaching as a `tones` build runs it (`<board>-teach-tones.elf`: the tone
+    /// detectors, captures and escape off, [`cal::image_config`]`(true, true)`), in any build: the
+    /// host build that E3 with the tone detectors holds the AVR image to (`teachbots e3-chip
+    /// --model tones`). In a `tones` build it is [`TeachChaser`].
+    #[derive(Clone, Debug)]
+    TeachChaserTones,
+    cal::image_config(true, true),
+    Self::CONFIG.sense.model
+);
 
-    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
-        inputs::target_strengths_into(r, &Self::CONFIG.sense.model, s)
-    }
-    fn mode(&self) -> Mode {
-        self.0.mode
-    }
-    fn set_mode(&mut self, m: Mode) {
-        self.0.mode = m;
-    }
-    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
-        self.0.avoid_table().rows()
-    }
-    fn follow_rows(&self) -> &[[u8; 4]; 9] {
-        self.0.follow_table().rows()
-    }
-    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
-        self.0.load_tables_with(value);
-    }
-    #[inline(never)]
-    fn step(
-        &mut self,
-        rng: &mut XorShift32,
-        now_ms: u32,
-        distance: &[u8; 4],
-        heard: &[IrChannel],
-        advice: Option<FollowAction>,
-    ) -> Output {
-        self.0
-            .step_from(now_ms, distance, heard, advice, &Self::CONFIG, rng)
-    }
-}
-
-/// The chaser as a `tones` build runs it (`<board>-tones.elf`: the tone detectors,
-/// [`cal::TONES_CONFIG`] = [`cal::image_config`]`(true, false)`), in any build: the host build
-/// that the whole-robot differential test (`harness/tests/whole_robot.rs`) holds that image
-/// to. In a `tones` build it is [`ChaserBrain`].
-#[derive(Clone)]
-pub struct ChaserTones(pub ChaserBrain);
+chaser_with!(
+    /// The chaser as a `tones` build runs it (`<board>-tones.elf`: the tone detectors,
+    /// [`cal::TONES_CONFIG`] = [`cal::image_config`]`(true, false)`), in any build: the host build
+    /// that the whole-robot differential test (`harness/tests/whole_robot.rs`) holds that image
+    /// to. In a `tones` build it is [`ChaserBrain`].
+    #[derive(Clone)]
+    ChaserTones,
+    cal::TONES_CONFIG,
+    Self::CONFIG.sense.model
+);
 
 /// As the [`ChaserBrain`] it is: what a `tones` build's `Robot<ChaserBrain>` shows.
 impl core::fmt::Debug for ChaserTones {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         self.0.fmt(f)
-    }
-}
-
-impl Brain for ChaserTones {
-    const NEW: Self = ChaserTones(ChaserBrain::NEW);
-    const ID: u8 = cal::CHASER_ID;
-    const LEARN: Mode = FOLLOW_LEARNS;
-    const CONFIG: Config = cal::TONES_CONFIG;
-
-    fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
-        inputs::target_strengths_into(r, &Self::CONFIG.sense.model, s)
-    }
-    fn mode(&self) -> Mode {
-        self.0.mode
-    }
-    fn set_mode(&mut self, m: Mode) {
-        self.0.mode = m;
-    }
-    fn avoid_rows(&self) -> &[[u8; 3]; 16] {
-        self.0.avoid_table().rows()
-    }
-    fn follow_rows(&self) -> &[[u8; 4]; 9] {
-        self.0.follow_table().rows()
-    }
-    fn load_with(&mut self, value: impl FnMut(usize) -> u8) {
-        self.0.load_tables_with(value);
-    }
-    #[inline(never)]
-    fn step(
-        &mut self,
-        rng: &mut XorShift32,
-        now_ms: u32,
-        distance: &[u8; 4],
-        heard: &[IrChannel],
-        advice: Option<FollowAction>,
-    ) -> Output {
-        self.0
-            .step_from(now_ms, distance, heard, advice, &Self::CONFIG, rng)
     }
 }
 
