@@ -438,6 +438,31 @@ impl Map {
         self.port_mask(port, false)
     }
 
+    /// [`Map::outputs`] of the ports A to D.
+    pub const fn outputs_by_port(&self) -> [u8; 4] {
+        [
+            self.outputs(b'A'),
+            self.outputs(b'B'),
+            self.outputs(b'C'),
+            self.outputs(b'D'),
+        ]
+    }
+
+    /// [`Map::pull_ups`] of the ports A to D.
+    pub const fn pull_ups_by_port(&self) -> [u8; 4] {
+        [
+            self.pull_ups(b'A'),
+            self.pull_ups(b'B'),
+            self.pull_ups(b'C'),
+            self.pull_ups(b'D'),
+        ]
+    }
+
+    /// The ADC channels of the receiver pair's left and right magnitudes.
+    pub const fn receivers(&self) -> [u8; 2] {
+        [self.adc(Role::ReceiverLeft), self.adc(Role::ReceiverRight)]
+    }
+
     const fn port_mask(&self, port: u8, outputs: bool) -> u8 {
         let mut m = 0;
         let mut i = 0;

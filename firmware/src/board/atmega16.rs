@@ -19,21 +19,11 @@ const MAP: &pins::Map = &pins::ATMEGA16;
 const F_CPU: u32 = MAP.f_cpu;
 
 /// Each port's outputs (its DDR value) and pulled-up inputs (its PORT value at set-up), A to
-/// D, from the pin map (constants: the map's functions run at compile time only).
-const OUTPUTS: [u8; 4] = [
-    MAP.outputs(b'A'),
-    MAP.outputs(b'B'),
-    MAP.outputs(b'C'),
-    MAP.outputs(b'D'),
-];
-const PULL_UPS: [u8; 4] = [
-    MAP.pull_ups(b'A'),
-    MAP.pull_ups(b'B'),
-    MAP.pull_ups(b'C'),
-    MAP.pull_ups(b'D'),
-];
-/// The ADC channels of the receiver pair's left and right magnitudes.
-const RECEIVERS: [u8; 2] = [MAP.adc(Role::ReceiverLeft), MAP.adc(Role::ReceiverRight)];
+/// D, and the receiver pair's ADC channels, from the pin map (constants: the map's functions
+/// run at compile time only).
+const OUTPUTS: [u8; 4] = MAP.outputs_by_port();
+const PULL_UPS: [u8; 4] = MAP.pull_ups_by_port();
+const RECEIVERS: [u8; 2] = MAP.receivers();
 
 fn dp() -> Peripherals {
     // SAFETY: single-core; each register is used by one context (main loop or one interrupt).
