@@ -16,8 +16,8 @@ mod shared;
 
 #[cfg(not(feature = "teach"))]
 use teachbots_brain::ChaserBrain;
-use teachbots_firmware::link::Link;
-use teachbots_firmware::robot::Robot;
+use teachbots_onboard::link::Link;
+use teachbots_onboard::robot::Robot;
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -36,7 +36,7 @@ static mut ROBOT: Robot<ChaserBrain> = Robot::new();
 /// The image for teaching (`--features teach`): captures and escape off, `follow-training`'s
 /// settings.
 #[cfg(feature = "teach")]
-static mut ROBOT: Robot<teachbots_firmware::brains::TeachChaser> = Robot::new();
+static mut ROBOT: Robot<teachbots_onboard::brains::TeachChaser> = Robot::new();
 /// The link's receiver: each request is read in its buffer, and the reply encoded and sent
 /// from there.
 static mut RECEIVER: Link = Link::new();

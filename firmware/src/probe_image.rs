@@ -1,7 +1,7 @@
 //! The probe image's mailbox and loop, shared by the two probe images (`src/bin/probe.rs`,
 //! the brains with any configuration; `src/bin/probe_robot.rs`, the robot programs' steps).
 //!
-//! The harness writes a command (`teachbots_firmware::probe`) into `PROBE_IN` and sets
+//! The harness writes a command (`teachbots_onboard::probe`) into `PROBE_IN` and sets
 //! `PROBE_STATUS` to 1; the image runs it, writes the answer to `PROBE_OUT`, its length to
 //! `PROBE_OUT_LEN`, and sets the status to 3. While the brain's step runs, the status is 2,
 //! so the harness counts exactly the step's cycles.
@@ -9,7 +9,7 @@
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use core::sync::atomic::{Ordering, compiler_fence};
 
-use teachbots_firmware::probe::{MAX_ANSWER, MAX_COMMAND, Probe};
+use teachbots_onboard::probe::{MAX_ANSWER, MAX_COMMAND, Probe};
 
 /// 0 idle, 1 command written (harness), 2 brain step running, 3 answer ready.
 #[unsafe(no_mangle)]

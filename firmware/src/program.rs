@@ -12,11 +12,11 @@
 //!   data-register-empty interrupt (no byte is taken from the ring until it has gone: the
 //!   protocol has one request outstanding at a time).
 
-use teachbots_firmware::brains::Brain;
-use teachbots_firmware::inputs::Readings;
-use teachbots_firmware::link::Link;
-use teachbots_firmware::pins::Board;
-use teachbots_firmware::robot::Robot;
+use teachbots_onboard::brains::Brain;
+use teachbots_onboard::inputs::Readings;
+use teachbots_onboard::link::Link;
+use teachbots_onboard::pins::Board;
+use teachbots_onboard::robot::Robot;
 
 use crate::board::{self, This};
 use crate::shared::{self, RX, TX};
@@ -33,7 +33,7 @@ core::arch::global_asm!(
     ".set TEACHBOTS_STEP_MS, {step}",
     tones = const cfg!(feature = "tones") as u8,
     teach = const cfg!(feature = "teach") as u8,
-    step = const teachbots_firmware::cal::STEP_MS,
+    step = const teachbots_onboard::cal::STEP_MS,
 );
 
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,

@@ -13,7 +13,7 @@ use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use core::sync::atomic::{Ordering, compiler_fence};
 
 use teachbots_brain::Payload;
-use teachbots_firmware::{ir, report};
+use teachbots_onboard::{ir, report};
 
 /// A byte shared between the main loop and an interrupt (one writer each).
 pub struct Shared(UnsafeCell<u8>);
@@ -56,12 +56,12 @@ static TICKS: Shared = Shared::new(0);
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_STEP: u32 = u32::MAX;
 
-/// The IR payload mailbox (`teachbots_firmware::ir`: what to transmit, what was heard), for
+/// The IR payload mailbox (`teachbots_onboard::ir`: what to transmit, what was heard), for
 /// a transmitter driver, a receiver driver or a simulator to read and write.
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_IR: [u8; ir::LEN] = ir::mailbox(teachbots_brain::NO_ID);
 
-/// The step report mailbox (`teachbots_firmware::report`: mode, report, where the tables
+/// The step report mailbox (`teachbots_onboard::report`: mode, report, where the tables
 /// are), for a debugger or a simulator to read.
 #[unsafe(no_mangle)]
 static mut TEACHBOTS_REPORT: [u8; report::LEN] = [0; report::LEN];

@@ -234,7 +234,7 @@ fn on_chip(
     let id = robot.id();
     if id != teachbots_simavr::pil::CHASER_ID {
         bail!(
-            "scenario `{}`: its first chaser has ID {id}, the robot program's is {} (firmware/src/cal.rs)",
+            "scenario `{}`: its first chaser has ID {id}, the robot program's is {} (crates/onboard/src/cal.rs)",
             scenario.name,
             teachbots_simavr::pil::CHASER_ID
         );

@@ -13,7 +13,7 @@ use teachbots_lab::settings::Part;
 use teachbots_link::wire::TableImage;
 use teachbots_sim::{Controller, Scenario, World};
 
-use teachbots_firmware::brains::{TeachChaser, TeachChaserTones};
+use teachbots_onboard::brains::{TeachChaser, TeachChaserTones};
 
 use crate::pil::{AvrChip, Chip, ChipController, HostChip, MemEeprom};
 

@@ -17,7 +17,7 @@
 //!   direction pins, the lights from their port (ATmega328P: from the 74HC595 the program
 //!   shifts them into), the IR payload from the mailbox; what no pin shows — behaviour,
 //!   state, action, reward — and where the tables are from the report mailbox
-//!   (`TEACHBOTS_REPORT`, `teachbots_firmware::report`).
+//!   (`TEACHBOTS_REPORT`, `teachbots_onboard::report`).
 //!
 //! The world runs no brain of its own for that robot. The chip keeps its own configuration
 //! (`cal::CONFIG`), random generator and clock; `interrupt` and `reset_episode` reach it
@@ -31,14 +31,14 @@ use teachbots_brain::{
     AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Lights, Mode, MotorCommand, Output,
     Payload, QTable, Raw, SensorModel,
 };
-use teachbots_firmware::brains::Brain;
-use teachbots_firmware::inputs::{Readings, button};
-use teachbots_firmware::link::Link;
-use teachbots_firmware::pins::{self, Role};
-use teachbots_firmware::robot::Robot;
-use teachbots_firmware::store::{self, Eeprom};
-use teachbots_firmware::{cal, ir, report};
 use teachbots_link::wire::TableImage;
+use teachbots_onboard::brains::Brain;
+use teachbots_onboard::inputs::{Readings, button};
+use teachbots_onboard::link::Link;
+use teachbots_onboard::pins::{self, Role};
+use teachbots_onboard::robot::Robot;
+use teachbots_onboard::store::{self, Eeprom};
+use teachbots_onboard::{cal, ir, report};
 use teachbots_sim::{ControlInput, ExternalController};
 
 use crate::{Sim, elf};
@@ -49,7 +49,7 @@ pub use avr_chip::AvrChip;
 /// Bytes of the robot program's EEPROM image (its two table records).
 pub const EEPROM_BYTES: u16 = store::EEPROM_BYTES;
 
-/// The chaser program's robot ID (its IR carrier), `firmware/src/cal.rs`.
+/// The chaser program's robot ID (its IR carrier), `crates/onboard/src/cal.rs`.
 pub const CHASER_ID: u8 = cal::CHASER_ID;
 
 /// The boards a robot program is built for.
@@ -81,7 +81,7 @@ impl Board {
         }
     }
 
-    /// Its pin map (with its name, clock and register addresses): `firmware/src/pins.rs`,
+    /// Its pin map (with its name, clock and register addresses): `crates/onboard/src/pins.rs`,
     /// the table the board's own code is checked against.
     pub fn map(self) -> &'static pins::Map {
         match self {
@@ -310,7 +310,7 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
 
 /// The chaser's robot program compiled for the host: the reference the AVR image must
 /// match (the differential test says its decisions are the chip's). `B` is the program's
-/// brain: [`ChaserBrain`] for `<board>.elf`, [`TeachChaser`](teachbots_firmware::brains::TeachChaser) for `<board>-teach.elf`.
+/// brain: [`ChaserBrain`] for `<board>.elf`, [`TeachChaser`](teachbots_onboard::brains::TeachChaser) for `<board>-teach.elf`.
 #[derive(Clone, Debug)]
 pub struct HostChip<B = ChaserBrain> {
     robot: Box<Robot<B>>,

@@ -48,7 +48,7 @@ fn the_avr_chaser_in_the_slot_is_the_host_program_bit_for_bit() {
         let cfg = s.brain;
         let (mut wa, i) = world_with(ChipController::new(Box::new(avr), &cfg));
         let (mut wh, _) = world_with(ChipController::new(
-            Box::new(HostChip::<teachbots_firmware::brains::TeachChaser>::new(
+            Box::new(HostChip::<teachbots_onboard::brains::TeachChaser>::new(
                 MemEeprom::erased(),
             )),
             &cfg,
@@ -99,7 +99,7 @@ fn the_avr_chaser_in_the_slot_is_the_host_program_bit_for_bit() {
 /// (the right receiver, the program's last conversion of a step) reads back as that code.
 #[test]
 fn adc_codes_round_trip() {
-    use teachbots_firmware::inputs::Readings;
+    use teachbots_onboard::inputs::Readings;
     use teachbots_simavr::pil::Chip as _;
     let mut avr = AvrChip::load(&image("atmega328p-teach.elf"), None).unwrap();
     let mut bad = Vec::new();

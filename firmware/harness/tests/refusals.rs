@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use teachbots_brain::{Levels, SensorModel, ToneCal};
-use teachbots_firmware::cal;
+use teachbots_onboard::cal;
 use teachbots_sim::{Scenario, World};
 use teachbots_simavr::Sim;
 use teachbots_simavr::pil::{AvrChip, ChipController, misfit};

@@ -13,10 +13,10 @@ use std::path::PathBuf;
 mod dwarf;
 
 use teachbots_brain::{FollowAction, Mode, Payload, Q_MAX};
-use teachbots_firmware::brains::{Brain, ChaserTones};
-use teachbots_firmware::cal;
-use teachbots_firmware::inputs::{Readings, button};
 use teachbots_link::wire::{Frame, Message, PROTOCOL_VERSION, TableImage};
+use teachbots_onboard::brains::{Brain, ChaserTones};
+use teachbots_onboard::cal;
+use teachbots_onboard::inputs::{Readings, button};
 use teachbots_simavr::pil::{AvrChip, Chip, HostChip, MemEeprom};
 
 /// Control steps per image.
@@ -251,7 +251,7 @@ fn lock_step<H: Chip>(
         // The mailbox: mode and report. Not its table addresses (each build's own), nor its
         // `tones` flag on the host (the flag is the build's cargo feature, and the harness's
         // build of the library has none: the image's must say what it is).
-        let key = |m: Option<teachbots_firmware::report::Decoded>| m.map(|m| (m.mode, m.report));
+        let key = |m: Option<teachbots_onboard::report::Decoded>| m.map(|m| (m.mode, m.report));
         if key(ma) != key(mh) || ma.map(|m| m.tones) != Some(tones) {
             return Err(format!(
                 "{}\n avr  {ma:?}\n host {mh:?}",
@@ -442,7 +442,7 @@ fn a_perturbed_input_is_caught() {
             }
             self.0.step(&r, heard)
         }
-        fn mailbox(&self) -> Option<teachbots_firmware::report::Decoded> {
+        fn mailbox(&self) -> Option<teachbots_onboard::report::Decoded> {
             self.0.mailbox()
         }
         fn tables(&self) -> TableImage {

@@ -1,6 +1,6 @@
 //! The probe image of the brains with any configuration: the differential test of the
 //! generic code against the host, over random configurations and inputs
-//! (`src/probe_image.rs`, `teachbots_firmware::probe`).
+//! (`src/probe_image.rs`, `teachbots_onboard::probe`).
 #![no_std]
 #![no_main]
 

@@ -1,6 +1,6 @@
 //! The probe image of the robot programs' steps: the chaser's and the target's brain with
 //! the robot's configuration (`cal::CONFIG`) and the firmware's own input conversion, the
-//! code the robot programs run each tick (`src/probe_image.rs`, `teachbots_firmware::probe`).
+//! code the robot programs run each tick (`src/probe_image.rs`, `teachbots_onboard::probe`).
 #![no_std]
 #![no_main]
 

@@ -17,8 +17,8 @@ mod program;
 mod shared;
 
 use teachbots_brain::TargetBrain;
-use teachbots_firmware::link::Link;
-use teachbots_firmware::robot::Robot;
+use teachbots_onboard::link::Link;
+use teachbots_onboard::robot::Robot;
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {

@@ -1,14 +1,14 @@
 //! ATmega16 at 8 MHz (crystal), pin-compatible with the paper's ATmega8535.
 //!
-//! The pins: [`teachbots_firmware::pins::ATMEGA16`] (firmware/README.md shows it); the port
+//! The pins: [`teachbots_onboard::pins::ATMEGA16`] (firmware/README.md shows it); the port
 //! masks below come from it, and each pin the code reads or writes by its bit is checked
 //! against it at compile time.
 
 use avr_device::atmega16::Peripherals;
 use teachbots_brain::{Lights, MotorCommand};
-use teachbots_firmware::inputs::{Readings, button};
-use teachbots_firmware::pins::{self, Role};
-use teachbots_firmware::{cal, store};
+use teachbots_onboard::inputs::{Readings, button};
+use teachbots_onboard::pins::{self, Role};
+use teachbots_onboard::{cal, store};
 
 use crate::shared::{RX, TX};
 

@@ -1,15 +1,15 @@
 //! ATmega328P at 16 MHz: an Arduino Uno or Nano. The six lights and the two direction pins
 //! are on a 74HC595 shift register (the Uno has too few pins for them and the buttons).
 //!
-//! The pins: [`teachbots_firmware::pins::ATMEGA328P`] (firmware/README.md shows it); the
+//! The pins: [`teachbots_onboard::pins::ATMEGA328P`] (firmware/README.md shows it); the
 //! port masks below come from it, and each pin the code reads or writes by its bit is
 //! checked against it at compile time.
 
 use avr_device::atmega328p::Peripherals;
 use teachbots_brain::{Lights, MotorCommand};
-use teachbots_firmware::inputs::{Readings, button};
-use teachbots_firmware::pins::{self, Role};
-use teachbots_firmware::{cal, store};
+use teachbots_onboard::inputs::{Readings, button};
+use teachbots_onboard::pins::{self, Role};
+use teachbots_onboard::{cal, store};
 
 use crate::shared::{RX, TX};
 

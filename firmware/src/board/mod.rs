@@ -1,9 +1,9 @@
 //! The boards: registers through the `avr-device` crate. Each board module implements the
-//! same interface, [`teachbots_firmware::pins::Board`] (set-up, readings, outputs, the UART's
+//! same interface, [`teachbots_onboard::pins::Board`] (set-up, readings, outputs, the UART's
 //! transmit start, the EEPROM), as [`This`], and has its own interrupts; its pins are its
-//! table in [`teachbots_firmware::pins`].
+//! table in [`teachbots_onboard::pins`].
 
-/// The board's type and its [`Board`](teachbots_firmware::pins::Board) implementation: the
+/// The board's type and its [`Board`](teachbots_onboard::pins::Board) implementation: the
 /// module's own `init`, `read`, `output`, `start_tx` and `Eeprom`, with its pin map.
 macro_rules! board {
     ($name:ident, $map:expr) => {
@@ -48,7 +48,7 @@ mod atmega328p;
 #[cfg(feature = "atmega328p")]
 pub use atmega328p::Atmega328p as This;
 
-pub use teachbots_firmware::wheels::wheels;
+pub use teachbots_onboard::wheels::wheels;
 
 /// Sleep (idle: timers and the UART keep running) unless `wake` already holds; an interrupt
 /// that makes it hold cannot slip in between the check and the sleep, because `sei` takes

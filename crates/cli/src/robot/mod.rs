@@ -20,7 +20,7 @@ use teachbots_link::wire::{StateReport, TABLE_IMAGE_LEN, TableImage};
 use teachbots_tables::Tables;
 
 /// The longest a robot program takes to save a table image in its EEPROM: one byte of its
-/// record (magic, version, sequence number, the image, CRC-16; `firmware/src/store.rs`) per
+/// record (magic, version, sequence number, the image, CRC-16; `crates/onboard/src/store.rs`) per
 /// 32 ms control step.
 const SAVE_MS: u64 = (3 + TABLE_IMAGE_LEN as u64 + 2) * 32;
 
@@ -198,7 +198,7 @@ fn command(c: &mut Port, port: &str, cmd: Cmd) -> anyhow::Result<()> {
             } else {
                 println!(" (the robot's own {} table kept)", kept.join(" and "));
             }
-            // The program saves one EEPROM byte per control step (firmware/src/store.rs): a
+            // The program saves one EEPROM byte per control step (crates/onboard/src/store.rs): a
             // reset before the record is complete keeps the previous save, not this one.
             println!(
                 "the robot saves them in its EEPROM one byte per control step: keep it on for {} s",

@@ -4,10 +4,10 @@ use super::*;
 
 #[test]
 fn wheel_speeds_invert_the_firmwares_duty() {
-    // The firmware's own function (firmware/src/wheels.rs, what board/ writes to the PWM
+    // The firmware's own function (crates/onboard/src/wheels.rs, what board/ writes to the PWM
     // compare registers and direction pins), not a copy of its formula.
     for v in -100_i8..=100 {
-        let (duty, backwards) = teachbots_firmware::wheels::wheel(v);
+        let (duty, backwards) = teachbots_onboard::wheels::wheel(v);
         assert_eq!(wheel_speed(duty, backwards), v, "{v}");
     }
 }

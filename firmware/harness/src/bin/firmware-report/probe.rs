@@ -1,7 +1,7 @@
 //! The differential test: the same commands through the host's probe and the AVR's, every
 //! answer compared byte for byte, and the cycles of each brain step on the AVR.
 //!
-//! Two images (`teachbots_firmware::probe`): the **robot** image runs the robot programs'
+//! Two images (`teachbots_onboard::probe`): the **robot** image runs the robot programs'
 //! steps (the chaser's and the target's brain with the robot's configuration, from ADC counts
 //! and heard payloads as the firmware converts them): its steps give the cycle figures of the
 //! JSON. The **generic** image runs the brains with random configurations and harsher inputs
@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::ensure;
-use teachbots_firmware::probe::{MAX_COMMAND, OUTPUT_LEN, Probe};
+use teachbots_onboard::probe::{MAX_COMMAND, OUTPUT_LEN, Probe};
 use teachbots_simavr::{Sim, elf};
 
 use crate::{Board, PAINT};

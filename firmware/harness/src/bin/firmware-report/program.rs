@@ -6,10 +6,10 @@ use std::path::Path;
 
 use anyhow::{Context, bail, ensure};
 use teachbots_brain::{Behaviour, FollowAction, Lights, Mode};
-use teachbots_firmware::ir;
 use teachbots_link::wire::{
     Frame, Message, Receiver, RobotInfo, StateReport, TableImage, TableSource,
 };
+use teachbots_onboard::ir;
 use teachbots_simavr::{Sim, elf};
 
 use crate::{Board, PAINT};
@@ -52,7 +52,7 @@ impl Program {
         let funcs = elf::functions(elf)?;
         let step_fn = funcs
             .iter()
-            .find(|(_, n)| n.ends_with("as teachbots_firmware::brains::Brain>::step"))
+            .find(|(_, n)| n.ends_with("as teachbots_onboard::brains::Brain>::step"))
             .context("no Brain::step in the program")?;
         sim.time_function(step_fn.0);
         // Time the whole control step: the tick interrupt's entry to sleep.

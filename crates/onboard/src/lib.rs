@@ -1,4 +1,4 @@
-//! # teachbots-firmware — the robot program, board-independent half
+//! # teachbots-onboard — the robot program, board-independent half
 //!
 //! The firmware of a teachbots chaser on an 8-bit AVR: the same brain the simulator runs
 //! (`teachbots-brain`) and the link protocol's codec (`teachbots-link`, `default-features =
@@ -6,8 +6,10 @@
 //! detectors ([`inputs`]), debounced remote buttons, the Q-tables in EEPROM ([`store`]), the
 //! protocol's requests answered ([`robot`]), and the calibrations of the real parts ([`cal`]).
 //!
-//! Nothing here touches a register: the board modules of the `teachbots-robot` binary do,
-//! and this library is tested on the host (`scripts/firmware test`).
+//! Nothing here touches a register: the board modules of the firmware's `teachbots-robot`
+//! binary do (`firmware/src/board`). The same code runs on the host too: its own tests (`cargo
+//! test -p teachbots-onboard`), and `teachbots-chip`'s `HostChip`, which `teachbots emulate`
+//! serves on a pty and processor in the loop holds the AVR image to.
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code, missing_docs)]
 

@@ -534,7 +534,7 @@ mod tests {
 
     #[test]
     fn readme_shows_the_pin_maps() {
-        let readme = include_str!("../README.md");
+        let readme = include_str!("../../../firmware/README.md");
         let missing: Vec<String> = [&ATMEGA16, &ATMEGA328P]
             .into_iter()
             .map(|m| (m.name, table(m)))
