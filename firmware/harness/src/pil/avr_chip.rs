@@ -1,7 +1,17 @@
 //! [`AvrChip`]: a robot program's ELF on simavr, one of the [`Chip`]s of processor in the
 //! loop (split from `pil.rs`).
 
-use super::*;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, bail};
+use teachbots_brain::{Config, Lights, MotorCommand, Output, Payload, SensorModel};
+use teachbots_link::wire::TableImage;
+use teachbots_onboard::inputs::Readings;
+use teachbots_onboard::pins::{self, Role};
+use teachbots_onboard::{cal, ir, report, store};
+
+use super::{Board, CHASER_ID, Chip, MemEeprom, millivolts, wheel_speed};
+use crate::{Sim, elf};
 
 /// A robot program's ELF on simavr.
 #[derive(Debug)]
