@@ -39,7 +39,7 @@ use teachbots_brain::{
     AvoidTable, ChaserBrain, Config, FollowAction, FollowTable, Lights, Mode, MotorCommand, Output,
     Payload, QTable, Raw, SensorModel,
 };
-use teachbots_link::wire::TableImage;
+use teachbots_link::wire::{Frame, Message, StateReport, TableImage};
 use teachbots_onboard::brains::Brain;
 use teachbots_onboard::inputs::{Readings, button};
 use teachbots_onboard::link::Link;
@@ -48,6 +48,11 @@ use teachbots_onboard::robot::Robot;
 use teachbots_onboard::store::{self, Eeprom};
 use teachbots_onboard::{cal, ir, report};
 use teachbots_sim::{ControlInput, ExternalController};
+
+mod fit;
+pub use fit::host_chip_for;
+mod serve;
+pub use serve::{STEP_MS, SerialRobot, WorldChip, serve};
 
 /// Bytes of the robot program's EEPROM image (its two table records).
 pub const EEPROM_BYTES: u16 = store::EEPROM_BYTES;
@@ -299,6 +304,11 @@ pub trait Chip: Send + Sync + std::fmt::Debug {
     /// The brain's settings the program runs with (its sensor model among them) and its
     /// control step, ms.
     fn settings(&self) -> (Config, u32);
+    /// The state report of the latest step as the program would send it (None: a chip whose
+    /// step counter cannot be read without asking over its UART).
+    fn state(&self) -> Option<StateReport> {
+        None
+    }
     /// Clock cycles run since power-on (0 for a chip that has no clock).
     fn cycles(&self) -> u64 {
         0
@@ -357,6 +367,9 @@ impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostCh
     fn mailbox(&self) -> Option<report::Decoded> {
         report::decode(&self.robot.report_mailbox())
     }
+    fn state(&self) -> Option<StateReport> {
+        Some(self.robot.report())
+    }
     fn tables(&self) -> TableImage {
         let b = self.robot.brain();
         TableImage {
@@ -371,10 +384,14 @@ impl<B: Brain + Clone + std::fmt::Debug + Send + Sync + 'static> Chip for HostCh
         Ok(())
     }
     fn describe(&self) -> String {
-        format!(
-            "the chaser's robot program compiled for the host ({}; the chip's reference)",
-            std::any::type_name::<B>()
-        )
+        let tones = matches!(B::CONFIG.sense.model, SensorModel::Tones(_));
+        let image = match (tones, B::CONFIG == cal::image_config(tones, true)) {
+            (false, false) => "<board>.elf",
+            (false, true) => "<board>-teach.elf",
+            (true, false) => "<board>-tones.elf",
+            (true, true) => "<board>-teach-tones.elf",
+        };
+        format!("the chaser's robot program compiled for the host (the program of {image})")
     }
     fn fresh(&self) -> anyhow::Result<Box<dyn Chip>> {
         Ok(Box::new(Self::new(self.eeprom.clone())))
@@ -491,6 +508,23 @@ pub struct ChipController {
     follow: FollowTable,
     fault: Option<String>,
     steps: u64,
+    teaching: Teaching,
+}
+
+/// How the world's teacher reaches the chip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Teaching {
+    /// The remote's buttons (a real robot's remote; the firmware debounces them).
+    Remote,
+    /// Protocol requests on the chip's UART, as `teachbots robot teach` sends them: an
+    /// advise request (held until replaced) when the advice changes, a set-mode request for
+    /// a mode. The replies are dropped.
+    Link {
+        /// The advice last sent.
+        sent: Option<FollowAction>,
+        /// The next request's sequence number.
+        seq: u8,
+    },
 }
 
 impl ChipController {
@@ -506,9 +540,30 @@ impl ChipController {
             follow: QTable::zeroed(),
             fault: None,
             steps: 0,
+            teaching: Teaching::Remote,
         };
         c.refresh();
         c
+    }
+
+    /// The world's teacher reaches the chip over its UART, as `teachbots robot teach` does
+    /// (an advise request when the advice changes, a set-mode request for a mode), instead of
+    /// by the remote's buttons. This controller is then the line's only host: the replies,
+    /// and anything else the program sends on its UART, are dropped.
+    pub fn taught_over_link(mut self) -> Self {
+        self.teaching = Teaching::Link { sent: None, seq: 0 };
+        self
+    }
+
+    /// Send `msg` on the chip's UART as a host would (taught over the link); its reply is
+    /// dropped.
+    fn request(&mut self, msg: Message) {
+        if let Teaching::Link { seq, .. } = &mut self.teaching {
+            let f = Frame::new(*seq, msg).encode();
+            *seq = seq.wrapping_add(1);
+            self.chip.uart_send(f.as_bytes());
+            drop(self.chip.uart_take());
+        }
     }
 
     /// `chip` in robot `index`'s slot of `world`, refused with a message naming each
@@ -560,7 +615,19 @@ impl ChipController {
     /// The chip's readings of `raw` with the buttons held this step.
     fn readings(&mut self, raw: &Raw, advice: Option<FollowAction>) -> (Readings, Option<Payload>) {
         let (mut r, heard) = self.q.readings(raw);
-        r.buttons = advice_button(advice);
+        match self.teaching {
+            Teaching::Remote => r.buttons = advice_button(advice),
+            Teaching::Link { sent, .. } if sent != advice => {
+                self.request(Message::Advise {
+                    action: advice,
+                    hold_ms: 0,
+                });
+                if let Teaching::Link { sent, .. } = &mut self.teaching {
+                    *sent = advice;
+                }
+            }
+            Teaching::Link { .. } => {}
+        }
         if let Some((b, n)) = self.press {
             r.buttons |= b;
             self.press = (n > 1).then_some((b, n - 1));
@@ -591,6 +658,10 @@ impl Clone for ChipController {
             follow: self.follow,
             fault,
             steps: 0,
+            teaching: match self.teaching {
+                Teaching::Remote => Teaching::Remote,
+                Teaching::Link { .. } => Teaching::Link { sent: None, seq: 0 },
+            },
         };
         c.refresh();
         c
@@ -623,6 +694,11 @@ impl ExternalController for ChipController {
         self.wanted.unwrap_or(self.mode)
     }
     fn set_mode(&mut self, mode: Mode) {
+        if matches!(self.teaching, Teaching::Link { .. }) {
+            self.request(Message::SetMode(mode));
+            self.mode = mode;
+            return;
+        }
         if mode == self.mode {
             // What the chip has already: a press for another mode not yet taken is dropped.
             self.press = None;
@@ -655,8 +731,12 @@ impl ExternalController for ChipController {
         }
         self.avoid = avoid;
         self.follow = f;
-        // A reset chip starts in test mode: press the button again for the mode it had.
+        // A reset chip starts in test mode, with no advice: press the button again (or send
+        // the request) for the mode it had.
         self.mode = Mode::TEST;
+        if let Teaching::Link { sent, .. } = &mut self.teaching {
+            *sent = None;
+        }
         self.wanted = None;
         self.press = None;
         if mode != Mode::TEST {

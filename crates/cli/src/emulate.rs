@@ -1,74 +1,75 @@
-//! `teachbots emulate`: the robot's firmware (the brain, the same code) on an emulated body,
-//! answering the serial protocol on a pseudo-terminal whose path it prints.
+//! `teachbots emulate`: the robot's program on an emulated body, answering the serial
+//! protocol on a pseudo-terminal whose path it prints.
 //!
-//! The body is the first chaser of a simulated world (`teachbots-sim`, a built-in scenario or
-//! a scenario file): the emulated firmware sits in that robot's controller slot (an external
-//! controller), so each control step it gets that robot's readings and what it returns —
+//! The program is the firmware's own (`teachbots-onboard`'s `Robot`, the brain inside it):
+//! compiled for the host ([`teachbots_chip::HostChip`]), or with `--firmware ELF` its AVR
+//! image on simavr (processor in the loop). Either answers the protocol with the robot's own
+//! code, byte for byte what the robot answers. The body is the first chaser of a simulated
+//! world (`teachbots-sim`, a built-in scenario or a scenario file): the program sits in that
+//! robot's controller slot ([`ChipController`]), so each control step it gets that robot's
+//! readings as its pins and ADC would (quantised to ADC counts), and what its pins do —
 //! wheels, lights, IR payload — is what the robot does and what the others hear; the robot
 //! runs no brain of its own beside it. The world is stepped as a teaching session (the lab's
 //! `Lesson`): the target moves as the training target does for a person teaching (set down in
-//! front of the chaser every 5 to 10 s), and the teacher is whoever sends advice over the
-//! serial line. `--stand-in` swaps in the link crate's stand-in body instead (a kinematic
-//! chaser and one circling target, no simulator). The first lines printed say which body runs.
+//! front of the chaser every few seconds), and the teacher is whoever sends advice over the
+//! serial line. `--scenario stand-in` is a small world for trying the link (one target in an
+//! empty square). The first lines printed say what runs.
 
 use std::io::Write as _;
-use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context as _, bail};
-use teachbots_brain::{AvoidTable, ChaserBrain, DEFAULT_CONFIG, FollowTable, Output};
-use teachbots_lab::avoidance::initial_avoid;
-use teachbots_lab::lesson::{Lesson, Pupil, SimPupil, initial_follow};
+use teachbots_brain::{AvoidTable, FollowTable};
+use teachbots_chip::{
+    CHASER_ID, Chip, ChipController, MemEeprom, STEP_MS, SerialRobot, host_chip_for,
+    serve as chip_serve,
+};
+use teachbots_lab::lesson::{Lesson, Pupil as _, SimPupil};
 use teachbots_lab::sections::LabSections;
 use teachbots_lab::teacher::Nobody;
 use teachbots_lab::trainer::Trainer;
-use teachbots_link::emu::{
-    Body, Emulator, OrbitArena, STEP_MS, SerialRobot, WorldSlot, serve as link_serve,
-};
 use teachbots_link::serial::Pty;
-use teachbots_link::wire::Receiver;
-use teachbots_sim::rng::{Stream, at, seed32_for};
-use teachbots_sim::{ControlInput, Controller, ExternalController, Kind, Scenario, World};
+use teachbots_link::wire::TableImage;
+use teachbots_sim::{Controller, Kind, Scenario, World};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The world the robot lives in: a built-in scenario name or a scenario file. The
-    /// emulated robot is its first chaser.
+    /// The world the robot lives in: a built-in scenario name (`stand-in`: one target in an
+    /// empty square, for trying the link) or a scenario file. The emulated robot is its first
+    /// chaser, which must have the program's ID (0). The program that runs is the one of the
+    /// chaser's four builds whose settings are the scenario's (`follow-training`: the image
+    /// for teaching).
     #[arg(long, default_value = "follow-training")]
     scenario: String,
-    /// Use the stand-in body (kinematic chaser, one circling target) instead of a world.
-    #[arg(long, conflicts_with = "scenario")]
-    stand_in: bool,
     /// Pace: real time × S (0.1..=100).
     #[arg(long, default_value_t = 1.0, value_parser = crate::num::float(0.1, 100.0))]
     speed: f64,
-    /// The session's root seed [default: the scenario's; 1 with --stand-in]: the world's
-    /// placement and noise, the brain's random generator (the one the world's own brain would
-    /// get), the training target and, with --stand-in, the starting tables (values 0..9; a
-    /// world's chaser starts with the world's tables), by the one seed scheme.
+    /// The session's root seed [default: the scenario's]: the world's placement and noise and
+    /// the training target, by the one seed scheme. The program keeps its own random
+    /// generator, as a robot does.
     #[arg(long, value_parser = crate::num::int(0, u64::MAX))]
     seed: Option<u64>,
-    /// Start from the tables of this Q-table file (a table it lacks stays as it was).
+    /// Start from the tables of this Q-table file (a table it lacks stays the world's): they
+    /// are written into the program's EEPROM, as if saved on the robot.
     #[arg(long)]
     tables: Option<PathBuf>,
-    /// The robot's ID (= IR carrier), 0..=3 (stand-in body only: a world's chaser keeps its ID).
-    #[arg(long, default_value_t = 0, value_parser = crate::num::int(0_u8, 3))]
-    id: u8,
     /// Stop after this many control steps (default: run until interrupted).
     #[arg(long, value_parser = crate::num::int(0, u32::MAX))]
     steps: Option<u32>,
     /// Run this robot program's ELF (built by `scripts/firmware build`) on a simulated AVR
-    /// (simavr) in the world's chaser instead of the emulated firmware: processor in the loop,
-    /// its UART on the pty. The image must run with the scenario's sensor model, control step
-    /// and brain settings, else it is refused, naming what differs: firmware/target/<board>-
-    /// teach.elf fits follow-training, <board>.elf a scenario with the default settings
-    /// (multi-target). Needs a teachbots built with `--features avr`.
-    #[arg(long, conflicts_with = "stand_in")]
+    /// (simavr) instead of the program's host build: processor in the loop, its UART on the
+    /// pty. The image must run with the scenario's sensor model, control step and brain
+    /// settings, else it is refused, naming what differs: firmware/target/<board>-teach.elf
+    /// fits follow-training, <board>.elf a scenario with the default settings (multi-target).
+    /// Needs a teachbots built with `--features avr`.
+    #[arg(long)]
     firmware: Option<PathBuf>,
-    /// With --firmware: keep the simulated chip's EEPROM in this file (read at start if it
-    /// exists, written whenever the program saves), so taught tables survive a restart as on
-    /// a robot switched off and on. A new file starts with the world's (or --tables') tables.
-    #[arg(long, requires = "firmware")]
+    /// Keep the program's EEPROM in this file (read at start if it exists, written whenever
+    /// the program saves), so taught tables survive a restart as on a robot switched off and
+    /// on. A new file starts with the world's (or --tables') tables.
+    #[arg(long)]
     eeprom: Option<PathBuf>,
 }
 
@@ -76,198 +77,117 @@ pub struct Args {
 #[cfg(not(feature = "avr"))]
 pub const NO_AVR: &str = "this teachbots was built without the AVR simulator. Install Debian's simavr, libsimavr-dev, gcc-avr and avr-libc (`sudo apt-get install simavr libsimavr-dev gcc-avr avr-libc`; scripts/test does it) and build with `cargo build --release --features avr`; the images come from `scripts/firmware build`";
 
-/// The emulated firmware in a world robot's controller slot.
-#[derive(Clone, Debug)]
-struct Firmware(Emulator<WorldSlot>);
-
-impl ExternalController for Firmware {
-    fn control_step(&mut self, input: ControlInput<'_>) -> Output {
-        self.0.firmware_step(input.now_ms, input.raw, input.advice)
+/// The EEPROM a program starts with: the file's (if it exists), else the firmware's record of
+/// these tables.
+pub(crate) fn start_eeprom(
+    file: Option<&Path>,
+    avoid: &AvoidTable,
+    follow: &FollowTable,
+) -> anyhow::Result<MemEeprom> {
+    let Some(p) = file.filter(|p| p.exists()) else {
+        return Ok(MemEeprom::with_tables(&TableImage::of(avoid, follow)));
+    };
+    let bytes = std::fs::read(p)
+        .with_context(|| format!("cannot read the EEPROM image {}", p.display()))?;
+    let want = usize::from(teachbots_chip::EEPROM_BYTES);
+    if bytes.len() != want {
+        bail!(
+            "{}: an EEPROM image of {} bytes, the robot program's is {want}",
+            p.display(),
+            bytes.len()
+        );
     }
-    fn brain(&self) -> Option<&ChaserBrain> {
-        Some(self.0.brain())
-    }
-    fn brain_mut(&mut self) -> Option<&mut ChaserBrain> {
-        Some(self.0.brain_mut())
-    }
-    fn describe(&self) -> String {
-        "the emulated firmware (the brain behind the serial protocol)".into()
-    }
+    Ok(MemEeprom(bytes))
 }
 
-/// A simulated world stepped as a teaching session, the firmware in its chaser's slot.
-pub(crate) struct SimHost {
-    lesson: Lesson<SimPupil>,
-    index: usize,
+/// Put `chip` in robot `index`'s controller slot, refused with what differs unless its
+/// program runs with the world's sensor model, control step and brain settings; says what
+/// runs.
+pub(crate) fn put(world: &mut World, index: usize, chip: Box<dyn Chip>) -> anyhow::Result<String> {
+    let c = ChipController::fitted(chip, world)?;
+    let what = teachbots_sim::ExternalController::describe(&c);
+    world.set_controller(index, Controller::External(Box::new(c)))?;
+    Ok(what)
 }
 
-impl SimHost {
-    fn firmware(&mut self) -> Option<&mut Emulator<WorldSlot>> {
+/// A world stepped as a teaching session with a chip in its chaser's slot; the serial line
+/// goes to the chip's UART.
+pub(crate) struct ChipHost {
+    pub lesson: Lesson<SimPupil>,
+    pub index: usize,
+    /// The chip's EEPROM is kept in this file (written whenever it changes).
+    pub eeprom: Option<(PathBuf, Vec<u8>)>,
+    /// Set when the chip stops (then the serving ends and [`ChipHost::check`] says why).
+    pub stop: Arc<AtomicBool>,
+}
+
+impl ChipHost {
+    fn chip(&mut self) -> Option<&mut ChipController> {
         let i = self.index;
-        let w = self.lesson.pupil_mut().world_mut();
-        w.external_mut::<Firmware>(i).map(|f| &mut f.0)
+        self.lesson
+            .pupil_mut()
+            .world_mut()
+            .external_mut::<ChipController>(i)
     }
 
-    fn describe(&self) -> String {
+    /// Fail if the chip stopped.
+    pub fn check(&self) -> anyhow::Result<()> {
         let w = self.lesson.pupil().world();
-        format!(
-            "simulated world `{}` (teachbots-sim), robot #{} of {}, the firmware in its controller slot",
-            w.scenario().name,
-            self.index,
-            w.robots().len()
-        )
+        match w
+            .external::<ChipController>(self.index)
+            .and_then(ChipController::fault)
+        {
+            Some(f) => bail!("the simulated chip stopped: {f}"),
+            None => Ok(()),
+        }
+    }
+
+    /// Write the chip's EEPROM to its file if it changed (temporary file, then rename).
+    fn keep_eeprom(&mut self) -> anyhow::Result<()> {
+        let Some(bytes) = self.chip().map(|c| c.chip().eeprom()) else {
+            return Ok(());
+        };
+        let Some((path, last)) = self.eeprom.as_mut() else {
+            return Ok(());
+        };
+        if *last == bytes {
+            return Ok(());
+        }
+        let tmp = path.with_extension("tmp");
+        std::fs::write(&tmp, &bytes)
+            .and_then(|()| std::fs::rename(&tmp, &*path))
+            .with_context(|| format!("cannot write the EEPROM image {}", path.display()))?;
+        *last = bytes;
+        Ok(())
     }
 }
 
-impl SerialRobot for SimHost {
+impl SerialRobot for ChipHost {
     fn control_step(&mut self) {
-        // The teacher is at the other end of the serial line: its advice reaches the firmware
+        // The teacher is at the other end of the serial line: its advice reaches the program
         // directly, so the session holds no button of its own.
         if let Err(e) = self.lesson.step(&mut Nobody) {
             eprintln!("teachbots emulate: {e}");
         }
-    }
-    fn receive(&mut self, rx: &mut Receiver, bytes: &[u8], out: &mut Vec<u8>) {
-        if let Some(f) = self.firmware() {
-            f.receive(rx, bytes, out);
+        if self.check().is_err() {
+            self.stop.store(true, Ordering::Relaxed);
+        }
+        if let Err(e) = self.keep_eeprom() {
+            eprintln!("teachbots emulate: {e:#}");
+            self.stop.store(true, Ordering::Relaxed);
         }
     }
-}
-
-fn serve(
-    robot: &mut dyn SerialRobot,
-    a: &Args,
-    id: u8,
-    scenario: &str,
-    body: &str,
-    stop: &AtomicBool,
-) -> anyhow::Result<()> {
-    let mut pty = Pty::open().context("cannot open a pseudo-terminal")?;
-    let mut out = std::io::stdout().lock();
-    writeln!(out, "teachbots emulate: robot on {}", pty.path)?;
-    writeln!(
-        out,
-        "  chaser {id} in `{scenario}`: {body}; control step {STEP_MS} ms, speed x{}",
-        a.speed
-    )?;
-    writeln!(
-        out,
-        "  try: teachbots robot --port {} hello   (Ctrl-C stops)",
-        pty.path
-    )?;
-    out.flush()?;
-    drop(out);
-    link_serve(robot, &mut pty.master, a.speed, stop, a.steps)
-        .with_context(|| format!("emulated robot on {}", pty.path))
-}
-
-/// The brain generator's seed of robot `index` in a world of root seed `root` at its first
-/// trial: what the world gives its own brain there.
-pub(crate) fn brain_seed(root: u64, index: usize) -> u32 {
-    seed32_for(root, Stream::Brain, at(0, index as u32))
-}
-
-pub fn run(a: Args) -> anyhow::Result<()> {
-    let from_file = match &a.tables {
-        Some(p) => Some(teachbots_tables::load(p)?),
-        None => None,
-    };
-    if a.stand_in {
-        let root = a.seed.unwrap_or(1);
-        let (mut avoid, mut follow) = (initial_avoid(root, 0), initial_follow(root, 0));
-        if let Some(t) = from_file {
-            avoid = t.avoid.unwrap_or(avoid);
-            follow = t.follow.unwrap_or(follow);
+    fn receive(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
+        if let Some(c) = self.chip() {
+            c.chip_mut().uart_send(bytes);
+            out.extend(c.chip_mut().uart_take());
         }
-        let brain = ChaserBrain::new(a.id, avoid, follow);
-        let seed = brain_seed(root, 0);
-        let mut emu = Emulator::new(brain, DEFAULT_CONFIG, seed, OrbitArena::new());
-        let body = emu.body().describe();
-        return serve(
-            &mut emu,
-            &a,
-            a.id,
-            "stand-in",
-            &body,
-            &AtomicBool::new(false),
-        );
     }
-    let mut scenario = Scenario::resolve(&a.scenario)?;
-    if let Some(seed) = a.seed {
-        scenario.seed = seed;
+    fn sent(&mut self, out: &mut Vec<u8>) {
+        if let Some(c) = self.chip() {
+            out.extend(c.chip_mut().uart_take());
+        }
     }
-    if let Some(elf) = &a.firmware {
-        return on_chip(&a, &scenario, from_file.as_ref(), elf);
-    }
-    let mut host = world_host(&scenario, from_file.as_ref())?;
-    let id = host.lesson.pupil().world().robots()[host.index].id();
-    let body = host.describe();
-    serve(
-        &mut host,
-        &a,
-        id,
-        &a.scenario,
-        &body,
-        &AtomicBool::new(false),
-    )
-}
-
-/// `--firmware ELF`: the robot program on a simulated AVR in the first chaser's slot of a
-/// world of `scenario`, its EEPROM holding the world's tables (or those of `tables`, or the
-/// --eeprom file's), stepped as a teaching session with the trainer as for a person, in test
-/// mode as a robot switched on.
-#[cfg(feature = "avr")]
-fn on_chip(
-    a: &Args,
-    scenario: &Scenario,
-    tables: Option<&teachbots_tables::Tables>,
-    elf: &std::path::Path,
-) -> anyhow::Result<()> {
-    use std::sync::Arc;
-    let mut world = World::new(scenario)?;
-    let index = world
-        .robots()
-        .iter()
-        .position(|r| r.kind() == Kind::Chaser)
-        .with_context(|| format!("scenario `{}` has no chaser", scenario.name))?;
-    let robot = world.robot(index)?;
-    let id = robot.id();
-    if id != teachbots_simavr::pil::CHASER_ID {
-        bail!(
-            "scenario `{}`: its first chaser has ID {id}, the robot program's is {} (crates/onboard/src/cal.rs)",
-            scenario.name,
-            teachbots_simavr::pil::CHASER_ID
-        );
-    }
-    let (avoid, follow) = start_tables(robot, tables);
-    let what = crate::avr::put_chip(&mut world, index, elf, &avoid, &follow, a.eeprom.as_deref())?;
-    let training = LabSections::of(scenario)?.training.for_a_person();
-    let trainer = Trainer::new(training, scenario.seed);
-    let mut pupil = SimPupil::new(world, None, Some(trainer))?;
-    pupil.set_learning(false)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let mut host = crate::avr::AvrHost {
-        lesson: Lesson::new(pupil),
-        index,
-        eeprom: a.eeprom.clone().map(|p| (p, Vec::new())),
-        stop: stop.clone(),
-    };
-    let body = format!(
-        "simulated world `{}`, robot #{index}: {what} in its controller slot (processor in the loop)",
-        scenario.name
-    );
-    serve(&mut host, a, id, &a.scenario, &body, &stop)?;
-    host.check()
-}
-
-#[cfg(not(feature = "avr"))]
-fn on_chip(
-    _: &Args,
-    _: &Scenario,
-    _: Option<&teachbots_tables::Tables>,
-    elf: &std::path::Path,
-) -> anyhow::Result<()> {
-    bail!("--firmware {}: {NO_AVR}", elf.display())
 }
 
 /// The world's starting tables for its chaser `robot`, each unless `tables` holds one.
@@ -286,42 +206,92 @@ fn start_tables(
     }
 }
 
-/// The firmware in the first chaser's slot of a world of `scenario` (its seed the session's
-/// root), starting from the world's tables or those of `tables`, in test mode as a robot
-/// switched on is, stepped once (so that there is always a report).
-pub(crate) fn world_host(
+/// A world of `scenario` (its seed the session's root) with the robot program in its first
+/// chaser's slot — the AVR image `elf` on simavr, or else the host build that fits the
+/// scenario — its EEPROM the `eeprom` file's or holding the world's tables (or those of
+/// `tables`); stepped as a teaching session with the training target as for a person, in
+/// test mode as a robot switched on, stepped once (so that there is always a report). Also
+/// says what runs.
+pub(crate) fn chip_host(
     scenario: &Scenario,
     tables: Option<&teachbots_tables::Tables>,
-) -> anyhow::Result<SimHost> {
-    let root = scenario.seed;
+    elf: Option<&Path>,
+    eeprom: Option<&Path>,
+) -> anyhow::Result<(ChipHost, String)> {
     let name = &scenario.name;
     let mut world = World::new(scenario)?;
-    if world.step_ms() != STEP_MS {
-        bail!(
-            "scenario `{name}`: control_step_ms is {}, the robot's firmware steps every {STEP_MS} ms",
-            world.step_ms()
-        );
-    }
     let index = world
         .robots()
         .iter()
         .position(|r| r.kind() == Kind::Chaser)
         .with_context(|| format!("scenario `{name}` has no chaser"))?;
     let robot = world.robot(index)?;
+    let id = robot.id();
+    if id != CHASER_ID {
+        bail!(
+            "scenario `{name}`: its first chaser has ID {id}, the robot program's is {CHASER_ID} (crates/onboard/src/cal.rs)"
+        );
+    }
     let (avoid, follow) = start_tables(robot, tables);
-    let brain = ChaserBrain::new(robot.id(), avoid, follow);
-    let cfg = *world.config();
-    let fw = Firmware(Emulator::in_world(brain, cfg, brain_seed(root, index)));
-    world.set_controller(index, Controller::External(Box::new(fw)))?;
+    let e = start_eeprom(eeprom, &avoid, &follow)?;
+    let chip = match elf {
+        Some(elf) => crate::avr::load_chip(elf, &e)?,
+        None => host_chip_for(&world, e)?,
+    };
+    let what = put(&mut world, index, chip)?;
     let training = LabSections::of(scenario)?.training.for_a_person();
-    let trainer = Trainer::new(training, root);
+    let trainer = Trainer::new(training, scenario.seed);
     let mut pupil = SimPupil::new(world, None, Some(trainer))?;
-    // The firmware starts in test mode, as a robot switched on does: `robot mode learn`.
+    // The program starts in test mode, as a robot switched on does: `robot mode learn`.
     pupil.set_learning(false)?;
-    let mut host = SimHost {
+    let mut host = ChipHost {
         lesson: Lesson::new(pupil),
         index,
+        eeprom: eeprom.map(|p| (p.to_path_buf(), Vec::new())),
+        stop: Arc::new(AtomicBool::new(false)),
     };
-    SerialRobot::control_step(&mut host);
-    Ok(host)
+    host.control_step();
+    host.check()?;
+    Ok((host, what))
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let from_file = match &a.tables {
+        Some(p) => Some(teachbots_tables::load(p)?),
+        None => None,
+    };
+    let mut scenario = Scenario::resolve(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        scenario.seed = seed;
+    }
+    let (mut host, what) = chip_host(
+        &scenario,
+        from_file.as_ref(),
+        a.firmware.as_deref(),
+        a.eeprom.as_deref(),
+    )?;
+    let kind = if a.firmware.is_some() {
+        " (processor in the loop)"
+    } else {
+        ""
+    };
+    let mut pty = Pty::open().context("cannot open a pseudo-terminal")?;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "teachbots emulate: robot on {}", pty.path)?;
+    writeln!(
+        out,
+        "  chaser {CHASER_ID} in `{}`: simulated world (teachbots-sim), robot #{}: {what} in its controller slot{kind}; control step {STEP_MS} ms, speed x{}",
+        scenario.name, host.index, a.speed
+    )?;
+    writeln!(
+        out,
+        "  try: teachbots robot --port {} hello   (Ctrl-C stops)",
+        pty.path
+    )?;
+    out.flush()?;
+    drop(out);
+    let stop = host.stop.clone();
+    chip_serve(&mut host, &mut pty.master, a.speed, &stop, a.steps)
+        .with_context(|| format!("emulated robot on {}", pty.path))?;
+    host.check()
 }

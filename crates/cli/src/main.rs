@@ -2,7 +2,6 @@
 //!
 //! Exit codes: 0 ok, 1 failure, 2 usage error (clap's own).
 
-#[cfg(feature = "avr")]
 mod avr;
 mod bench;
 mod bench_brain;

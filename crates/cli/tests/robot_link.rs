@@ -79,7 +79,7 @@ fn errors_name_the_port_and_the_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/dev/teachbots-no-such-port"), "{err}");
 
-    let emu = Emulated::start(&["--stand-in", "--steps", "20000"]);
+    let emu = Emulated::start(&["--scenario", "stand-in", "--steps", "20000"]);
     let bad = temp("bad.json");
     std::fs::write(
         &bad,
@@ -273,4 +273,39 @@ fn emulate_firmware_without_the_avr_feature_says_how_to_get_it() {
         err.contains("libsimavr-dev") && err.contains("--features avr"),
         "{err}"
     );
+}
+
+/// The emulated robot is the robot program itself, so a world must fit one of its builds:
+/// a scenario whose brain settings no chaser program runs with is refused, naming the setting,
+/// and so is one whose first chaser does not have the program's ID.
+#[test]
+fn emulate_refuses_a_world_no_robot_program_fits() {
+    let stand_in = teachbots_sim::Scenario::builtin_text("stand-in").unwrap();
+    let run = |name: &str, text: String| {
+        let path = temp(name);
+        std::fs::write(&path, text).unwrap();
+        let out = Command::new(BIN)
+            .args([
+                "emulate",
+                "--steps",
+                "1",
+                "--scenario",
+                path.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let lock = stand_in.replace("lock_limit_ms = 20000", "lock_limit_ms = 12345");
+    assert_ne!(lock, stand_in, "the setting is in the file");
+    let err = run("lock.toml", lock);
+    assert!(
+        err.contains("fits none") && err.contains("brain.lock_limit_ms") && err.contains("12345"),
+        "{err}"
+    );
+    let id = stand_in.replace("kind = \"chaser\"\nid = 0", "kind = \"chaser\"\nid = 1");
+    assert_ne!(id, stand_in, "the ID is in the file");
+    let err = run("id.toml", id);
+    assert!(err.contains("has ID 1") && err.contains("is 0"), "{err}");
 }

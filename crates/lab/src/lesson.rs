@@ -7,7 +7,7 @@
 //!   while the pupil learns: in test mode no button is held), the pupil steps, and the tally
 //!   reads what happened.
 //! * The pupil is a simulated chaser ([`SimPupil`]: a world, with the lab's hand on the
-//!   training target, whatever controls the chaser — its own brain, the emulator's firmware,
+//!   training target, whatever controls the chaser — its own brain, the robot program (host build or AVR image),
 //!   a simulated chip), or a robot at the other end of a serial line (the CLI's).
 //! * The teacher is anything that implements [`Teacher`]: the script, the simulated person,
 //!   nobody, the person at the page or the terminal.
@@ -396,7 +396,7 @@ impl SimPupil {
 }
 
 /// What goes in a chaser's slot before the lesson starts: given the world and the chaser's
-/// index, it puts a controller there (an emulated firmware, a simulated chip).
+/// index, it puts a controller there (the robot program as a chip: its host build or its AVR image).
 pub type PutInSlot<'a, E> = Box<dyn FnOnce(&mut World, usize) -> Result<(), E> + 'a>;
 
 /// A taught pupil's recipe ([`SimPupil::recipe`]); `E` is the error a slot's controller can

@@ -8,9 +8,6 @@
 //!   Build with `default-features = false` for a firmware (`#![no_std]`).
 //! * `client` (feature `std`): a host client over any `Read + Write` transport, with timeouts,
 //!   retries and sequence numbers; `serial` opens a serial port (no libudev).
-//! * `emu` (feature `std`): a firmware emulator: the same brain
-//!   ([`teachbots_brain::ChaserBrain`]) on a body behind a small trait, answering the protocol
-//!   on a pseudo-terminal in real time.
 //! * `fault` (feature `std`): a fault-injecting transport for tests (smoltcp's
 //!   `FaultInjector`).
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -20,8 +17,6 @@ pub mod wire;
 
 #[cfg(feature = "std")]
 pub mod client;
-#[cfg(feature = "std")]
-pub mod emu;
 #[cfg(feature = "std")]
 pub mod fault;
 #[cfg(feature = "std")]

@@ -184,7 +184,8 @@ pub enum TableSource {
     /// Its non-volatile memory held a record of another version or with a bad CRC: it
     /// started with its built-in defaults (and keeps the bad record until it saves).
     Corrupt = 2,
-    /// It keeps no tables across a reset (the emulator): the tables it was started with.
+    /// It keeps no tables across a reset (a robot with no non-volatile memory): the tables it
+    /// was started with.
     NotStored = 3,
 }
 

@@ -5,7 +5,5 @@ mod fixtures;
 // Property tests: ≥ 100,000 fault-injected streams never panic, every fault is reported,
 // and the receiver resynchronises on the next good frame.
 mod faults;
-// End to end over real pseudo-terminals: the emulator on one end, the client on the other.
-mod pty;
 // Shared helpers.
 mod util;

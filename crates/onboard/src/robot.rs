@@ -5,9 +5,10 @@
 //! [`Output`] (and publishes its payload); it feeds received bytes to [`Robot::receive`] and
 //! sends the replies it encodes; and it lets [`Robot::eeprom_work`] write a byte now and then.
 //!
-//! The protocol is answered as `teachbots emulate` answers it (`crates/link/src/emu.rs`): a
-//! mode, advice or table write received while step `k` is the latest takes effect in step
-//! `k + 1` and is acknowledged with `k`.
+//! The protocol (`crates/link/PROTOCOL.md`) is answered here, for the AVR image and for
+//! `teachbots emulate` alike (which runs this code on the host, `teachbots-chip`): a mode,
+//! advice or table write received while step `k` is the latest takes effect in step `k + 1`
+//! and is acknowledged with `k`.
 
 use teachbots_brain::Q_MAX;
 use teachbots_brain::{

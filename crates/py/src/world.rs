@@ -89,7 +89,7 @@ pub fn table<const S: usize, const A: usize>(
 /// One simulated world.
 ///
 /// `World(scenario="multi-target", seed=None, trial=0)`: `scenario` is a built-in name
-/// (`open`, `follow-training`, `multi-target`) or a TOML file; `seed` replaces the
+/// (`open`, `follow-training`, `multi-target`, `stand-in`) or a TOML file; `seed` replaces the
 /// scenario's; `trial` picks the random placement and noise streams.
 #[pyclass(module = "teachbots._core")]
 pub struct World {

@@ -7,7 +7,7 @@
 //! # One seed scheme
 //!
 //! Every random stream in teachbots — the simulator's, the lab's, the teaching page's, the
-//! emulator's — is seeded by [`seed_for`]`(root, stream, index)`: a root seed (a scenario's
+//! link's — is seeded by [`seed_for`]`(root, stream, index)`: a root seed (a scenario's
 //! seed, or a `reproduce` run's `--seed`), a named [`Stream`] (who draws from it) and an index
 //! (which one of them). It is SplitMix64's finaliser ([`mix`]) applied three times, so every
 //! bit of each input reaches every bit of the result, streams of different names or indices
@@ -25,7 +25,8 @@
 //!   ├─ Placement       seed_for(root, Placement,    at(trial, 0))      where robots start
 //!   ├─ SensorNoise     seed_for(root, SensorNoise,  at(trial, robot))  sensors, wheel noise
 //!   ├─ Brain           seed_for(root, Brain,        at(trial, robot))  roulette wheel (the
-//!   │                                              brain's xorshift32; emulated firmware too)
+//!   │                                              brain's xorshift32; a robot program in a
+//!   │                                              controller slot keeps its own, as a robot)
 //!   ├─ InitialAvoid    seed_for(root, InitialAvoid,  robot)  small random avoidance table
 //!   ├─ InitialFollow   seed_for(root, InitialFollow, robot)  small random follow table
 //!   ├─ Teacher         seed_for(root, Teacher,       0)      the simulated person
@@ -101,8 +102,8 @@ pub enum Stream {
     Placement = 1,
     /// A robot's sensor and wheel noise (index [`at`]`(trial, robot)`).
     SensorNoise = 2,
-    /// A robot's brain generator, the roulette wheel (index [`at`]`(trial, robot)`); the
-    /// emulated firmware in a robot's controller slot gets the same.
+    /// A robot's brain generator, the roulette wheel (index [`at`]`(trial, robot)`). A robot
+    /// program in a controller slot (`teachbots-chip`) keeps its own, as a robot does.
     Brain = 3,
     /// A robot's small random starting avoidance table (index: the robot).
     InitialAvoid = 4,

@@ -33,9 +33,9 @@ use anyhow::{Context as _, bail};
 use teachbots_brain::{
     Behaviour, FollowAction, FollowTable, Lights, Mode, Output, Payload, Report,
 };
+use teachbots_chip::STEP_MS;
 use teachbots_lab::lesson::{Pupil, Seen};
 use teachbots_link::client::Client;
-use teachbots_link::emu::STEP_MS;
 use teachbots_link::wire::StateReport;
 
 /// How long a step may take before the robot counts as stopped (its step counter stands).
@@ -212,32 +212,31 @@ mod tests {
     use std::collections::VecDeque;
     use std::io;
 
-    use teachbots_lab::lesson::{Lesson, SimPupil, initial_follow};
+    use teachbots_chip::{ChipController, HostChip, MemEeprom, SerialRobot};
+    use teachbots_lab::lesson::{Lesson, PutInSlot, SimPupil, initial_follow};
     use teachbots_lab::sections::LabSections;
     use teachbots_lab::teacher::Scripted;
-    use teachbots_link::emu::SerialRobot;
-    use teachbots_link::wire::{Message, Receiver};
-    use teachbots_sim::Scenario;
+    use teachbots_link::wire::{Message, Receiver, TableImage};
+    use teachbots_onboard::brains::TeachChaser;
+    use teachbots_sim::{Controller, Scenario, World};
 
     use super::*;
-    use crate::emulate::{SimHost, world_host};
+    use crate::emulate::{ChipHost, chip_host};
 
-    /// `teachbots emulate`'s world host behind an in-memory line that steps the robot
+    /// `teachbots emulate`'s host (the robot program in the world's chaser) behind an in-memory line that steps the robot
     /// `steps_per_poll` times whenever a `get-state` request arrives (before answering it):
     /// the robot's clock in lock step with the host's questions, so a run repeats exactly.
     struct LockStep {
-        host: SimHost,
-        rx: Receiver,
+        host: ChipHost,
         peek: Receiver,
         out: VecDeque<u8>,
         steps_per_poll: u32,
     }
 
     impl LockStep {
-        fn new(host: SimHost, steps_per_poll: u32) -> Self {
+        fn new(host: ChipHost, steps_per_poll: u32) -> Self {
             Self {
                 host,
-                rx: Receiver::new(),
                 peek: Receiver::new(),
                 out: VecDeque::new(),
                 steps_per_poll,
@@ -256,7 +255,7 @@ mod tests {
                         }
                     }
                 }
-                self.host.receive(&mut self.rx, &[b], &mut out);
+                self.host.receive(&[b], &mut out);
             }
             self.out.extend(out);
             Ok(buf.len())
@@ -282,25 +281,36 @@ mod tests {
         initial_follow(s.seed, 0)
     }
 
-    /// The emulated robot of `teachbots emulate` in `s`, starting from [`start_table`].
+    /// The robot program of `teachbots emulate` in `s`, starting from [`start_table`].
     fn emulated(s: &Scenario, steps_per_poll: u32) -> Client<LockStep> {
         let tables = teachbots_tables::Tables {
             avoid: None,
             follow: Some(start_table(s)),
             note: String::new(),
         };
-        let host = world_host(s, Some(&tables)).unwrap();
+        let (host, _) = chip_host(s, Some(&tables), None, None).unwrap();
         Client::new(LockStep::new(host, steps_per_poll))
     }
 
-    /// The same teaching as a simulated session: the world's chaser with its own brain, the
-    /// training target for a person, two steps in test mode (the emulator's first step and
-    /// the one the link's connect asked for), then learning.
+    /// The same teaching as a simulated session: the same robot program (the host build
+    /// of the image for teaching) in the world's chaser, taught by the lab over its UART as
+    /// `robot teach` teaches it (advice and modes as requests, not buttons), the training
+    /// target for a person, two steps in test mode (the host's first step and the one the
+    /// link's connect asked for), then learning.
     fn simulated(s: &Scenario) -> Lesson<SimPupil> {
         let training = LabSections::of(s).unwrap().training.for_a_person();
+        let start = start_table(s);
+        let put = move |w: &mut World, i: usize| -> anyhow::Result<()> {
+            let img = TableImage::of(w.robot(i)?.avoid_table(), &start);
+            let chip = HostChip::<TeachChaser>::new(MemEeprom::with_tables(&img));
+            let c = ChipController::fitted(Box::new(chip), w)?.taught_over_link();
+            w.set_controller(i, Controller::External(Box::new(c)))?;
+            Ok(())
+        };
         let mut p = SimPupil::recipe(s)
-            .table(Some(start_table(s)))
+            .table(Some(start))
             .training(Some(training))
+            .in_slot(Some(Box::new(put) as PutInSlot<'_, anyhow::Error>))
             .build()
             .unwrap();
         p.set_learning(false).unwrap();
@@ -311,7 +321,7 @@ mod tests {
     }
 
     /// The rule: `robot teach` shows the figures that the page and the lab show, by
-    /// the same rules. A robot (the emulated firmware in `follow-training`) taught over the
+    /// the same rules. A robot (the robot program in `follow-training`) taught over the
     /// link by the scripted teacher until the criterion gives the very tally — criterion
     /// time, states met, every reward, the curves — of the same session in the simulator,
     /// and the same table.

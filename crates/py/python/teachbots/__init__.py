@@ -5,7 +5,7 @@ Python without giving up their speed: the step loops run in Rust, readings come 
 arrays (one array for all robots, and for all worlds of a batch), errors come back as
 exceptions with the messages of the ``teachbots`` command line.
 
-* :class:`World` — one world (``"open"``, ``"follow-training"``, ``"multi-target"`` or a TOML
+* :class:`World` — one world (``"open"``, ``"follow-training"``, ``"multi-target"``, ``"stand-in"`` or a TOML
   file): ``step()``, poses, raw sensors, outputs, captures, advice, wheels, placement, tables.
 * :class:`VecWorld` — ``n`` worlds stepped together across threads, read as batches.
 * :mod:`teachbots.envs` — ``Follow`` (Gymnasium) and ``MultiTarget`` (PettingZoo).
@@ -50,7 +50,7 @@ __version__ = VERSION
 ACTIONS = ("right", "left", "forward", "stop")
 
 #: The built-in scenarios.
-SCENARIOS = ("open", "follow-training", "multi-target")
+SCENARIOS = ("open", "follow-training", "multi-target", "stand-in")
 
 
 class Lights:

@@ -35,7 +35,7 @@ pub use spec::{
 };
 
 /// The built-in scenarios: `(name, TOML text)`.
-pub const BUILTINS: [(&str, &str); 3] = [
+pub const BUILTINS: [(&str, &str); 4] = [
     ("open", include_str!("../../../../scenarios/open.toml")),
     (
         "follow-training",
@@ -44,6 +44,10 @@ pub const BUILTINS: [(&str, &str); 3] = [
     (
         "multi-target",
         include_str!("../../../../scenarios/multi-target.toml"),
+    ),
+    (
+        "stand-in",
+        include_str!("../../../../scenarios/stand-in.toml"),
     ),
 ];
 
@@ -98,7 +102,7 @@ pub enum ScenarioError {
     },
     /// No built-in scenario has this name.
     #[error(
-        "unknown scenario `{0}` (built-ins: open, follow-training, multi-target; or give a file path)"
+        "unknown scenario `{0}` (built-ins: open, follow-training, multi-target, stand-in; or give a file path)"
     )]
     Unknown(String),
 }

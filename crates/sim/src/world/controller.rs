@@ -2,8 +2,9 @@
 //! the robot's own brain ([`Controller::Onboard`], the firmware's code stepped by the world),
 //! or an [`ExternalController`] that supplies everything the robot does each control step —
 //! the wheel command, the lights, the IR payload and the report — from the same readings: the
-//! link emulator's firmware, the lab's expert controller, a remote robot, a simulated chip
-//! (processor in the loop). There is no second brain running beside an external controller:
+//! robot program as a chip (`teachbots-chip`: its host build, or its AVR image on simavr,
+//! processor in the loop), the lab's expert controller, a remote robot. There is no second
+//! brain running beside an external controller:
 //! what it returns is what the robot does and what the others hear.
 //!
 //! Timing is the onboard brain's: the controller steps in the control phase on this step's
@@ -59,7 +60,7 @@ pub struct ControlInput<'a> {
 /// `captured` is a capture.
 ///
 /// Only [`control_step`](Self::control_step) and [`describe`](Self::describe) are required. A
-/// controller that wraps a [`ChaserBrain`] (the expert, the emulated firmware) says so with
+/// controller that wraps a [`ChaserBrain`] (the expert, the lab's wrappers) says so with
 /// [`brain`](Self::brain) and [`brain_mut`](Self::brain_mut), and every other method passes
 /// through to that brain by default; a controller that stands for something outside (a chip,
 /// a serial line) states its own.

@@ -436,7 +436,7 @@ impl World {
         }
     }
     /// Robot `i`'s external controller as its own type, mutably (the owner of a controller
-    /// reaches it between steps this way: the emulator answers its serial line).
+    /// reaches it between steps this way: `teachbots emulate` passes its serial line to a chip).
     pub fn external_mut<T: 'static>(&mut self, i: usize) -> Option<&mut T> {
         match &mut self.robots.get_mut(i)?.controller {
             Controller::External(x) => x.as_mut().as_any_mut().downcast_mut(),

@@ -1,53 +1,104 @@
-//! End to end over real pseudo-terminal pairs: the emulator (the brain on the stand-in body,
-//! in real time) answers on the pty master; the host client opens the slave path as a serial
-//! port, exactly as `teachbots robot --port` does.
+//! End to end over real pseudo-terminal pairs: the robot program (its host build, a
+//! [`HostChip`]) in the chaser's slot of the `stand-in` world, served in real time on the pty
+//! master; the host client opens the slave path as a serial port, exactly as `teachbots robot
+//! --port` does. The same program answers on the AVR (the CLI's `avr_link` tests).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use teachbots_brain::{
-    Behaviour, ChaserBrain, DEFAULT_CONFIG, FollowAction, Mode, QTable, XorShift32,
-};
+use teachbots_brain::{Behaviour, ChaserBrain, FollowAction, Mode, QTable, XorShift32};
+use teachbots_chip::{ChipController, HostChip, MemEeprom, STEP_MS, SerialRobot, WorldChip, serve};
 use teachbots_link::client::{Client, LinkError};
-use teachbots_link::emu::{Emulator, OrbitArena, STEP_MS};
 use teachbots_link::fault::{FaultInjector, FaultRates};
 use teachbots_link::serial::{self, Pty};
-use teachbots_link::wire::{self, ErrorCode, Frame, Message, Receiver, TableImage};
+use teachbots_link::wire::{self, ErrorCode, Frame, Message, Receiver, StateReport, TableImage};
+use teachbots_sim::{Controller, Kind, Scenario, World};
 
-use crate::util::pattern_image;
+/// The fixture image: avoid = 0, 1, …, 47; follow = 240, 239, …, 205.
+fn pattern_image() -> TableImage {
+    let mut i = TableImage {
+        avoid: [[0; 3]; 16],
+        follow: [[0; 4]; 9],
+    };
+    for (n, v) in i.avoid.iter_mut().flatten().enumerate() {
+        *v = n as u8;
+    }
+    for (n, v) in i.follow.iter_mut().flatten().enumerate() {
+        *v = 240 - n as u8;
+    }
+    i
+}
 
-/// A running emulator; `stop` ends it and hands the emulator back for inspection.
+/// The served world, and the program's report of every step when recording.
+struct Served {
+    world: WorldChip,
+    trace: Option<Vec<StateReport>>,
+}
+
+impl Served {
+    fn tables(&mut self) -> TableImage {
+        self.world
+            .controller()
+            .expect("the chip's slot")
+            .chip()
+            .tables()
+    }
+}
+
+impl SerialRobot for Served {
+    fn control_step(&mut self) {
+        self.world.control_step();
+        if let Some(t) = self.trace.as_mut() {
+            let c = self.world.controller().expect("the chip's slot");
+            t.extend(c.chip().state());
+        }
+    }
+    fn receive(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
+        self.world.receive(bytes, out);
+    }
+    fn sent(&mut self, out: &mut Vec<u8>) {
+        self.world.sent(out);
+    }
+}
+
+/// A running robot; `stop` ends it and hands the served world back for inspection.
 struct Robot {
     path: String,
     stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<Emulator<OrbitArena>>>,
+    thread: Option<JoinHandle<Served>>,
 }
 
 impl Robot {
-    /// The brain with tables drawn from `seed` (0..9, as the compact method starts).
+    /// The program with tables drawn from `seed` (0..9, as the compact method starts) in
+    /// its EEPROM, in the stand-in world's chaser.
     fn start(seed: u32, record: bool) -> Self {
-        let mut rng = XorShift32::new(seed);
-        let avoid = QTable::randomized(&mut rng, 9);
-        let follow = QTable::randomized(&mut rng, 9);
-        let mut emu = Emulator::new(
-            ChaserBrain::new(0, avoid, follow),
-            DEFAULT_CONFIG,
-            seed,
-            OrbitArena::new(),
-        );
-        if record {
-            emu.record();
-        }
+        let mut world = World::new(&Scenario::builtin("stand-in").unwrap()).unwrap();
+        let index = world
+            .robots()
+            .iter()
+            .position(|r| r.kind() == Kind::Chaser)
+            .unwrap();
+        let chip = HostChip::<ChaserBrain>::new(MemEeprom::with_tables(&Self::tables(seed)));
+        let c = ChipController::fitted(Box::new(chip), &world).expect("the program fits stand-in");
+        world
+            .set_controller(index, Controller::External(Box::new(c)))
+            .unwrap();
+        let mut served = Served {
+            world: WorldChip { world, index },
+            trace: record.then(Vec::new),
+        };
+        // One control step first, as `teachbots emulate` takes it: there is always a report.
+        served.control_step();
         let pty = Pty::open().expect("open a pty pair");
         let path = pty.path.clone();
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
         let thread = std::thread::spawn(move || {
             let mut pty = pty;
-            emu.serve(&mut pty.master, 1.0, &flag, None).expect("serve");
-            emu
+            serve(&mut served, &mut pty.master, 1.0, &flag, None).expect("serve");
+            served
         });
         Self {
             path,
@@ -67,9 +118,9 @@ impl Robot {
         Client::new(serial::open(&self.path, 115_200).expect("open the pty slave"))
     }
 
-    fn stop(mut self) -> Emulator<OrbitArena> {
+    fn stop(mut self) -> Served {
         self.stop.store(true, Ordering::Relaxed);
-        self.thread.take().unwrap().join().expect("emulator thread")
+        self.thread.take().unwrap().join().expect("robot thread")
     }
 }
 
@@ -90,17 +141,14 @@ fn hello_names_the_robot() {
 }
 
 #[test]
-fn dump_returns_exactly_the_emulators_tables() {
+fn dump_returns_exactly_the_programs_tables() {
     let robot = Robot::start(7, false);
     let mut c = robot.client();
     let dumped = c.read_tables().unwrap();
     assert_eq!(dumped, Robot::tables(7));
-    let emu = robot.stop();
+    let mut served = robot.stop();
     // In test mode nothing learns, so the brain still holds what was dumped.
-    assert_eq!(
-        dumped,
-        TableImage::of(emu.brain().avoid_table(), emu.brain().follow_table())
-    );
+    assert_eq!(dumped, served.tables());
     assert_ne!(
         dumped,
         Robot::tables(8),
@@ -116,11 +164,8 @@ fn load_then_dump_round_trips() {
     assert_ne!(c.read_tables().unwrap(), img);
     c.write_tables(&img).unwrap();
     assert_eq!(c.read_tables().unwrap(), img);
-    let emu = robot.stop();
-    assert_eq!(
-        TableImage::of(emu.brain().avoid_table(), emu.brain().follow_table()),
-        img
-    );
+    let mut served = robot.stop();
+    assert_eq!(served.tables(), img);
 }
 
 #[test]
@@ -163,9 +208,9 @@ fn advise_acts_within_one_control_step() {
         std::thread::sleep(Duration::from_millis(40));
     }
     c.advise(None, 0).unwrap();
-    let emu = robot.stop();
+    let served = robot.stop();
     // From the robot's own record: the step right after the ack already carries the advice.
-    let trace = emu.recorded();
+    let trace = served.trace.as_deref().unwrap_or_default();
     for (&(k, _, _), a) in measured.iter().zip(plan) {
         let next = trace
             .iter()
@@ -207,9 +252,11 @@ fn advice_with_a_hold_time_expires() {
         assert!(Instant::now() < deadline, "the robot stepped");
         std::thread::sleep(Duration::from_millis(10));
     }
-    let emu = robot.stop();
-    let advised: Vec<(u32, bool)> = emu
-        .recorded()
+    let served = robot.stop();
+    let advised: Vec<(u32, bool)> = served
+        .trace
+        .as_deref()
+        .unwrap_or_default()
         .iter()
         .filter(|r| r.step > k && r.step <= k + 5)
         .map(|r| (r.step, r.advised))
