@@ -242,7 +242,7 @@ fn pattern() -> TableImage {
     let mut img = TableImage::EMPTY;
     let (a, f) = (img.avoid.as_flattened_mut(), img.follow.as_flattened_mut());
     for (i, v) in a.iter_mut().chain(f.iter_mut()).enumerate() {
-        *v = (i as u8 * 7) % 241;
+        *v = (i as u8).wrapping_mul(7) % 241;
     }
     img
 }
