@@ -42,6 +42,10 @@ pub trait Brain {
             payload: None,
         })
     }
+    /// Make a brain whose bytes are all zero (the program's static, in `.bss`) [`NEW`]
+    /// (Self::NEW), writing only what is not zero in it: smaller on the 8-bit chip than
+    /// `NEW`'s image in `.data`, copied from flash at reset.
+    fn power_on_from_zero(&mut self);
     /// The mode now.
     fn mode(&self) -> Mode;
     /// Set the mode.
@@ -79,6 +83,11 @@ impl Brain for ChaserBrain {
 
     fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
         inputs::target_strengths_into(r, &cal::MODEL, s)
+    }
+    fn power_on_from_zero(&mut self) {
+        // The chaser's ID is 0, as in a brain all zero.
+        const _: () = assert!(cal::CHASER_ID == 0);
+        self.init_from_zero();
     }
 
     fn mode(&self) -> Mode {
@@ -142,6 +151,9 @@ macro_rules! chaser_with {
 
             fn hears(r: &Readings, s: &mut [u32; 3]) -> bool {
                 inputs::target_strengths_into(r, &$model, s)
+            }
+            fn power_on_from_zero(&mut self) {
+                self.0.power_on_from_zero();
             }
             fn mode(&self) -> Mode {
                 self.0.mode
@@ -227,6 +239,10 @@ impl Brain for TargetBrain {
 
     fn hears(_: &Readings, _: &mut [u32; 3]) -> bool {
         false
+    }
+    fn power_on_from_zero(&mut self) {
+        // Its ID is not 0 (the target program keeps its robot in `.data`).
+        *self = Self::NEW;
     }
 
     fn mode(&self) -> Mode {

@@ -29,14 +29,18 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     unsafe { teachbots_firmware_has_a_panic_path() }
 }
 
-/// The robot: brain, advice, buttons, save state (static, built at compile time: no
-/// robot-sized value on the stack).
+/// The robot's brain: the chaser's, or in the image for teaching (`--features teach`) the
+/// chaser with captures and escape off, `follow-training`'s settings.
 #[cfg(not(feature = "teach"))]
-static mut ROBOT: Robot<ChaserBrain> = Robot::new();
-/// The image for teaching (`--features teach`): captures and escape off, `follow-training`'s
-/// settings.
+type ThisBrain = ChaserBrain;
 #[cfg(feature = "teach")]
-static mut ROBOT: Robot<teachbots_firmware::brains::TeachChaser> = Robot::new();
+type ThisBrain = teachbots_firmware::brains::TeachChaser;
+
+/// The robot: brain, advice, buttons, save state. All zero, so in `.bss` (no image of it in
+/// flash), and made [`Robot::new`] at run time by [`Robot::power_on_from_zero`] (no
+/// robot-sized value on the stack).
+// SAFETY: every field of a `Robot` is valid all zero (const evaluation checks it).
+static mut ROBOT: Robot<ThisBrain> = unsafe { core::mem::zeroed() };
 /// The link's receiver: each request is read in its buffer, and the reply encoded and sent
 /// from there.
 static mut RECEIVER: Link = Link::new();
@@ -51,5 +55,6 @@ fn main() -> ! {
             &mut *core::ptr::addr_of_mut!(RECEIVER),
         )
     };
+    robot.power_on_from_zero();
     program::run(robot, rx)
 }

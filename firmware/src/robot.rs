@@ -99,6 +99,24 @@ impl<B: Brain> Robot<B> {
         }
     }
 
+    /// Make a robot whose bytes are all zero (the program's static, in `.bss`: no image of it
+    /// in flash) the robot at power-on, [`new`](Self::new), apart from the tables' source and
+    /// the saver, which [`restore`](Self::restore) sets: only what is not zero is written.
+    // Inline: one caller, before the main loop (4 B smaller than a call).
+    #[inline(always)]
+    pub fn power_on_from_zero(&mut self) {
+        self.brain.power_on_from_zero();
+        self.rng = XorShift32::new(cal::RNG_SEED ^ B::ID as u32);
+        self.latest = u32::MAX;
+        self.advice = None;
+        // Folded at compile time: nothing to write for ID 0.
+        if B::ID != 0 {
+            self.last.payload.from = B::ID;
+        }
+        self.last.payload.captive = NO_ID;
+        self.save_in = cal::SAVE_EVERY_STEPS;
+    }
+
     /// Load the tables from EEPROM (or keep the defaults and say why). The record's table
     /// image goes through the link's buffer (free at power-on), and from there into the
     /// brain as a table write-in does: one copy of the loading code on the 8 KiB chip.

@@ -483,6 +483,17 @@ impl ChaserBrain {
         self.triggers = TriggerBank::new();
     }
 
+    /// Make a chaser whose bytes are all zero `ChaserBrain::new(0, zeroed, zeroed)`, writing
+    /// only the fields that are not zero in it: a firmware keeps its brain in a static that
+    /// starts all zero (in `.bss`, so no image of it takes flash) and calls this at power-on
+    /// (the firmware's tests hold the result equal to `new`).
+    pub fn init_from_zero(&mut self) {
+        self.segment = None;
+        self.lock = NO_ID;
+        self.shunned = NO_ID;
+        self.captive = NO_ID;
+    }
+
     /// The target this chaser gave way on and ignores for now, or [`NO_ID`].
     pub const fn shunned(&self) -> u8 {
         self.shunned

@@ -405,3 +405,41 @@ fn link_answers_as_the_codec_does() {
 fn payload_len_of(t: u8) -> usize {
     teachbots_link::wire::payload_len(t).unwrap_or(0)
 }
+
+/// A robot all zero (the chaser program's static, in `.bss`) made ready by
+/// [`Robot::power_on_from_zero`] is [`Robot::new`] once restored, for each chaser brain the
+/// images run and for an EEPROM blank, holding a record, and corrupt; and it then steps as
+/// `new` does.
+#[test]
+fn a_robot_all_zero_powers_on_as_new() {
+    fn check<B: Brain + core::fmt::Debug>() {
+        let img = image(3);
+        let mut saved = Mem(vec![0xFF; 512]);
+        let mut s = Saver::new(None);
+        s.start();
+        while !s.work(&mut saved, |i| store::image_byte(&img, i)) {}
+        let mut corrupt = saved.clone_mem();
+        corrupt.0[10] ^= 1;
+        for ee in [Mem(vec![0xFF; 512]), saved, corrupt] {
+            let mut new = super::Robot::<B>::new();
+            new.restore(&mut ee.clone_mem(), &mut Link::new());
+            // SAFETY: every field of a `Robot` is valid all zero (as const evaluation checks
+            // for the program's static).
+            #[allow(unsafe_code)]
+            let mut zero: super::Robot<B> = unsafe { core::mem::zeroed() };
+            zero.power_on_from_zero();
+            zero.restore(&mut ee.clone_mem(), &mut Link::new());
+            assert_eq!(format!("{zero:?}"), format!("{new:?}"));
+            let r = Readings::default();
+            for k in 0..50 {
+                let (a, b) = (*new.control_step(&r, None), *zero.control_step(&r, None));
+                assert_eq!(a, b, "step {k}");
+            }
+            assert_eq!(format!("{zero:?}"), format!("{new:?}"));
+        }
+    }
+    check::<ChaserBrain>();
+    check::<crate::brains::TeachChaser>();
+    check::<crate::brains::TeachChaserTones>();
+    check::<teachbots_brain::TargetBrain>();
+}
