@@ -197,7 +197,20 @@ pub fn held_action(buttons: u8) -> Option<FollowAction> {
     const _: () = assert!(button::LEFT == 1 << FollowAction::TurnLeft as u8);
     const _: () = assert!(button::FORWARD == 1 << FollowAction::Forward as u8);
     const _: () = assert!(button::STOP == 1 << FollowAction::Stop as u8);
-    FollowAction::from_index((buttons & 0x0F).trailing_zeros() as usize)
+    // Tested bit by bit: a bit test and a branch each on an 8-bit chip, against a count of
+    // trailing zeros that compiles to a population count (44 B).
+    let i = if buttons & button::RIGHT != 0 {
+        0
+    } else if buttons & button::LEFT != 0 {
+        1
+    } else if buttons & button::FORWARD != 0 {
+        2
+    } else if buttons & button::STOP != 0 {
+        3
+    } else {
+        4
+    };
+    FollowAction::from_index(i)
 }
 
 #[cfg(test)]
@@ -288,5 +301,10 @@ mod tests {
             Some(FollowAction::TurnLeft)
         );
         assert_eq!(held_action(button::LEARN), None);
+        // Every byte: the lowest action button held, as the count of trailing zeros gave it.
+        for b in 0..=255_u8 {
+            let by_zeros = FollowAction::from_index((b & 0x0F).trailing_zeros() as usize);
+            assert_eq!(held_action(b), by_zeros, "{b:#04x}");
+        }
     }
 }
