@@ -665,10 +665,19 @@ impl ChaserBrain {
                         } else {
                             self.learn_follow(s, cfg)
                         };
+                        // One pick for both modes (one copy of its code on an 8-bit chip):
+                        // learning explores by the roulette wheel, a test selects as
+                        // configured.
                         let (a, advised) = match (self.mode.learn_follow, advice) {
                             (true, Some(a)) => (a, true),
-                            (true, None) => (self.pick_follow(s, Selection::Roulette, rng), false),
-                            (false, _) => (self.pick_follow(s, cfg.test_selection, rng), false),
+                            (learn, _) => {
+                                let sel = if learn {
+                                    Selection::Roulette
+                                } else {
+                                    cfg.test_selection
+                                };
+                                (self.pick_follow(s, sel, rng), false)
+                            }
                         };
                         (a, advised, reward, 0)
                     }

@@ -228,6 +228,8 @@ fn row_max(row: &[u8]) -> u8 {
 }
 
 /// The greedy action of a row (ties to the lowest index).
+// Out of line on the AVR: one copy for its several callers (the host inlines it).
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn row_greedy(row: &[u8]) -> usize {
     let mut best = 0_usize;
     let mut best_v = 0_u8;
