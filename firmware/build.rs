@@ -34,6 +34,9 @@ fn main() {
     // becomes an `rcall` or `rjmp`, two bytes instead of four (measured: the atmega16 chaser
     // 96 B smaller). The report's end-to-end run and differential test check the images.
     println!("cargo:rustc-link-arg=-Wl,--relax");
+    // The chaser's program brings its own vector table and start-up code (`src/main.rs`: the
+    // table ends at the last vector it uses), in place of avr-libc's `crt<mcu>.o`.
+    println!("cargo:rustc-link-arg-bin=teachbots-robot=-nostartfiles");
     let out = std::env::var("OUT_DIR").expect("OUT_DIR");
     let dir = Path::new(&out);
     let mmcu = format!("-mmcu={mcu}");

@@ -19,6 +19,86 @@ use teachbots_brain::ChaserBrain;
 use teachbots_firmware::link::Link;
 use teachbots_firmware::robot::Robot;
 
+// The interrupt vectors and the start-up code (the program is linked with `-nostartfiles`,
+// `build.rs`, in place of avr-libc's `crt<mcu>.o`): the vector table ends at the last
+// interrupt the program enables (the tick's timer, the UART's receive and data-register-empty
+// interrupts), so the program's code starts where the unused vectors after it would be
+// (atmega16: 8 of 21 vectors, 32 B; atmega328p: 6 of 26, 24 B). Each unused vector below the
+// last jumps to the reset vector, as avr-libc's do; the ones cut off are never enabled. The
+// start-up is avr-libc's own (`.init2`: the zero register, SREG and the stack pointer; libgcc's
+// `.init4` copies `.data` and clears `.bss`; `.init9` enters `main`), without its `exit`.
+#[cfg(target_arch = "avr")]
+macro_rules! vectors_and_start_up {
+    ($ramend:expr, $($vector:literal),+) => {
+        core::arch::global_asm!(
+            ".section .vectors,\"ax\",@progbits",
+            ".global __vectors",
+            "__vectors:",
+            "jmp __init",
+            $(concat!("jmp ", $vector),)+
+            ".section .init0,\"ax\",@progbits",
+            ".weak __init",
+            "__init:",
+            ".section .init2,\"ax\",@progbits",
+            "clr r1",
+            "out 0x3f, r1",
+            "ldi r28, {lo}",
+            "ldi r29, {hi}",
+            "out 0x3e, r29",
+            "out 0x3d, r28",
+            ".section .init9,\"ax\",@progbits",
+            "jmp main",
+            ".text",
+            ".global __bad_interrupt",
+            "__bad_interrupt:",
+            "jmp __vectors",
+            lo = const ($ramend as u16) & 0xFF,
+            hi = const ($ramend as u16) >> 8,
+        );
+    };
+}
+// ATmega16: TIMER2_COMP is vector 3, USART_RXC 11, USART_UDRE 12.
+#[cfg(all(target_arch = "avr", feature = "atmega16"))]
+vectors_and_start_up!(
+    0x045F,
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__vector_3",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__vector_11",
+    "__vector_12"
+);
+// ATmega328P: TIMER2_COMPA is vector 7, USART_RX 18, USART_UDRE 19.
+#[cfg(all(target_arch = "avr", feature = "atmega328p"))]
+vectors_and_start_up!(
+    0x08FF,
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__vector_7",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__bad_interrupt",
+    "__vector_18",
+    "__vector_19"
+);
+
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     // Defined nowhere: a panic path left anywhere in the program fails the link (as in
