@@ -117,7 +117,9 @@ impl<B: Brain> Robot<B> {
         self.save_in = cal::SAVE_EVERY_STEPS;
     }
 
-    /// Load the tables from EEPROM (or keep the defaults and say why). The record's table
+    /// Load the tables from EEPROM (or keep the defaults and say why), at power-on: on a robot
+    /// just made by [`new`](Self::new) or [`power_on_from_zero`](Self::power_on_from_zero),
+    /// whose tables are the defaults. The record's table
     /// image goes through the link's buffer (free at power-on), and from there into the
     /// brain as a table write-in does: one copy of the loading code on the 8 KiB chip.
     // Not kept out of line: one caller, and on the AVR a call costs its own prologue.
@@ -126,15 +128,14 @@ impl<B: Brain> Robot<B> {
         let b = store::read_record(e, store::SLOT_B, link.scratch());
         // Record B is in the buffer now.
         let (src, loaded) = store::choose(a, b);
-        match loaded {
-            Some((0, _)) => {
+        if let Some((base, _)) = loaded {
+            if base == 0 {
                 let _ = store::read_record(e, 0, link.scratch());
             }
-            Some(_) => {}
-            // The defaults (all zero).
-            None => link.fill_args(TABLE_IMAGE_LEN, |i| store::image_byte(&DEFAULT_TABLES, i)),
+            self.load_from(link);
         }
-        self.load_from(link);
+        // Else the defaults, all zero: the tables of a robot at power-on (`new`, or
+        // `power_on_from_zero`) already.
         self.tables = src;
         self.saver = Saver::new(loaded);
     }
