@@ -137,7 +137,8 @@ impl<B: Brain> Robot<B> {
         // Else the defaults, all zero: the tables of a robot at power-on (`new`, or
         // `power_on_from_zero`) already.
         self.tables = src;
-        self.saver = Saver::new(loaded);
+        // The saver of a robot at power-on is `Saver::new(None)`.
+        self.saver.set_loaded(loaded);
     }
 
     /// The tables from a table image in the link's buffer (a write-in's payload): one copy

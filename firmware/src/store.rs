@@ -215,19 +215,27 @@ const _: () = assert!(SLOT_B < 256 && RECORD_LEN < 256);
 impl Saver {
     /// A saver that knows which record was loaded (None: none was intact).
     pub const fn new(loaded: Option<(u16, u8)>) -> Self {
-        let (has_last, last_base, last_seq) = match loaded {
-            Some((base, seq)) => (true, base as u8, seq),
-            None => (false, 0, 0),
-        };
-        Self {
-            has_last,
-            last_base,
-            last_seq,
+        // All zero but what `loaded` says (the CRC is set when a save starts).
+        let mut s = Self {
+            has_last: false,
+            last_base: 0,
+            last_seq: 0,
             busy: false,
             base: 0,
             seq: 0,
             next: 0,
-            crc: CRC16_INIT,
+            crc: 0,
+        };
+        s.set_loaded(loaded);
+        s
+    }
+
+    /// Note which record was loaded, on a saver that has neither saved nor loaded (as
+    /// `Saver::new(None)`, all zero): at power-on, `Saver::new(loaded)`, writing only what
+    /// `loaded` sets.
+    pub const fn set_loaded(&mut self, loaded: Option<(u16, u8)>) {
+        if let Some((base, seq)) = loaded {
+            (self.has_last, self.last_base, self.last_seq) = (true, base as u8, seq);
         }
     }
 
