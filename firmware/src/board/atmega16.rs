@@ -4,7 +4,6 @@
 //! masks below come from it, and each pin the code reads or writes by its bit is checked
 //! against it at compile time.
 
-use avr_device::atmega16::Peripherals;
 use teachbots_brain::{Lights, MotorCommand};
 use teachbots_firmware::inputs::{Readings, button};
 use teachbots_firmware::pins::{self, Role};
@@ -25,10 +24,7 @@ const OUTPUTS: [u8; 4] = MAP.outputs_by_port();
 const PULL_UPS: [u8; 4] = MAP.pull_ups_by_port();
 const RECEIVERS: [u8; 2] = MAP.receivers();
 
-fn dp() -> Peripherals {
-    // SAFETY: single-core; each register is used by one context (main loop or one interrupt).
-    unsafe { Peripherals::steal() }
-}
+super::peripherals!(atmega16: ADC, CPU, EEPROM, PORTA, PORTB, PORTC, PORTD, TC0, TC1, TC2, USART);
 
 super::board!(Atmega16, MAP);
 

@@ -38,6 +38,30 @@ macro_rules! board {
 }
 use board;
 
+/// The peripherals a board module uses (`$chip`'s `$p`, ...), as a struct of the chip's
+/// zero-sized register blocks, and `dp()`, which steals them one by one: avr-device's
+/// `Peripherals::steal` also sets its "taken" flag, a store to SRAM at each of the program's
+/// `dp()` calls (40 B of the atmega16 chaser's flash).
+macro_rules! peripherals {
+    ($chip:ident: $($p:ident),+) => {
+        #[allow(non_snake_case)]
+        struct Peripherals {
+            $($p: avr_device::$chip::$p,)+
+        }
+
+        fn dp() -> Peripherals {
+            // SAFETY: single-core; each register is used by one context (main loop or one
+            // interrupt).
+            unsafe {
+                Peripherals {
+                    $($p: avr_device::$chip::$p::steal(),)+
+                }
+            }
+        }
+    };
+}
+use peripherals;
+
 #[cfg(feature = "atmega16")]
 mod atmega16;
 #[cfg(feature = "atmega16")]
