@@ -31,13 +31,10 @@ pub struct Board {
     ram_bar: u32,
     /// The chip's own SRAM.
     sram: u32,
-    /// Bar: the flash of the chaser program with the receiver pair (`<board>.elf`).
+    /// Bar: the flash of every program: the chaser with the receiver pair (`<board>.elf`),
+    /// with the tone detectors (`-tones.elf`), their teaching images (`-teach.elf`,
+    /// `-teach-tones.elf`) and the target (on the atmega16 the ATmega8535's 8 KiB).
     flash_bar: u32,
-    /// Bar: the flash of the target program, of the chaser with the tone detectors and of the
-    /// chaser's teaching image (`-teach.elf`) (on the atmega16 the ATmega8535's 8 KiB, which
-    /// all three meet; the receiver-pair chaser's bar stays 16 KiB until it meets the goal
-    /// too).
-    target_flash_bar: u32,
     /// Goal: flash.
     flash_goal: u32,
     /// The control tick's interrupt vector (timer 2's compare match).
@@ -51,8 +48,7 @@ const BOARDS: [Board; 2] = [
         freq: 8_000_000,
         ram_bar: 512,
         sram: 1_024,
-        flash_bar: 16_384,
-        target_flash_bar: 8_192,
+        flash_bar: 8_192,
         flash_goal: 8_192,
         tick_vector: "__vector_3",
     },
@@ -63,7 +59,6 @@ const BOARDS: [Board; 2] = [
         ram_bar: 2_048,
         sram: 2_048,
         flash_bar: 32_768,
-        target_flash_bar: 32_768,
         flash_goal: 32_768,
         tick_vector: "__vector_7",
     },
@@ -137,11 +132,7 @@ fn stats(v: &[u64]) -> (u64, u64) {
 /// The budget checks of one program: flash and RAM against the board's bars.
 fn budget(b: &Board, what: &str, flash: u32, ram: u32, stack: u32, failures: &mut Vec<String>) {
     let name = b.name;
-    let flash_bar = if what == "target" || what == "tones chaser" {
-        b.target_flash_bar
-    } else {
-        b.flash_bar
-    };
+    let flash_bar = b.flash_bar;
     if flash > flash_bar {
         failures.push(format!(
             "{name} {what}: flash_bytes = {flash} > {flash_bar} (bar)"
@@ -193,10 +184,11 @@ fn main() -> anyhow::Result<()> {
             .with_context(|| format!("unknown board {name}"))?;
         let elf_of = |what: &str| a.dir.join(format!("{name}{what}.elf"));
         let (chaser_elf, target_elf, tones_elf) = (elf_of(""), elf_of("-target"), elf_of("-tones"));
-        let teach_elf = elf_of("-teach");
+        let (teach_elf, teach_tones_elf) = (elf_of("-teach"), elf_of("-teach-tones"));
         for p in [
             &chaser_elf,
             &teach_elf,
+            &teach_tones_elf,
             &target_elf,
             &tones_elf,
             &elf_of("-probe"),
@@ -215,17 +207,25 @@ fn main() -> anyhow::Result<()> {
         let stack = run.stack;
         budget(b, "chaser", flash, ram, stack, &mut failures);
         program_cycles(b, "chaser", &run, &mut failures);
-        // The teaching image (captures and escape off): the same program but for its
-        // configuration, held to the 8535's flash (its RAM and cycles are the chaser's: the
-        // end-to-end run and the processor-in-the-loop tests run it).
-        let (e_text, e_data, _) = elf::sizes(&teach_elf)?;
-        let teach_flash = e_text + e_data;
-        if teach_flash > b.target_flash_bar {
-            failures.push(format!(
-                "{name} teach chaser: flash_bytes = {teach_flash} > {} (bar)",
-                b.target_flash_bar
-            ));
+        // The teaching images (captures and escape off), with the receiver pair and with the
+        // tone detectors: the same programs but for their configuration, held to the flash bar
+        // (their RAM and cycles are the chasers': the end-to-end run and the
+        // processor-in-the-loop tests run them).
+        let mut teach_sizes = [0; 2];
+        for (size, (elf, what)) in teach_sizes.iter_mut().zip([
+            (&teach_elf, "teach chaser"),
+            (&teach_tones_elf, "teach tones chaser"),
+        ]) {
+            let (e_text, e_data, _) = elf::sizes(elf)?;
+            *size = e_text + e_data;
+            if *size > b.flash_bar {
+                failures.push(format!(
+                    "{name} {what}: flash_bytes = {size} > {} (bar)",
+                    b.flash_bar
+                ));
+            }
         }
+        let [teach_flash, teach_tones_flash] = teach_sizes;
         let (t_text, t_data, t_bss) = elf::sizes(&target_elf)?;
         let (t_flash, t_ram) = (t_text + t_data, t_data + t_bss);
         let t_run =
@@ -329,7 +329,7 @@ fn main() -> anyhow::Result<()> {
             );
             println!(
                 "{name}: target program: flash {t_flash} B (bar {}, goal {}: margin {}), static RAM {t_ram} B, stack peak {} B, RAM in use {} of {} B",
-                b.target_flash_bar,
+                b.flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(t_flash),
                 t_run.stack,
@@ -338,7 +338,7 @@ fn main() -> anyhow::Result<()> {
             );
             println!(
                 "{name}: chaser program with the tone detectors: flash {n_flash} B (bar {}, goal {}: margin {}), static RAM {n_ram} B, stack peak {} B, RAM in use {} of {} B; whole control steps: {} steps, cycles mean {}, max {}",
-                b.target_flash_bar,
+                b.flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(n_flash),
                 n_run.stack,
@@ -349,10 +349,11 @@ fn main() -> anyhow::Result<()> {
                 n_run.ticks.2
             );
             println!(
-                "{name}: chaser program for teaching (captures and escape off): flash {teach_flash} B (bar {}, goal {}: margin {})",
-                b.target_flash_bar,
+                "{name}: chaser program for teaching (captures and escape off): flash {teach_flash} B (bar {}, goal {}: margin {}); with the tone detectors {teach_tones_flash} B (margin {})",
+                b.flash_bar,
                 b.flash_goal,
                 i64::from(b.flash_goal) - i64::from(teach_flash),
+                i64::from(b.flash_goal) - i64::from(teach_tones_flash),
             );
             let [
                 (robot_peak, robot_free),
@@ -391,6 +392,7 @@ fn main() -> anyhow::Result<()> {
             "target_tick_cycles_mean": t_run.ticks.1,
             "target_tick_cycles_max": t_run.ticks.2,
             "teach_flash_bytes": teach_flash,
+            "teach_tones_flash_bytes": teach_tones_flash,
             "tones_flash_bytes": n_flash,
             "tones_ram_static_bytes": n_ram,
             "tones_stack_peak_bytes": n_run.stack,
