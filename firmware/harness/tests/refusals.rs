@@ -59,9 +59,10 @@ fn peek_and_poke_stay_inside_the_chips_data_space() {
 
 #[test]
 fn an_image_too_large_for_the_core_is_refused() {
-    // The chaser's atmega16 image is larger than an ATmega8's 8 KiB of flash: simavr would
-    // abort() the whole process; the harness says why.
-    let e = Sim::load("atmega8", &image("atmega16.elf"), 8_000_000).unwrap_err();
+    // The generic probe's atmega16 image is larger than an ATmega8's 8 KiB of flash (the
+    // robot programs now fit 8 KiB): simavr would abort() the whole process; the harness says
+    // why.
+    let e = Sim::load("atmega8", &image("atmega16-probe.elf"), 8_000_000).unwrap_err();
     let msg = format!("{e:#}");
     assert!(msg.contains("more than core atmega8's 8192"), "{msg}");
 }
