@@ -39,6 +39,18 @@ fn main() {
     println!("cargo:rustc-link-arg-bin=teachbots-robot=-nostartfiles");
     let out = std::env::var("OUT_DIR").expect("OUT_DIR");
     let dir = Path::new(&out);
+    // Its start-up copies no `.data` (it has none: 22 B of libgcc's copy loop saved), so its
+    // link fails if any appears (an implicit linker script with only this assertion).
+    let guard = dir.join("no-data.ld");
+    std::fs::write(
+        &guard,
+        "ASSERT(SIZEOF(.data) == 0, \"teachbots-robot: .data is not empty, but its start-up code (src/main.rs) copies none\");\n",
+    )
+    .expect("write no-data.ld");
+    println!(
+        "cargo:rustc-link-arg-bin=teachbots-robot={}",
+        guard.display()
+    );
     let mmcu = format!("-mmcu={mcu}");
     let libgcc = run("avr-gcc", &[&mmcu, "-print-libgcc-file-name"], dir);
     let libc = run("avr-gcc", &[&mmcu, "-print-file-name=libc.a"], dir);

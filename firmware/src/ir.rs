@@ -36,11 +36,6 @@ pub const RX_FROM: usize = 3;
 /// Offset of the heard payload's captive.
 pub const RX_CAPTIVE: usize = 4;
 
-/// The mailbox at power-on: nothing to transmit yet from robot `id`, nothing heard.
-pub const fn mailbox(id: u8) -> [u8; LEN] {
-    [id, NO_ID, 0, NO_ID, NO_ID]
-}
-
 /// The payload heard, if the flag is set and the IDs are valid (a sender ID up to 15, a
 /// captive up to 15 or none): anything else is line noise and ignored.
 pub fn heard(rx: [u8; 3]) -> Option<Payload> {
@@ -71,7 +66,6 @@ mod tests {
         assert_eq!(heard([0, 5, 0]), None, "no flag");
         assert_eq!(heard([1, 16, 0]), None, "no such sender");
         assert_eq!(heard([1, 5, 20]), None, "no such captive");
-        assert_eq!(mailbox(4)[TX_FROM], 4);
         assert_eq!(tx(Payload::plain(3)), [3, NO_ID]);
     }
 }

@@ -26,7 +26,8 @@ use teachbots_firmware::robot::Robot;
 // (atmega16: 8 of 21 vectors, 32 B; atmega328p: 6 of 26, 24 B). Each unused vector below the
 // last jumps to the reset vector, as avr-libc's do; the ones cut off are never enabled. The
 // start-up is avr-libc's own (`.init2`: the zero register, SREG and the stack pointer; libgcc's
-// `.init4` copies `.data` and clears `.bss`; `.init9` enters `main`), without its `exit`.
+// `.init4` clears `.bss`; `.init9` enters `main`), without its `exit`, and without copying
+// `.data`: the program has none (its statics start at zero, `.bss`).
 #[cfg(target_arch = "avr")]
 macro_rules! vectors_and_start_up {
     ($ramend:expr, $($vector:literal),+) => {
@@ -46,6 +47,12 @@ macro_rules! vectors_and_start_up {
             "ldi r29, {hi}",
             "out 0x3e, r29",
             "out 0x3d, r28",
+            // No `.data` to copy (`build.rs` fails the link if there is any): this empty
+            // `__do_copy_data` keeps libgcc's copy loop, which compiler-builtins asks for,
+            // out of the image.
+            ".section .init4,\"ax\",@progbits",
+            ".global __do_copy_data",
+            "__do_copy_data:",
             ".section .init9,\"ax\",@progbits",
             "jmp main",
             ".text",

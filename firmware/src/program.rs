@@ -39,6 +39,7 @@ core::arch::global_asm!(
 /// Run the robot program (never returns). `robot` and `rx` are the program's statics,
 /// used by the main loop only (never by an interrupt).
 pub fn run<B: Brain>(robot: &mut Robot<B>, rx: &mut Link) -> ! {
+    shared::no_step_yet();
     let mut eeprom = This::eeprom();
     robot.restore(&mut eeprom, rx);
     shared::ir_publish(robot.last().payload);

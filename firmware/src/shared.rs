@@ -52,14 +52,18 @@ impl Shared {
 static TICKS: Shared = Shared::new(0);
 
 /// The latest control step (for a simulator or debugger to read); `u32::MAX` until the first
-/// step has run.
+/// step has run. Zero at reset (in `.bss`) and set to `u32::MAX` by the program's first
+/// instructions ([`no_step_yet`]), so that the chaser's program has no `.data` to copy from
+/// flash at reset (`src/main.rs`).
 #[unsafe(no_mangle)]
-static mut TEACHBOTS_STEP: u32 = u32::MAX;
+static mut TEACHBOTS_STEP: u32 = 0;
 
 /// The IR payload mailbox (`teachbots_firmware::ir`: what to transmit, what was heard), for
-/// a transmitter driver, a receiver driver or a simulator to read and write.
+/// a transmitter driver, a receiver driver or a simulator to read and write. All zero at
+/// reset (in `.bss`): the program publishes its payload before its set-up, and the heard
+/// bytes count only once a receiver has set the flag.
 #[unsafe(no_mangle)]
-static mut TEACHBOTS_IR: [u8; ir::LEN] = ir::mailbox(teachbots_brain::NO_ID);
+static mut TEACHBOTS_IR: [u8; ir::LEN] = [0; ir::LEN];
 
 /// The step report mailbox (`teachbots_firmware::report`: mode, report, where the tables
 /// are), for a debugger or a simulator to read.
@@ -111,6 +115,13 @@ pub fn ir_publish(payload: Payload) {
 /// The tick count.
 pub fn ticks() -> u8 {
     TICKS.get()
+}
+
+/// Mark that no control step has run yet (`TEACHBOTS_STEP` = `u32::MAX`): the program's
+/// first instructions.
+#[inline(always)]
+pub fn no_step_yet() {
+    mark_step(u32::MAX);
 }
 
 /// Called by the timer interrupt once per 32 ms.
