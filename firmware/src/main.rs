@@ -24,10 +24,11 @@ use teachbots_firmware::robot::Robot;
 // interrupt the program enables (the tick's timer, the UART's receive and data-register-empty
 // interrupts), so the program's code starts where the unused vectors after it would be
 // (atmega16: 8 of 21 vectors, 32 B; atmega328p: 6 of 26, 24 B). Each unused vector below the
-// last jumps to the reset vector, as avr-libc's do; the ones cut off are never enabled. The
-// start-up is avr-libc's own (`.init2`: the zero register, SREG and the stack pointer; libgcc's
-// `.init4` clears `.bss`; `.init9` enters `main`), without its `exit`, and without copying
-// `.data`: the program has none (its statics start at zero, `.bss`).
+// last jumps to the reset vector, as avr-libc's do (straight, not through a `__bad_interrupt`);
+// the ones cut off are never enabled. The start-up is avr-libc's own (`.init2`: the zero
+// register, SREG and the stack pointer; libgcc's `.init4` clears `.bss`; `.init9` enters
+// `main`), without its `exit`, and without copying `.data`: the program has none (its statics
+// start at zero, `.bss`).
 #[cfg(target_arch = "avr")]
 macro_rules! vectors_and_start_up {
     ($ramend:expr, $($vector:literal),+) => {
@@ -55,10 +56,6 @@ macro_rules! vectors_and_start_up {
             "__do_copy_data:",
             ".section .init9,\"ax\",@progbits",
             "jmp main",
-            ".text",
-            ".global __bad_interrupt",
-            "__bad_interrupt:",
-            "jmp __vectors",
             lo = const ($ramend as u16) & 0xFF,
             hi = const ($ramend as u16) >> 8,
         );
@@ -68,16 +65,16 @@ macro_rules! vectors_and_start_up {
 #[cfg(all(target_arch = "avr", feature = "atmega16"))]
 vectors_and_start_up!(
     0x045F,
-    "__bad_interrupt",
-    "__bad_interrupt",
+    "__vectors",
+    "__vectors",
     "__vector_3",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
     "__vector_11",
     "__vector_12"
 );
@@ -85,23 +82,23 @@ vectors_and_start_up!(
 #[cfg(all(target_arch = "avr", feature = "atmega328p"))]
 vectors_and_start_up!(
     0x08FF,
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
     "__vector_7",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
-    "__bad_interrupt",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
+    "__vectors",
     "__vector_18",
     "__vector_19"
 );
