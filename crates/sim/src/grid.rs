@@ -77,8 +77,60 @@ impl Grid {
                 }
             }
         }
+        self.fill_pairs(&pairs);
+    }
+
+    /// Put disc items (`centre, reach`) into every cell with a point closer than `reach` to
+    /// the centre (in index order within a cell). The grid's outer cells count as reaching to
+    /// infinity beyond its edges, since [`coords`](Self::coords) clamps a point outside the grid
+    /// into them: so every item within `reach` of a point is listed in that point's cell.
+    pub fn rebuild_discs(&mut self, discs: &[(Vec2, f64)]) {
+        let cell = 1.0 / self.inv_cell;
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (i, &(c, reach)) in discs.iter().enumerate() {
+            let m = Vec2::new(reach, reach);
+            let (x0, y0) = self.coords(c - m);
+            let (x1, y1) = self.coords(c + m);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    // The cell's box (unbounded past the grid's edges), and the distance to it.
+                    let lo_x = if cx == 0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        self.origin.x + cx as f64 * cell
+                    };
+                    let hi_x = if cx + 1 == self.nx {
+                        f64::INFINITY
+                    } else {
+                        self.origin.x + (cx + 1) as f64 * cell
+                    };
+                    let lo_y = if cy == 0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        self.origin.y + cy as f64 * cell
+                    };
+                    let hi_y = if cy + 1 == self.ny {
+                        f64::INFINITY
+                    } else {
+                        self.origin.y + (cy + 1) as f64 * cell
+                    };
+                    let dx = (lo_x - c.x).max(c.x - hi_x).max(0.0);
+                    let dy = (lo_y - c.y).max(c.y - hi_y).max(0.0);
+                    // Widened a little: a superset is harmless, a miss is not.
+                    let r = reach * (1.0 + 1e-9) + 1e-6;
+                    if dx * dx + dy * dy < r * r {
+                        pairs.push(((cy * self.nx + cx) as u32, i as u32));
+                    }
+                }
+            }
+        }
+        self.fill_pairs(&pairs);
+    }
+
+    /// The counting sort of (cell, item) pairs (item order kept within a cell).
+    fn fill_pairs(&mut self, pairs: &[(u32, u32)]) {
         self.starts.iter_mut().for_each(|s| *s = 0);
-        for &(c, _) in &pairs {
+        for &(c, _) in pairs {
             self.starts[c as usize + 1] += 1;
         }
         for i in 1..self.starts.len() {
@@ -86,7 +138,7 @@ impl Grid {
         }
         self.items = vec![0; pairs.len()];
         let mut next = self.starts.clone();
-        for &(c, i) in &pairs {
+        for &(c, i) in pairs {
             self.items[next[c as usize] as usize] = i;
             next[c as usize] += 1;
         }

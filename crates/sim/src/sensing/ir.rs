@@ -94,14 +94,15 @@ impl SenseCtx<'_> {
     /// `r` of it and within `range` of `pos`).
     fn obstacles_near(&self, pos: Vec2, out: &mut Keep<u32>) {
         let range = self.p.ir_range;
-        let (rows, total) = self.obst_grid.around_rows(pos);
-        let mut out = out.fill(total);
-        for row in rows {
-            for &k in row {
-                let o = &self.obstacles[k as usize];
-                let lim = range + o.r;
-                out.offer(k, (o.c - pos).len_sq() < lim * lim);
-            }
+        // The cell's list holds every obstacle within IR range of a point of the cell; the
+        // exact test picks the same ones as a scan of all obstacles would.
+        let (cx, cy) = self.obst_near.coords(pos);
+        let cell = self.obst_near.cell(cx, cy);
+        let mut out = out.fill(cell.len());
+        for &k in cell {
+            let o = &self.obstacles[k as usize];
+            let lim = range + o.r;
+            out.offer(k, (o.c - pos).len_sq() < lim * lim);
         }
     }
 

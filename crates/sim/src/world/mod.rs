@@ -107,9 +107,8 @@ pub struct World {
     // one scenario keeps one copy of them in the cache.
     pub(crate) p: Arc<Params>,
     pub(crate) statics: Arc<[Shape]>,
-    /// Obstacle groups (their centres) for line of sight, in a grid of cells at least IR
-    /// range plus the largest group radius.
-    pub(crate) obst_grid: Arc<Grid>,
+    /// The obstacle groups that can cut a line of sight from a point of a cell, per cell.
+    pub(crate) obst_near: Arc<Grid>,
     pub(crate) static_near: Arc<Grid>,
     /// Each static shape's bounding box widened by more than ray reach.
     pub(crate) reach_boxes: Arc<[(Vec2, Vec2)]>,
@@ -145,11 +144,11 @@ impl World {
         let pad = Vec2::new(p.radius, p.radius);
         let (lo, hi) = (lo - pad, hi + pad);
         let obstacles = obstacle_groups(scenario, &statics);
-        // Obstacle centres in cells of IR range plus the largest radius: every obstacle that
-        // can cut a line of sight from a point is in the 3×3 cells around it.
-        let max_r = obstacles.iter().map(|o| o.r).fold(0.0, f64::max);
-        let mut obst_grid = Grid::new(lo, hi, p.ir_range + max_r + 1.0);
-        obst_grid.rebuild_points(obstacles.iter().map(|o| o.c));
+        // Every obstacle that can cut a line of sight from a point of a cell (whose bounding
+        // circle comes within IR range of the cell), listed in that cell: one lookup per robot.
+        let mut obst_near = Grid::new(lo, hi, 20.0);
+        let discs: Vec<(Vec2, f64)> = obstacles.iter().map(|o| (o.c, p.ir_range + o.r)).collect();
+        obst_near.rebuild_discs(&discs);
         // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
         // in that cell: one lookup per robot, no de-duplication.
         let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
@@ -167,7 +166,7 @@ impl World {
             ir_grid: Grid::new(lo, hi, p.ir_range.max(reach)),
             p: Arc::new(p),
             statics: statics.into(),
-            obst_grid: Arc::new(obst_grid),
+            obst_near: Arc::new(obst_near),
             static_near: Arc::new(static_near),
             reach_boxes: reach_boxes.into(),
             obstacles: obstacles.into(),
