@@ -75,6 +75,7 @@ fn sectors(p: &Params, a: Vec2, b: Vec2, r: Option<f64>) -> u8 {
 }
 
 impl SenseCtx<'_> {
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     pub(super) fn distance_readings(
         &self,
         i: usize,

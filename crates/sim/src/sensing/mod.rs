@@ -311,6 +311,7 @@ pub(crate) struct Found {
 impl SenseCtx<'_> {
     /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
     /// (into `f`), and its distance readings.
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     fn near_and_distance(
         &self,
         i: usize,

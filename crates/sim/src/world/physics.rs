@@ -35,6 +35,7 @@ use super::{Robot, World};
 impl World {
     // ---- act --------------------------------------------------------------------------
 
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     pub(super) fn act(&mut self) {
         if self.parallel_now() {
             return self.act_on_pool();
@@ -71,6 +72,7 @@ impl World {
 
     // ---- physics ----------------------------------------------------------------------
 
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     pub(super) fn physics_substep(&mut self) {
         // The parameters in locals: read once, not through the shared `Params` at every wheel.
         let p = &*self.p;
