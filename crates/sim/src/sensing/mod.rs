@@ -21,6 +21,7 @@ use crate::world::{PARALLEL_MIN_ROBOTS, Robot, World, control_step};
 
 pub mod distance;
 pub mod ir;
+pub(crate) mod verlet;
 
 use distance::RayShape;
 use ir::{Heard, IrAcc};
@@ -76,7 +77,17 @@ impl World {
         self.tx.clear();
         self.tx
             .extend(self.robots.iter().map(|r| (r.id, r.payload)));
-        self.ir_grid.rebuild_points(self.pos.iter().copied());
+        // Each robot's IR-grid cell, and its neighbour candidates (the lists kept across
+        // steps, rebuilt when the robots have moved too far).
+        self.coarse.clear();
+        let g = &self.ir_grid;
+        self.coarse.extend(self.pos.iter().map(|&q| {
+            let (cx, cy) = g.coords(q);
+            (cx as u32, cy as u32)
+        }));
+        let p = &*self.p;
+        let scan = (p.ir_range + p.radius).max(p.radius + p.ds_range + p.radius);
+        self.verlet.update(&self.pos, scan, self.bounds);
         let n = self.robots.len();
         let parallel = self.parallel_now();
         // Work is split into chunks of robots, each with its own scratch buffers; a robot's
@@ -103,6 +114,8 @@ impl World {
             static_near,
             reach_boxes,
             ir_grid,
+            coarse,
+            verlet,
             pos,
             tx,
             robots,
@@ -119,6 +132,8 @@ impl World {
             static_near,
             reach_boxes,
             ir_grid,
+            coarse,
+            verlet,
             pos,
             tx,
             found: &[],
@@ -201,6 +216,8 @@ pub(crate) struct SenseCtx<'a> {
     static_near: &'a Grid,
     reach_boxes: &'a [(Vec2, Vec2)],
     ir_grid: &'a Grid,
+    coarse: &'a [(u32, u32)],
+    verlet: &'a verlet::Verlet,
     pos: &'a [Vec2],
     tx: &'a [(u8, Payload)],
     /// Each robot's links (phase 2).
@@ -309,6 +326,17 @@ pub(crate) struct Found {
 }
 
 impl SenseCtx<'_> {
+    /// The order of a scan of the IR-range grid's cells (row by row, each cell in index
+    /// order): robot `j`'s cell, then `j`.
+    #[inline]
+    fn scan_key(&self) -> impl Fn(u32) -> u64 + '_ {
+        let nx = self.ir_grid.dims().0 as u64;
+        move |j| {
+            let (cx, cy) = self.coarse[j as usize];
+            (u64::from(cy) * nx + u64::from(cx)) << 32 | u64::from(j)
+        }
+    }
+
     /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
     /// (into `f`), and its distance readings.
     #[cfg_attr(feature = "profile-stages", inline(never))]
@@ -328,25 +356,40 @@ impl SenseCtx<'_> {
         // Everything within IR range (plus a radius, for blockers), and within ray reach.
         let lim = ((range + radius) * (range + radius)).max(ray_lim);
         let range2 = range * range;
-        let (rows, total) = self.ir_grid.around_rows(pos);
-        let mut near = sc.near.fill(total);
-        for row in rows {
-            for &j in row {
-                let v = self.pos[j as usize] - pos;
-                let l2 = v.len_sq();
-                // Branch-free: written, then kept only if it passes.
-                near.offer((j, v, l2), (j as usize != i) & (l2 < lim));
-            }
+        // The robots the 3×3 cells of the IR-range grid around this robot hold, within `lim`:
+        // from this robot's kept candidates (a superset of those within `lim`), the ones in
+        // those cells.
+        let cand = self.verlet.list(i);
+        let (ix, iy) = self.coarse[i];
+        let mut near = sc.near.fill(cand.len());
+        for &j in cand {
+            let v = self.pos[j as usize] - pos;
+            let l2 = v.len_sq();
+            let (jx, jy) = self.coarse[j as usize];
+            // Branch-free: written, then kept only if it passes.
+            near.offer(
+                (j, v, l2),
+                (l2 < lim) & (jx.abs_diff(ix) <= 1) & (jy.abs_diff(iy) <= 1),
+            );
         }
         drop(near);
-        // The robots a ray can reach (few, often none), from those kept, in scan order.
+        // The robots a ray can reach (few, often none), from those kept, in the grid scan's
+        // order.
         sc.ray_robots.clear();
         for &e in sc.near.as_slice() {
             if e.2 < ray_lim {
                 sc.ray_robots.push(e);
             }
         }
+        let key = self.scan_key();
+        if sc.ray_robots.len() > 1 {
+            verlet::sort_small(&mut sc.ray_robots, |e| key(e.0));
+        }
         self.links(i, pos, range2, sc, &mut f.links);
+        // IR links in the grid scan's order: the order of their noise draws and sums.
+        if f.links.len() > 1 {
+            verlet::sort_small(&mut f.links, |&j| key(j));
+        }
         self.distance_readings(i, pos, dir, noise, sc, f)
     }
 }

@@ -115,7 +115,13 @@ pub struct World {
     pub(crate) obstacles: Arc<[Obstacle]>,
     pub(crate) robots: Vec<Robot>,
     pub(crate) noise: Vec<Noise>,
+    /// The IR-range grid: its 3×3 cells around a robot hold every robot it can hear (its cell
+    /// coordinates set which robots the sense phase keeps, and in which order).
     pub(crate) ir_grid: Grid,
+    /// Each robot's cell in `ir_grid` this step.
+    pub(crate) coarse: Vec<(u32, u32)>,
+    /// Each robot's neighbour candidates, kept across steps.
+    pub(crate) verlet: crate::sensing::verlet::Verlet,
     pub(crate) near_pairs: Vec<(u32, u32)>,
     pub(crate) near_static: Vec<(u32, u32)>,
     pub(crate) pos: Vec<Vec2>,
@@ -172,6 +178,8 @@ impl World {
             obstacles: obstacles.into(),
             robots,
             noise: Vec::new(),
+            coarse: Vec::new(),
+            verlet: Default::default(),
             near_pairs: Vec::new(),
             near_static: Vec::new(),
             pos: Vec::new(),
