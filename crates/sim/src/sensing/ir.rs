@@ -28,6 +28,7 @@ use super::{Keep, Scratch, SenseCtx};
 impl SenseCtx<'_> {
     /// IR links from robot `i` to every higher-index robot within range with a clear line of
     /// sight (each pair is found once, from its lower index: sight is symmetric).
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     pub(super) fn links(
         &self,
         i: usize,
@@ -94,14 +95,15 @@ impl SenseCtx<'_> {
     /// `r` of it and within `range` of `pos`).
     fn obstacles_near(&self, pos: Vec2, out: &mut Keep<u32>) {
         let range = self.p.ir_range;
-        let (rows, total) = self.obst_grid.around_rows(pos);
-        let mut out = out.fill(total);
-        for row in rows {
-            for &k in row {
-                let o = &self.obstacles[k as usize];
-                let lim = range + o.r;
-                out.offer(k, (o.c - pos).len_sq() < lim * lim);
-            }
+        // The cell's list holds every obstacle within IR range of a point of the cell; the
+        // exact test picks the same ones as a scan of all obstacles would.
+        let (cx, cy) = self.obst_near.coords(pos);
+        let cell = self.obst_near.cell(cx, cy);
+        let mut out = out.fill(cell.len());
+        for &k in cell {
+            let o = &self.obstacles[k as usize];
+            let lim = range + o.r;
+            out.offer(k, (o.c - pos).len_sq() < lim * lim);
         }
     }
 
@@ -186,6 +188,7 @@ impl SenseCtx<'_> {
     }
 
     /// Robot `i`'s IR frame, written into its readings.
+    #[cfg_attr(feature = "profile-stages", inline(never))]
     pub(super) fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
         let (pos, dir, kind) = (r.pos, r.dir, r.kind);
         let p = self.p;

@@ -107,16 +107,21 @@ pub struct World {
     // one scenario keeps one copy of them in the cache.
     pub(crate) p: Arc<Params>,
     pub(crate) statics: Arc<[Shape]>,
-    /// Obstacle groups (their centres) for line of sight, in a grid of cells at least IR
-    /// range plus the largest group radius.
-    pub(crate) obst_grid: Arc<Grid>,
+    /// The obstacle groups that can cut a line of sight from a point of a cell, per cell.
+    pub(crate) obst_near: Arc<Grid>,
     pub(crate) static_near: Arc<Grid>,
     /// Each static shape's bounding box widened by more than ray reach.
     pub(crate) reach_boxes: Arc<[(Vec2, Vec2)]>,
     pub(crate) obstacles: Arc<[Obstacle]>,
     pub(crate) robots: Vec<Robot>,
     pub(crate) noise: Vec<Noise>,
+    /// The IR-range grid: its 3×3 cells around a robot hold every robot it can hear (its cell
+    /// coordinates set which robots the sense phase keeps, and in which order).
     pub(crate) ir_grid: Grid,
+    /// Each robot's cell in `ir_grid` this step.
+    pub(crate) coarse: Vec<(u32, u32)>,
+    /// Each robot's neighbour candidates, kept across steps.
+    pub(crate) verlet: crate::sensing::verlet::Verlet,
     pub(crate) near_pairs: Vec<(u32, u32)>,
     pub(crate) near_static: Vec<(u32, u32)>,
     pub(crate) pos: Vec<Vec2>,
@@ -145,11 +150,11 @@ impl World {
         let pad = Vec2::new(p.radius, p.radius);
         let (lo, hi) = (lo - pad, hi + pad);
         let obstacles = obstacle_groups(scenario, &statics);
-        // Obstacle centres in cells of IR range plus the largest radius: every obstacle that
-        // can cut a line of sight from a point is in the 3×3 cells around it.
-        let max_r = obstacles.iter().map(|o| o.r).fold(0.0, f64::max);
-        let mut obst_grid = Grid::new(lo, hi, p.ir_range + max_r + 1.0);
-        obst_grid.rebuild_points(obstacles.iter().map(|o| o.c));
+        // Every obstacle that can cut a line of sight from a point of a cell (whose bounding
+        // circle comes within IR range of the cell), listed in that cell: one lookup per robot.
+        let mut obst_near = Grid::new(lo, hi, 20.0);
+        let discs: Vec<(Vec2, f64)> = obstacles.iter().map(|o| (o.c, p.ir_range + o.r)).collect();
+        obst_near.rebuild_discs(&discs);
         // Every shape a distance ray (or a collision) of a robot in a cell could reach, listed
         // in that cell: one lookup per robot, no de-duplication.
         let m = Vec2::new(p.radius + p.ds_range + 0.5, p.radius + p.ds_range + 0.5);
@@ -167,12 +172,14 @@ impl World {
             ir_grid: Grid::new(lo, hi, p.ir_range.max(reach)),
             p: Arc::new(p),
             statics: statics.into(),
-            obst_grid: Arc::new(obst_grid),
+            obst_near: Arc::new(obst_near),
             static_near: Arc::new(static_near),
             reach_boxes: reach_boxes.into(),
             obstacles: obstacles.into(),
             robots,
             noise: Vec::new(),
+            coarse: Vec::new(),
+            verlet: Default::default(),
             near_pairs: Vec::new(),
             near_static: Vec::new(),
             pos: Vec::new(),
@@ -501,6 +508,7 @@ impl World {
 
 /// The control phase for one robot: its controller steps on its readings (the onboard brain
 /// unchanged); the command acts at the next step.
+#[cfg_attr(feature = "profile-stages", inline(never))]
 pub(crate) fn control_step(r: &mut Robot, now: u32, cfg: &Config) {
     let out = r.controller.step(now, &r.raw, r.advice, cfg, &mut r.rng);
     r.command = out.motor;
