@@ -1,12 +1,23 @@
 """Ctrl-C stops a long step: World.step, VecWorld.step and Lesson.run hear SIGINT."""
 
 import _thread
+import signal
 import threading
 import time
 
 import pytest
 
 from teachbots import Lesson, VecWorld, World
+
+
+@pytest.fixture(autouse=True)
+def python_handles_sigint():
+    """Python's own SIGINT handler in place, as in an interactive session: a process started
+    in the background of a non-interactive shell inherits SIGINT ignored, and then Python
+    installs no handler, and `_thread.interrupt_main` (like a real Ctrl-C) does nothing."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
 
 
 def interrupted(call, after_s=0.3):
