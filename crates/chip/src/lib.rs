@@ -509,6 +509,10 @@ pub struct ChipController {
     fault: Option<String>,
     steps: u64,
     teaching: Teaching,
+    /// Whether the world's jumps reach the chip ([`told_of_jumps`](Self::told_of_jumps)).
+    jumps: bool,
+    /// The next request's sequence number (requests this controller sends on the UART).
+    seq: u8,
 }
 
 /// How the world's teacher reaches the chip.
@@ -522,8 +526,6 @@ enum Teaching {
     Link {
         /// The advice last sent.
         sent: Option<FollowAction>,
-        /// The next request's sequence number.
-        seq: u8,
     },
 }
 
@@ -541,29 +543,42 @@ impl ChipController {
             fault: None,
             steps: 0,
             teaching: Teaching::Remote,
+            jumps: false,
+            seq: 0,
         };
         c.refresh();
         c
     }
 
-    /// The world's teacher reaches the chip over its UART, as `teachbots robot teach` does
-    /// (an advise request when the advice changes, a set-mode request for a mode), instead of
-    /// by the remote's buttons. This controller is then the line's only host: the replies,
-    /// and anything else the program sends on its UART, are dropped.
-    pub fn taught_over_link(mut self) -> Self {
-        self.teaching = Teaching::Link { sent: None, seq: 0 };
+    /// The world's jumps (a robot picked up and set down elsewhere: a placement by hand, the
+    /// training target's relocation) reach the chip as a jumped request on its UART, which
+    /// ends its segment in progress unrewarded, as the world's own brains end theirs
+    /// (`ChaserBrain::interrupt`): then the chip learns from what the simulator's brain
+    /// learns from. This controller is then a host on the chip's line, and its replies are
+    /// dropped: not for a chip whose UART another host is using (`emulate`'s pty).
+    pub fn told_of_jumps(mut self) -> Self {
+        self.jumps = true;
         self
     }
 
-    /// Send `msg` on the chip's UART as a host would (taught over the link); its reply is
-    /// dropped.
+    /// The world's teacher reaches the chip over its UART, as `teachbots robot teach` does
+    /// (an advise request when the advice changes, a set-mode request for a mode), instead of
+    /// by the remote's buttons. This controller is then the line's only host: the replies,
+    /// and anything else the program sends on its UART, are dropped. The world's jumps reach
+    /// the chip only if told so as well ([`told_of_jumps`](Self::told_of_jumps)): a robot
+    /// taught by `robot teach` over a line hears of no jump but the person's own
+    /// (`teachbots robot jumped`).
+    pub fn taught_over_link(mut self) -> Self {
+        self.teaching = Teaching::Link { sent: None };
+        self
+    }
+
+    /// Send `msg` on the chip's UART as a host would; its reply is dropped.
     fn request(&mut self, msg: Message) {
-        if let Teaching::Link { seq, .. } = &mut self.teaching {
-            let f = Frame::new(*seq, msg).encode();
-            *seq = seq.wrapping_add(1);
-            self.chip.uart_send(f.as_bytes());
-            drop(self.chip.uart_take());
-        }
+        let f = Frame::new(self.seq, msg).encode();
+        self.seq = self.seq.wrapping_add(1);
+        self.chip.uart_send(f.as_bytes());
+        drop(self.chip.uart_take());
     }
 
     /// `chip` in robot `index`'s slot of `world`, refused with a message naming each
@@ -660,8 +675,10 @@ impl Clone for ChipController {
             steps: 0,
             teaching: match self.teaching {
                 Teaching::Remote => Teaching::Remote,
-                Teaching::Link { .. } => Teaching::Link { sent: None, seq: 0 },
+                Teaching::Link { .. } => Teaching::Link { sent: None },
             },
+            jumps: self.jumps,
+            seq: 0,
         };
         c.refresh();
         c
@@ -690,6 +707,11 @@ impl ExternalController for ChipController {
         }
     }
     fn reset_episode(&mut self) {}
+    fn interrupt(&mut self) {
+        if self.jumps && self.fault.is_none() {
+            self.request(Message::Jumped);
+        }
+    }
     fn mode(&self) -> Mode {
         self.wanted.unwrap_or(self.mode)
     }

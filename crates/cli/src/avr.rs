@@ -35,7 +35,7 @@ pub fn put_chip(
     eeprom: Option<&Path>,
 ) -> anyhow::Result<String> {
     let e = crate::emulate::start_eeprom(eeprom, avoid, follow)?;
-    crate::emulate::put(world, index, load_chip(elf, &e)?)
+    crate::emulate::put(world, index, load_chip(elf, &e)?, false)
 }
 
 /// The chip's fault, if it has one.

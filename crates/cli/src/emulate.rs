@@ -102,9 +102,17 @@ pub(crate) fn start_eeprom(
 
 /// Put `chip` in robot `index`'s controller slot, refused with what differs unless its
 /// program runs with the world's sensor model, control step and brain settings; says what
-/// runs.
-pub(crate) fn put(world: &mut World, index: usize, chip: Box<dyn Chip>) -> anyhow::Result<String> {
+/// runs. `line` — the chip's UART goes to a serial line (another host on it): the world's
+/// jumps do not reach the chip; else they do, as a jumped request on its UART
+/// (`ChipController::told_of_jumps`), as the world's own chasers take them.
+pub(crate) fn put(
+    world: &mut World,
+    index: usize,
+    chip: Box<dyn Chip>,
+    line: bool,
+) -> anyhow::Result<String> {
     let c = ChipController::fitted(chip, world)?;
+    let c = if line { c } else { c.told_of_jumps() };
     let what = teachbots_sim::ExternalController::describe(&c);
     world.set_controller(index, Controller::External(Box::new(c)))?;
     Ok(what)
@@ -238,7 +246,7 @@ pub(crate) fn chip_host(
         Some(elf) => crate::avr::load_chip(elf, &e)?,
         None => host_chip_for(&world, e)?,
     };
-    let what = put(&mut world, index, chip)?;
+    let what = put(&mut world, index, chip, true)?;
     let training = LabSections::of(scenario)?.training.for_a_person();
     let trainer = Trainer::new(training, scenario.seed);
     let mut pupil = SimPupil::new(world, None, Some(trainer))?;

@@ -96,6 +96,7 @@ fn robot_commands_dump_load_and_a_reset_against_the_avr_image() {
     assert!(chip.ok(&["advise", "right"]).contains("acts from step"));
     let state = chip.ok(&["state"]);
     assert!(state.contains("learning mode (follow)"), "{state}");
+    assert!(chip.ok(&["jumped"]).contains("ends unrewarded"));
     chip.ok(&["advise", "none"]);
     // Leaving learning mode saves the tables (as they are after learning): wait until the
     // EEPROM file holds them (one byte per control step).

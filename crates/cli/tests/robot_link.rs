@@ -65,6 +65,11 @@ fn dump_load_advise_against_the_emulated_robot_in_the_simulated_world() {
     std::thread::sleep(std::time::Duration::from_millis(100));
     let state = emu.ok(&["state"]);
     assert!(state.contains("learning mode (follow)"), "{state}");
+    let said = emu.ok(&["jumped"]);
+    assert!(
+        said.contains("segment in progress ends unrewarded"),
+        "{said}"
+    );
     emu.ok(&["advise", "none"]);
     emu.ok(&["mode", "test"]);
 }

@@ -252,6 +252,12 @@ impl<T: Read + Write> Client<T> {
         self.ack(Message::Advise { action, hold_ms })
     }
 
+    /// Tell the robot the world jumped (a robot was moved by hand): its follow segment in
+    /// progress ends unrewarded. The robot's control step when it was received.
+    pub fn jumped(&mut self) -> Result<u32, LinkError> {
+        self.ack(Message::Jumped)
+    }
+
     /// The robot's last control step.
     pub fn state(&mut self) -> Result<StateReport, LinkError> {
         match self.request(Message::GetState)? {

@@ -115,6 +115,8 @@ pub mod ty {
     pub const READ_TABLES: u8 = 0x05;
     /// Write the tables.
     pub const WRITE_TABLES: u8 = 0x06;
+    /// The world jumped (a robot was picked up and set down elsewhere).
+    pub const JUMPED: u8 = 0x07;
     /// Acknowledgement.
     pub const ACK: u8 = 0x80;
     /// Reply to hello.
@@ -314,6 +316,10 @@ pub enum Message {
     ReadTables,
     /// Host → robot: replace both tables.
     WriteTables(TableImage),
+    /// Host → robot: the world jumped (a robot was picked up and set down elsewhere), so the
+    /// segment in progress ends unrewarded (`ChaserBrain::interrupt`): what a simulator tells
+    /// a robot program it hosts when it moves something by hand, as it tells its own brains.
+    Jumped,
     /// Robot → host: request `of` done, at control step `step`.
     Ack {
         /// The type of the request acknowledged.
@@ -346,6 +352,7 @@ impl Message {
             Self::GetState => ty::GET_STATE,
             Self::ReadTables => ty::READ_TABLES,
             Self::WriteTables(_) => ty::WRITE_TABLES,
+            Self::Jumped => ty::JUMPED,
             Self::Ack { .. } => ty::ACK,
             Self::HelloReply(_) => ty::HELLO_REPLY,
             Self::State(_) => ty::STATE,
@@ -369,6 +376,7 @@ pub const fn type_name(t: u8) -> &'static str {
         ty::GET_STATE => "get-state",
         ty::READ_TABLES => "read-tables",
         ty::WRITE_TABLES => "write-tables",
+        ty::JUMPED => "jumped",
         ty::ACK => "ack",
         ty::HELLO_REPLY => "hello-reply",
         ty::STATE => "state",
@@ -383,7 +391,7 @@ pub const fn payload_len(t: u8) -> Option<usize> {
     match t {
         ty::HELLO | ty::SET_MODE => Some(1),
         ty::ADVISE => Some(3),
-        ty::GET_STATE | ty::READ_TABLES => Some(0),
+        ty::GET_STATE | ty::READ_TABLES | ty::JUMPED => Some(0),
         ty::WRITE_TABLES | ty::TABLES => Some(TABLE_IMAGE_LEN),
         ty::ACK => Some(5),
         ty::HELLO_REPLY => Some(INFO_LEN),

@@ -91,6 +91,7 @@ pub fn message() -> impl Strategy<Value = Message> {
         2 => (action, any::<u16>()).prop_map(|(action, hold_ms)| Message::Advise { action, hold_ms }),
         2 => Just(Message::GetState),
         2 => Just(Message::ReadTables),
+        2 => Just(Message::Jumped),
         2 => (any::<u8>(), any::<u32>()).prop_map(|(of, step)| Message::Ack { of, step }),
         2 => (any::<u8>(), any::<u8>(), mode(), 0_u8..4).prop_map(|(version, robot_id, mode, t)| {
             Message::HelloReply(RobotInfo {

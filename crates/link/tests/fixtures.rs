@@ -113,6 +113,11 @@ fn fixtures() -> Vec<(Frame, Vec<u8>, Vec<u8>)> {
             hex("00 03 05 06 03 8d ca 00"),
         ),
         (
+            Frame::new(9, Message::Jumped),
+            hex("07 09 00 f3 94"),
+            hex("00 03 07 09 03 f3 94 00"),
+        ),
+        (
             Frame::new(6, Message::Tables(pattern_image())),
             table_raw("85", "06", "b2 72"),
             table_wire("85", "06", "b2 72"),
@@ -144,7 +149,7 @@ fn every_message_type_has_a_fixture() {
     assert_eq!(
         types,
         [
-            0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x80, 0x81, 0x84, 0x85, 0xff
+            0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x81, 0x84, 0x85, 0xff
         ]
     );
 }

@@ -50,6 +50,9 @@ pub trait Brain {
     fn mode(&self) -> Mode;
     /// Set the mode.
     fn set_mode(&mut self, m: Mode);
+    /// The world jumped: the segment in progress ends unrewarded
+    /// ([`ChaserBrain::interrupt`]; a target has no segments).
+    fn interrupt(&mut self);
     /// The avoidance table's rows.
     fn avoid_rows(&self) -> &[[u8; 3]; 16];
     /// The follow table's rows (a target has none: all zero).
@@ -95,6 +98,9 @@ impl Brain for ChaserBrain {
     }
     fn set_mode(&mut self, m: Mode) {
         self.mode = m;
+    }
+    fn interrupt(&mut self) {
+        ChaserBrain::interrupt(self);
     }
     fn avoid_rows(&self) -> &[[u8; 3]; 16] {
         self.avoid_table().rows()
@@ -160,6 +166,9 @@ macro_rules! chaser_with {
             }
             fn set_mode(&mut self, m: Mode) {
                 self.0.mode = m;
+            }
+            fn interrupt(&mut self) {
+                self.0.interrupt();
             }
             fn avoid_rows(&self) -> &[[u8; 3]; 16] {
                 self.0.avoid_table().rows()
@@ -251,6 +260,9 @@ impl Brain for TargetBrain {
     fn set_mode(&mut self, m: Mode) {
         self.mode = m;
     }
+    /// Its avoidance learns step by step, with no segments to end (as the simulator's
+    /// targets, which a jump leaves alone).
+    fn interrupt(&mut self) {}
     fn avoid_rows(&self) -> &[[u8; 3]; 16] {
         self.avoid_table().rows()
     }

@@ -97,7 +97,7 @@ pub fn payload_len(t: u8) -> Option<u8> {
     Some(match t {
         ty::HELLO | ty::SET_MODE => 1,
         ty::ADVISE => 3,
-        ty::GET_STATE | ty::READ_TABLES => 0,
+        ty::GET_STATE | ty::READ_TABLES | ty::JUMPED => 0,
         ty::WRITE_TABLES | ty::TABLES => TABLE_IMAGE_LEN as u8,
         ty::ACK => 5,
         ty::HELLO_REPLY => 7,

@@ -397,6 +397,10 @@ impl<B: Brain> Robot<B> {
             }
             ty::GET_STATE => Answer::State,
             ty::READ_TABLES => Answer::Tables,
+            ty::JUMPED => {
+                self.brain.interrupt();
+                Answer::Ack
+            }
             ty::WRITE_TABLES => match link.first_above_q_max(TABLE_IMAGE_LEN) {
                 Some(at) => Answer::Error(ErrorCode::BadValue, at),
                 None => {

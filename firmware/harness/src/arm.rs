@@ -106,8 +106,9 @@ pub fn e3_with(
             _ => Box::new(HostChip::<TeachChaser>::new(e)),
         };
         // Refused unless the chip runs with follow-training's sensor model, control step and
-        // brain settings (the image for teaching does).
-        let c = ChipController::fitted(chip, w)?;
+        // brain settings (the image for teaching does). The training target's relocations
+        // reach it as they reach the simulator's brain (a jumped request on its UART).
+        let c = ChipController::fitted(chip, w)?.told_of_jumps();
         w.set_controller(i, Controller::External(Box::new(c)))?;
         Ok(())
     };

@@ -65,7 +65,7 @@ impl Gen {
 /// One link request (with its sequence number), as the codec encodes it; now and then one
 /// the robot must refuse (a wrong version, a value above `Q_MAX`).
 fn request(g: &mut Gen, seq: u8) -> Vec<u8> {
-    let msg = match g.below(6) {
+    let msg = match g.below(7) {
         0 => Message::Hello {
             version: if g.chance(85) {
                 PROTOCOL_VERSION
@@ -86,6 +86,7 @@ fn request(g: &mut Gen, seq: u8) -> Vec<u8> {
         }),
         3 => Message::ReadTables,
         4 => Message::GetState,
+        5 => Message::Jumped,
         _ => {
             let mut img = TableImage::EMPTY;
             for b in img

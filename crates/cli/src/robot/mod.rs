@@ -56,6 +56,9 @@ enum Cmd {
         #[arg(long, default_value_t = 0, value_parser = crate::num::int(0, u16::MAX))]
         hold_ms: u16,
     },
+    /// Tell the robot you moved it or its target by hand: the follow segment in progress
+    /// ends unrewarded, as a simulated chaser's does when the world jumps.
+    Jumped,
     /// Print the robot's last control step: behaviour, state, action, lights, reward.
     State,
     /// Read both Q-tables out (to a teachbots Q-table file, or as JSON on standard output).
@@ -151,6 +154,10 @@ fn command(c: &mut Port, port: &str, cmd: Cmd) -> anyhow::Result<()> {
                 action_name(action.action()),
                 step.wrapping_add(1)
             );
+        }
+        Cmd::Jumped => {
+            let step = c.jumped()?;
+            println!("jump received at step {step}: the segment in progress ends unrewarded");
         }
         Cmd::State => println!("{}", describe(&c.state()?)),
         Cmd::Dump { out } => {

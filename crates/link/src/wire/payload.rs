@@ -51,7 +51,7 @@ pub(super) fn write_payload(msg: &Message, w: &mut Writer<'_>) {
             w.u8(action_byte(*action));
             w.u16(*hold_ms);
         }
-        Message::GetState | Message::ReadTables => {}
+        Message::GetState | Message::ReadTables | Message::Jumped => {}
         Message::WriteTables(img) => write_tables(&img.avoid, &img.follow, w),
         Message::Tables(img) => write_reply(
             &Reply::Tables {
@@ -269,7 +269,8 @@ pub(super) fn read_payload(t: u8, payload: &[u8], out: &mut Message) -> Result<(
         | ty::ADVISE
         | ty::GET_STATE
         | ty::READ_TABLES
-        | ty::WRITE_TABLES => {
+        | ty::WRITE_TABLES
+        | ty::JUMPED => {
             Request::parse(t, payload)?.write_message(out);
             return Ok(());
         }

@@ -40,6 +40,8 @@ pub enum Request<'a> {
     ReadTables,
     /// Replace both tables.
     WriteTables(TableBytes<'a>),
+    /// The world jumped: end the segment in progress unrewarded.
+    Jumped,
 }
 
 /// A table image in wire order (avoid 16 × 3, then follow 9 × 4), checked: exactly
@@ -155,6 +157,7 @@ impl<'a> Request<'a> {
             ty::GET_STATE => Self::GetState,
             ty::READ_TABLES => Self::ReadTables,
             ty::WRITE_TABLES => Self::WriteTables(TableBytes::check(t, payload)?),
+            ty::JUMPED => Self::Jumped,
             ty::ACK | ty::HELLO_REPLY | ty::STATE | ty::TABLES | ty::ERROR => {
                 return Err(DecodeError::NotARequest { ty: t });
             }
@@ -171,6 +174,7 @@ impl<'a> Request<'a> {
             Self::GetState => ty::GET_STATE,
             Self::ReadTables => ty::READ_TABLES,
             Self::WriteTables(_) => ty::WRITE_TABLES,
+            Self::Jumped => ty::JUMPED,
         }
     }
 
@@ -183,6 +187,7 @@ impl<'a> Request<'a> {
             Self::Advise { action, hold_ms } => Message::Advise { action, hold_ms },
             Self::GetState => Message::GetState,
             Self::ReadTables => Message::ReadTables,
+            Self::Jumped => Message::Jumped,
             Self::WriteTables(t) => {
                 *out = Message::WriteTables(TableImage::EMPTY);
                 if let Message::WriteTables(img) = out {

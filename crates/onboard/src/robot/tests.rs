@@ -317,6 +317,10 @@ fn reference_answer<'a>(robot: &'a mut Robot, req: Request<'_>) -> Reply<'a> {
             robot.request_save();
             ack
         }
+        Request::Jumped => {
+            robot.brain.interrupt();
+            ack
+        }
     }
 }
 
@@ -351,7 +355,7 @@ fn link_answers_as_the_codec_does() {
         let t = match r(6) {
             0 => r(256) as u8,
             1 => [0x80, 0x81, 0x84, 0x85, 0xFF][r(5) as usize],
-            _ => 1 + r(6) as u8,
+            _ => 1 + r(7) as u8,
         };
         let len = match r(4) {
             0 => r(90) as usize,
@@ -442,4 +446,40 @@ fn a_robot_all_zero_powers_on_as_new() {
     check::<crate::brains::TeachChaser>();
     check::<crate::brains::TeachChaserTones>();
     check::<teachbots_brain::TargetBrain>();
+}
+
+/// A jumped request ends the segment in progress as `ChaserBrain::interrupt` ends it (the
+/// world's own chasers take the same call when the world jumps), and is acknowledged.
+#[test]
+fn a_jumped_request_interrupts_the_segment_in_progress() {
+    let (mut jumped, mut told, mut rx) = (Robot::new(), Robot::new(), Link::new());
+    let mut untouched = Robot::new();
+    for r in [&mut jumped, &mut told, &mut untouched] {
+        r.set_mode(LEARN);
+    }
+    // The target ahead, the teacher's forward button held: a follow segment under way.
+    let readings = Readings {
+        distance: [0; 4],
+        magnitude: [300, 300],
+        tones: 0,
+        buttons: button::FORWARD,
+    };
+    let mut differs = false;
+    for step in 0..40_u32 {
+        for r in [&mut jumped, &mut told, &mut untouched] {
+            r.control_step(&readings, None);
+        }
+        let ack = Message::Ack {
+            of: 0x07,
+            step: jumped.step_number(),
+        };
+        expect(&mut jumped, &mut rx, step as u8, Message::Jumped, ack);
+        told.brain.interrupt();
+        assert_eq!(format!("{jumped:?}"), format!("{told:?}"), "step {step}");
+        differs |= format!("{jumped:?}") != format!("{untouched:?}");
+    }
+    assert!(
+        differs,
+        "the jumps changed nothing: no segment was under way"
+    );
 }
