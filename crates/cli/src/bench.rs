@@ -18,8 +18,8 @@ use teachbots_sim::{Scenario, Until, World, bench};
 #[derive(clap::Subcommand, Debug)]
 pub enum Command {
     /// The simulator: multi-target 4 v 4, then N = 8, 64, 512, 1024, 10000 robots at constant
-    /// density (a repeat builds its world afresh: placing 10,000 robots takes seconds, outside
-    /// the timed steps).
+    /// density (a repeat builds its world afresh, outside the timed steps: about 50 ms for
+    /// 10,000 robots).
     Sim {
         /// Print a JSON array of rows instead of a table.
         #[arg(long)]
