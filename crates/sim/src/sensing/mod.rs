@@ -70,26 +70,42 @@ impl World {
         let control = after == AfterSensing::Control;
         let now = self.time_ms() as u32;
         let cfg = self.cfg;
-        // A compact copy of the positions: neighbour scans touch 16 bytes per robot, not a
-        // whole `Robot` (this keeps 1 000-robot worlds in cache).
-        self.pos.clear();
-        self.pos.extend(self.robots.iter().map(|r| r.pos));
-        self.tx.clear();
-        self.tx
-            .extend(self.robots.iter().map(|r| (r.id, r.payload)));
-        // Each robot's IR-grid cell, and its neighbour candidates (the lists kept across
-        // steps, rebuilt when the robots have moved too far).
-        self.coarse.clear();
+        let n = self.robots.len();
+        let parallel = self.parallel_now();
+        // One pass over the robots first: in a step, each robot's contact count and pen point
+        // (its physics is done); and compact copies of what the neighbour scans read, so that
+        // they touch a few bytes per robot, not a whole `Robot` (this keeps 1 000-robot worlds
+        // in cache): positions, carriers and payloads, IR-grid cells. Each robot writes only
+        // its own slots, so the pool changes no bit.
+        let settle_at = control.then(|| self.time_ms());
+        self.pos.resize(n, Vec2::default());
+        self.tx.resize(n, (0, Payload::plain(0)));
+        self.coarse.resize(n, (0, 0));
         let g = &self.ir_grid;
-        self.coarse.extend(self.pos.iter().map(|&q| {
-            let (cx, cy) = g.coords(q);
-            (cx as u32, cy as u32)
-        }));
+        let first =
+            |rs: &mut [Robot], ps: &mut [Vec2], ts: &mut [(u8, Payload)], cs: &mut [(u32, u32)]| {
+                for (((r, p), t), c) in rs.iter_mut().zip(ps).zip(ts).zip(cs) {
+                    if let Some(at) = settle_at {
+                        settle(r, at);
+                    }
+                    *p = r.pos;
+                    *t = (r.id, r.payload);
+                    let (cx, cy) = g.coords(r.pos);
+                    *c = (cx as u32, cy as u32);
+                }
+            };
+        // Serial: on the pool, the pens' appends (fresh memory) cost more than they saved.
+        first(
+            &mut self.robots,
+            &mut self.pos,
+            &mut self.tx,
+            &mut self.coarse,
+        );
+        // Each robot's neighbour candidates: the lists kept across steps, rebuilt when the
+        // robots have moved too far.
         let p = &*self.p;
         let scan = (p.ir_range + p.radius).max(p.radius + p.ds_range + p.radius);
         self.verlet.update(&self.pos, scan, self.bounds);
-        let n = self.robots.len();
-        let parallel = self.parallel_now();
         // Work is split into chunks of robots, each with its own scratch buffers; a robot's
         // readings depend only on the shared positions and its own noise stream, never on
         // the chunking, so serial and parallel runs give the same bits.
@@ -257,6 +273,21 @@ pub(crate) struct Scratch {
     /// IR sums by carrier, and the carriers heard (loudness, channel).
     ir_acc: [IrAcc; 16],
     ir_heard: [Heard; 16],
+}
+
+/// A step's end for one robot, after its physics: its contact count (a contact is counted at
+/// the step it starts) and its pen point.
+#[inline(always)]
+fn settle(r: &mut Robot, t_ms: u64) {
+    let was = r.touching;
+    r.touching = r.touched;
+    if r.touched {
+        r.contact_steps += 1;
+        if !was {
+            r.contacts += 1;
+        }
+    }
+    r.trail.push(t_ms, r.pos);
 }
 
 /// `v` (relative to a robot heading `dir`) in the robot's frame: x ahead, y to the left.

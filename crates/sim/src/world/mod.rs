@@ -300,19 +300,8 @@ impl World {
             self.physics_substep();
         }
         self.steps += 1;
-        let t = self.time_ms();
-        for r in &mut self.robots {
-            let was = r.touching;
-            r.touching = r.touched;
-            if r.touched {
-                r.contact_steps += 1;
-                if !was {
-                    r.contacts += 1;
-                }
-            }
-            r.trail.push(t, r.pos);
-        }
-        // The controllers step in the same pass as their robot's IR frame.
+        // Each robot's contacts and pen point are settled in the sense phase's first pass over
+        // the robots, and its controller steps in the same pass as its IR frame.
         self.sense_and_control();
         self.control()
     }
