@@ -80,10 +80,10 @@ impl World {
         let d = self.p.radius + clearance;
         let clear = |sh: &Shape| (sh.closest(p) - p).len_sq() >= d * d && !inside(sh, p);
         // `static_near`'s cell of `p` lists every shape whose box, widened by more than
-        // `radius + ds_range`, holds `p`: every shape within `d` of `p` or holding it, for a
-        // clearance up to `ds_range` (with a margin far above rounding). A larger one (or NaN)
+        // `radius + ds_range`, holds `p`: every shape within `|d|` of `p` or holding it, for
+        // `|d|` up to that (with a margin far above rounding). Any other clearance (or NaN)
         // tests every shape.
-        if clearance <= self.p.ds_range + 0.25 {
+        if d.abs() <= self.p.radius + self.p.ds_range + 0.25 {
             let (cx, cy) = self.static_near.coords(p);
             !self.in_solid_near(p)
                 && self
@@ -261,7 +261,17 @@ mod tests {
         for w in worlds() {
             let (wd, ht) = (w.scenario.world.width, w.scenario.world.height);
             let ds = w.p.ds_range;
-            let clearances = [0.0, 2.0, 5.0, ds, ds + 0.25, ds + 0.3, 3.0 * ds, -1.0];
+            let clearances = [
+                0.0,
+                2.0,
+                5.0,
+                ds,
+                ds + 0.25,
+                ds + 0.3,
+                3.0 * ds,
+                -1.0,
+                -40.0,
+            ];
             let centres: Vec<Vec2> = w
                 .statics
                 .iter()
