@@ -66,7 +66,8 @@ impl Noise {
 
     /// Uniform in `[0, 1)`.
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        // Below 2^53: through `i64`, one conversion instruction, exact either way.
+        ((self.next_u64() >> 11) as i64 as f64) * (1.0 / (1u64 << 53) as f64)
     }
 
     /// Approximately standard normal: the sum of four 16-bit uniforms cut from one 64-bit
@@ -82,7 +83,9 @@ impl Noise {
         // Each part is uniform on 0..=65535 (mean 32767.5, variance (65536² − 1)/12).
         const MEAN: f64 = 4.0 * 32_767.5;
         const INV_SD: f64 = 1.0 / 37_837.228_408_343_2; // 1 / sqrt(4 · (65536² − 1) / 12)
-        (s as f64 - MEAN) * INV_SD
+        // `s` is below 2^18: through `u32`, the conversion is one instruction (a `u64` has
+        // none on x86-64 without AVX-512) and exact either way.
+        (s as u32 as f64 - MEAN) * INV_SD
     }
 }
 
