@@ -152,7 +152,9 @@ impl World {
     }
 }
 
-/// The robots placed so far, by grid cell: a list per cell, linked through `next`.
+/// The robots placed so far, by grid cell: a list per cell, linked through `next`. Not a
+/// [`crate::grid::Grid`]: that one is filled in bulk, and placement adds one robot at a time,
+/// testing against those before it.
 struct Placed {
     inv_cell: f64,
     nx: usize,
