@@ -16,6 +16,7 @@ use crate::geom::Vec2;
 use crate::grid::Grid;
 use crate::rng::Noise;
 use crate::world::params::Params;
+use crate::world::physics::body_back;
 use crate::world::statics::Obstacle;
 use crate::world::{PARALLEL_MIN_ROBOTS, Robot, World, control_step};
 
@@ -72,8 +73,8 @@ impl World {
         let cfg = self.cfg;
         let n = self.robots.len();
         let parallel = self.parallel_now();
-        // One pass over the robots first: in a step, each robot's contact count and pen point
-        // (its physics is done); and compact copies of what the neighbour scans read, so that
+        // One pass over the robots first: in a step, each robot's body back from the physics
+        // sub-steps, its contact count and its pen point; and compact copies of what the neighbour scans read, so that
         // they touch a few bytes per robot, not a whole `Robot` (this keeps 1 000-robot worlds
         // in cache): positions, carriers and payloads, IR-grid cells. Each robot writes only
         // its own slots, so the pool changes no bit.
@@ -82,10 +83,13 @@ impl World {
         self.tx.resize(n, (0, Payload::plain(0)));
         self.coarse.resize(n, (0, 0));
         let g = &self.ir_grid;
+        let bodies = &self.bodies[..];
         let first =
             |rs: &mut [Robot], ps: &mut [Vec2], ts: &mut [(u8, Payload)], cs: &mut [(u32, u32)]| {
-                for (((r, p), t), c) in rs.iter_mut().zip(ps).zip(ts).zip(cs) {
+                for (i, (((r, p), t), c)) in rs.iter_mut().zip(ps).zip(ts).zip(cs).enumerate() {
                     if let Some(at) = settle_at {
+                        // The body from the sub-steps.
+                        body_back(bodies, i, r);
                         settle(r, at);
                     }
                     *p = r.pos;

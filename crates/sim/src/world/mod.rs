@@ -115,6 +115,8 @@ pub struct World {
     pub(crate) obstacles: Arc<[Obstacle]>,
     pub(crate) robots: Vec<Robot>,
     pub(crate) noise: Vec<Noise>,
+    /// The robots' bodies during the physics sub-steps, four to a block.
+    pub(crate) bodies: Vec<physics::Bodies4>,
     /// The IR-range grid: its 3×3 cells around a robot hold every robot it can hear (its cell
     /// coordinates set which robots the sense phase keeps, and in which order).
     pub(crate) ir_grid: Grid,
@@ -178,6 +180,7 @@ impl World {
             obstacles: obstacles.into(),
             robots,
             noise: Vec::new(),
+            bodies: Vec::new(),
             coarse: Vec::new(),
             verlet: Default::default(),
             near_pairs: Vec::new(),
@@ -234,8 +237,6 @@ impl World {
                     pos: Vec2::default(),
                     dir: Vec2::new(1.0, 0.0),
                     wheels: [Wheel::default(); 2],
-                    slip: [1.0; 2],
-                    target: [0.0; 2],
                     max_speed: r.max_speed.unwrap_or(s.dynamics.max_speed),
                     controller: Controller::Onboard(brain),
                     rng: XorShift32::new(1),
@@ -271,7 +272,6 @@ impl World {
             r.pos = Vec2::new(pose.x, pose.y);
             r.dir = geom::unit(pose.heading);
             r.wheels = [Wheel::default(); 2];
-            r.slip = [1.0; 2];
             r.rng = XorShift32::new(seed32_for(seed, Stream::Brain, at(trial, i as u32)));
             r.command = MotorCommand::default();
             r.output = None;

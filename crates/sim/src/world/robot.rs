@@ -52,9 +52,6 @@ pub struct Robot {
     pub(crate) pos: Vec2,
     pub(crate) dir: Vec2,
     pub(crate) wheels: [Wheel; 2],
-    pub(crate) slip: [f64; 2],
-    /// Wheel targets of this control step, cm/s (from `command`, set in the act phase).
-    pub(crate) target: [f64; 2],
     pub(crate) max_speed: f64,
     pub(crate) controller: Controller,
     pub(crate) rng: XorShift32,
