@@ -22,12 +22,13 @@
 //! collisions, statics, placement), [`sensing`] (distance sensors and IR),
 //! [`scenario`] (TOML files, checks, built-ins), [`pen`] (trails), [`render`] (PNG/SVG/CSV),
 //! [`pace`] (real-time pacing), [`tables`] (built-in starting tables), [`rng`] (noise),
-//! [`geom`], [`grid`], [`bench`] (scaled scenarios for the benchmark).
+//! [`geom`], [`grid`], [`lanes`] (two compiled copies of the hot loops), [`bench`] (scaled scenarios for the benchmark).
 #![deny(missing_docs)]
 
 pub mod bench;
 pub mod geom;
 pub mod grid;
+pub mod lanes;
 pub mod pace;
 pub mod pen;
 pub mod render;

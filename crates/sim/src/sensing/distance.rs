@@ -76,6 +76,7 @@ fn sectors(p: &Params, a: Vec2, b: Vec2, r: Option<f64>) -> u8 {
 
 impl SenseCtx<'_> {
     #[cfg_attr(feature = "profile-stages", inline(never))]
+    #[cfg_attr(not(feature = "profile-stages"), inline(always))]
     pub(super) fn distance_readings(
         &self,
         i: usize,

@@ -29,6 +29,7 @@ impl SenseCtx<'_> {
     /// IR links from robot `i` to every higher-index robot within range with a clear line of
     /// sight (each pair is found once, from its lower index: sight is symmetric).
     #[cfg_attr(feature = "profile-stages", inline(never))]
+    #[cfg_attr(not(feature = "profile-stages"), inline(always))]
     pub(super) fn links(
         &self,
         i: usize,
@@ -189,6 +190,7 @@ impl SenseCtx<'_> {
 
     /// Robot `i`'s IR frame, written into its readings.
     #[cfg_attr(feature = "profile-stages", inline(never))]
+    #[cfg_attr(not(feature = "profile-stages"), inline(always))]
     pub(super) fn ir_frame(&self, i: usize, r: &mut Robot, noise: &mut Noise, sc: &mut Scratch) {
         let (pos, dir, kind) = (r.pos, r.dir, r.kind);
         let p = self.p;

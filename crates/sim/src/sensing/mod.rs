@@ -9,7 +9,7 @@
 //! step, steps its brain right away.
 
 use rayon::prelude::*;
-use teachbots_brain::Payload;
+use teachbots_brain::{Config, Payload};
 
 use crate::geom::Shape;
 use crate::geom::Vec2;
@@ -162,9 +162,7 @@ impl World {
         // candidates for the next step.
         let near_phase =
             |c: usize, rs: &mut [Robot], ns: &mut [Noise], fs: &mut [Found], sc: &mut Scratch| {
-                for (k, ((r, nz), f)) in rs.iter_mut().zip(ns).zip(fs).enumerate() {
-                    r.raw.distance = ctx.near_and_distance(c * cs + k, r.pos, r.dir, nz, sc, f);
-                }
+                near_chunk(&ctx, c * cs, rs, ns, fs, sc)
             };
         if parallel {
             robots
@@ -194,12 +192,7 @@ impl World {
             ..ctx
         };
         let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
-            for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
-                ctx.ir_frame(c * cs + k, r, nz, sc);
-                if control {
-                    control_step(r, now, &cfg);
-                }
-            }
+            ir_chunk(&ctx, c * cs, rs, ns, sc, control.then_some((now, &cfg)))
         };
         if parallel {
             robots
@@ -221,6 +214,44 @@ impl World {
             }
             if !f.statics.is_empty() {
                 near_static.extend(f.statics.iter().map(|&k| (i as u32, k)));
+            }
+        }
+    }
+}
+
+crate::lanes::two_copies! {
+    /// Phase 1 for a run of robots (the first of them robot `first`): neighbours, IR links to
+    /// higher-index robots, distance readings, collision candidates.
+    fn near_chunk(
+        ctx: &SenseCtx<'_>,
+        first: usize,
+        rs: &mut [Robot],
+        ns: &mut [Noise],
+        fs: &mut [Found],
+        sc: &mut Scratch,
+    ) {
+        for (k, ((r, nz), f)) in rs.iter_mut().zip(ns).zip(fs).enumerate() {
+            r.raw.distance = ctx.near_and_distance(first + k, r.pos, r.dir, nz, sc, f);
+        }
+    }
+}
+
+crate::lanes::two_copies! {
+    /// Phase 2 for a run of robots (the first of them robot `first`): IR frames, and in a
+    /// control step (`control`: the time and the brain configuration) each robot's
+    /// controller.
+    fn ir_chunk(
+        ctx: &SenseCtx<'_>,
+        first: usize,
+        rs: &mut [Robot],
+        ns: &mut [Noise],
+        sc: &mut Scratch,
+        control: Option<(u32, &Config)>,
+    ) {
+        for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
+            ctx.ir_frame(first + k, r, nz, sc);
+            if let Some((now, cfg)) = control {
+                control_step(r, now, cfg);
             }
         }
     }
@@ -375,6 +406,7 @@ impl SenseCtx<'_> {
     /// Robot `i`'s neighbours, its IR links to higher-index robots and collision candidates
     /// (into `f`), and its distance readings.
     #[cfg_attr(feature = "profile-stages", inline(never))]
+    #[cfg_attr(not(feature = "profile-stages"), inline(always))]
     fn near_and_distance(
         &self,
         i: usize,

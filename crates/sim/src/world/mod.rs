@@ -498,6 +498,7 @@ impl World {
 /// The control phase for one robot: its controller steps on its readings (the onboard brain
 /// unchanged); the command acts at the next step.
 #[cfg_attr(feature = "profile-stages", inline(never))]
+#[cfg_attr(not(feature = "profile-stages"), inline(always))]
 pub(crate) fn control_step(r: &mut Robot, now: u32, cfg: &Config) {
     let out = r.controller.step(now, &r.raw, r.advice, cfg, &mut r.rng);
     r.command = out.motor;

@@ -205,30 +205,13 @@ pub(crate) fn body_back(bs: &[Bodies4], i: usize, r: &mut Robot) {
     }
 }
 
-/// Every block's [`drive`], in 4-lane vector instructions (AVX2) on processors that have them,
-/// else in the 2-lane ones every x86-64 has (or whatever the target has). The same bits
-/// either way: each lane does the same IEEE operations, in the same order (Rust never fuses a
-/// multiply and an add on its own). The one `unsafe` of the simulator: calling a function
-/// compiled for AVX2, after checking that the processor has it.
-#[allow(unsafe_code)]
-fn drive_all(bs: &mut [Bodies4], d: Drive) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor has AVX2 (checked just above).
-        unsafe { drive_all_avx2(bs, d) };
-        return;
-    }
-    for b in bs {
-        drive(b, d);
-    }
-}
-
-/// [`drive_all`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn drive_all_avx2(bs: &mut [Bodies4], d: Drive) {
-    for b in bs {
-        drive(b, d);
+crate::lanes::two_copies! {
+    /// Every block's [`drive`] (in 2-lane vector instructions on every x86-64, 4-lane ones on
+    /// x86-64-v3 processors: [`crate::lanes`]).
+    fn drive_all(bs: &mut [Bodies4], d: Drive) {
+        for b in bs {
+            drive(b, d);
+        }
     }
 }
 
@@ -442,24 +425,16 @@ mod tests {
         );
     }
 
-    /// The two-lane code every x86-64 has and the AVX2 code give the same bits.
-    #[cfg(target_arch = "x86_64")]
+    /// The baseline and the x86-64-v3 copies give the same bits.
     #[test]
-    fn avx2_and_baseline_lanes_agree() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
+    fn both_copies_agree() {
         let mut a = blocks(64);
         let mut b = a.clone();
         for _ in 0..50 {
             for x in &mut a {
                 drive(x, D);
             }
-            #[allow(unsafe_code)]
-            // SAFETY: the processor has AVX2 (checked above).
-            unsafe {
-                drive_all_avx2(&mut b, D)
-            };
+            drive_all(&mut b, D);
         }
         for (x, y) in a.iter().zip(&b) {
             assert_eq!(bits(x), bits(y));
