@@ -18,13 +18,11 @@ pub(crate) struct Params {
     pub(crate) radius: f64,
     pub(crate) wheel_base: f64,
     pub(crate) rays: Vec<[Vec2; 4]>,
-    /// Each sensor's sector in the robot's frame: first ray, last ray, middle, and the
-    /// half-planes that hold it whole (bit 0: ahead, x ≥ 0; bit 1: left, y ≥ 0; bit 2: right,
-    /// y ≤ 0).
-    pub(crate) sectors: [(Vec2, Vec2, Vec2, u8); 4],
     /// Each sensor's rays in the robot's frame: directions and starting points on the rim
     /// (16 slots, the first `rays` used).
     pub(crate) ray_frames: [([Vec2; 16], [Vec2; 16]); 4],
+    /// The same rays, one to a lane.
+    pub(crate) ray_lanes: crate::sensing::distance::RayLanes,
     pub(crate) ds_range: f64,
     pub(crate) ds_c: f64,
     pub(crate) ds_max: f64,
@@ -61,17 +59,7 @@ pub(crate) fn params(s: &Scenario) -> Params {
     let ir_k = f64::from(k);
     let wn = 2.0 * core::f64::consts::PI * s.dynamics.natural_hz;
     let dt = f64::from(s.physics.control_step_ms) / 1000.0 / f64::from(s.physics.substeps);
-    let sensor_dirs = ds.angles_deg.map(|a| geom::unit(a.to_radians()));
     let s_radius = s.body.radius;
-    let sectors = core::array::from_fn(|s| {
-        let (lo, hi) = (rays[0][s], rays[rays.len() - 1][s]);
-        // The sector is the cone between its first and last ray (less than a half-turn), so it
-        // lies in a half-plane through the centre if both its edges do.
-        let holds = u8::from(lo.x >= 0.0 && hi.x >= 0.0)
-            | u8::from(lo.y >= 0.0 && hi.y >= 0.0) << 1
-            | u8::from(lo.y <= 0.0 && hi.y <= 0.0) << 2;
-        (lo, hi, sensor_dirs[s], holds)
-    });
     let ray_frames = core::array::from_fn(|s| {
         let (mut d, mut o) = ([Vec2::default(); 16], [Vec2::default(); 16]);
         for (k, ray) in rays.iter().enumerate() {
@@ -80,9 +68,10 @@ pub(crate) fn params(s: &Scenario) -> Params {
         }
         (d, o)
     });
+    let ray_lanes = crate::sensing::distance::RayLanes::new(&ray_frames, rays.len(), ds.range);
     Params {
-        sectors,
         ray_frames,
+        ray_lanes,
         step_ms: s.physics.control_step_ms,
         substeps: s.physics.substeps,
         dt,
