@@ -80,31 +80,29 @@ impl World {
         // its own slots, so the pool changes no bit.
         let settle_at = control.then(|| self.time_ms());
         self.pos.resize(n, Vec2::default());
+        self.dirs.resize(n, Vec2::default());
         self.tx.resize(n, (0, Payload::plain(0)));
         self.coarse.resize(n, (0, 0));
         let g = &self.ir_grid;
         let bodies = &self.bodies[..];
-        let first =
-            |rs: &mut [Robot], ps: &mut [Vec2], ts: &mut [(u8, Payload)], cs: &mut [(u32, u32)]| {
-                for (i, (((r, p), t), c)) in rs.iter_mut().zip(ps).zip(ts).zip(cs).enumerate() {
-                    if let Some(at) = settle_at {
-                        // The body from the sub-steps.
-                        body_back(bodies, i, r);
-                        settle(r, at);
-                    }
-                    *p = r.pos;
-                    *t = (r.id, r.payload);
-                    let (cx, cy) = g.coords(r.pos);
-                    *c = (cx as u32, cy as u32);
-                }
-            };
         // Serial: on the pool, the pens' appends (fresh memory) cost more than they saved.
-        first(
-            &mut self.robots,
-            &mut self.pos,
-            &mut self.tx,
-            &mut self.coarse,
-        );
+        let compact = self
+            .pos
+            .iter_mut()
+            .zip(&mut self.dirs)
+            .zip(&mut self.tx)
+            .zip(&mut self.coarse);
+        for (i, (r, (((p, d), t), c))) in self.robots.iter_mut().zip(compact).enumerate() {
+            if let Some(at) = settle_at {
+                // The body from the sub-steps.
+                body_back(bodies, i, r);
+                settle(r, at);
+            }
+            (*p, *d) = (r.pos, r.dir);
+            *t = (r.id, r.payload);
+            let (cx, cy) = g.coords(r.pos);
+            *c = (cx as u32, cy as u32);
+        }
         // Each robot's neighbour candidates: the lists kept across steps, rebuilt when the
         // robots have moved too far.
         let p = &*self.p;
@@ -119,13 +117,18 @@ impl World {
             1
         };
         let cs = n.div_ceil(chunks).max(1);
-        let SenseWork { found, scratches } = work;
+        let SenseWork {
+            found,
+            distance,
+            scratches,
+        } = work;
         if scratches.len() < chunks {
             scratches.resize_with(chunks, Scratch::default);
         }
         if found.len() != n {
             found.resize_with(n, Found::default);
         }
+        distance.resize(n, [0; 4]);
         let World {
             p,
             statics,
@@ -137,6 +140,7 @@ impl World {
             coarse,
             verlet,
             pos,
+            dirs,
             tx,
             robots,
             noise,
@@ -155,25 +159,26 @@ impl World {
             coarse,
             verlet,
             pos,
+            dirs,
             tx,
             found: &[],
         };
         // Phase 1: neighbours, IR links to higher-index robots, distance readings, collision
-        // candidates for the next step.
+        // candidates for the next step. From the compact copies alone: no robot is read.
         let near_phase =
-            |c: usize, rs: &mut [Robot], ns: &mut [Noise], fs: &mut [Found], sc: &mut Scratch| {
-                near_chunk(&ctx, c * cs, rs, ns, fs, sc)
+            |c: usize, ns: &mut [Noise], fs: &mut [Found], ds: &mut [[u8; 4]], sc: &mut Scratch| {
+                near_chunk(&ctx, c * cs, ns, fs, ds, sc)
             };
         if parallel {
-            robots
+            noise
                 .par_chunks_mut(cs)
-                .zip(noise.par_chunks_mut(cs))
                 .zip(found.par_chunks_mut(cs))
+                .zip(distance.par_chunks_mut(cs))
                 .zip(scratches.par_iter_mut())
                 .enumerate()
-                .for_each(|(c, (((rs, ns), fs), sc))| near_phase(c, rs, ns, fs, sc));
+                .for_each(|(c, (((ns, fs), ds), sc))| near_phase(c, ns, fs, ds, sc));
         } else {
-            near_phase(0, robots, noise, found, &mut scratches[0]);
+            near_phase(0, noise, found, distance, &mut scratches[0]);
         }
         // Each robot's lower-index partners, ascending: its IR links are those, then its own
         // (higher ones, in scan order).
@@ -191,18 +196,20 @@ impl World {
             found: &found[..],
             ..ctx
         };
-        let ir_phase = |c: usize, rs: &mut [Robot], ns: &mut [Noise], sc: &mut Scratch| {
-            ir_chunk(&ctx, c * cs, rs, ns, sc, control.then_some((now, &cfg)))
-        };
+        let ir_phase =
+            |c: usize, rs: &mut [Robot], ns: &mut [Noise], ds: &[[u8; 4]], sc: &mut Scratch| {
+                ir_chunk(&ctx, c * cs, rs, ns, ds, sc, control.then_some((now, &cfg)))
+            };
         if parallel {
             robots
                 .par_chunks_mut(cs)
                 .zip(noise.par_chunks_mut(cs))
+                .zip(distance.par_chunks(cs))
                 .zip(scratches.par_iter_mut())
                 .enumerate()
-                .for_each(|(c, ((rs, ns), sc))| ir_phase(c, rs, ns, sc));
+                .for_each(|(c, (((rs, ns), ds), sc))| ir_phase(c, rs, ns, ds, sc));
         } else {
-            ir_phase(0, robots, noise, &mut scratches[0]);
+            ir_phase(0, robots, noise, distance, &mut scratches[0]);
         }
         // Collision candidates in (robot, other) order.
         near_pairs.clear();
@@ -221,34 +228,37 @@ impl World {
 
 crate::lanes::two_copies! {
     /// Phase 1 for a run of robots (the first of them robot `first`): neighbours, IR links to
-    /// higher-index robots, distance readings, collision candidates.
+    /// higher-index robots, distance readings (into `ds`), collision candidates.
     fn near_chunk(
         ctx: &SenseCtx<'_>,
         first: usize,
-        rs: &mut [Robot],
         ns: &mut [Noise],
         fs: &mut [Found],
+        ds: &mut [[u8; 4]],
         sc: &mut Scratch,
     ) {
-        for (k, ((r, nz), f)) in rs.iter_mut().zip(ns).zip(fs).enumerate() {
-            r.raw.distance = ctx.near_and_distance(first + k, r.pos, r.dir, nz, sc, f);
+        for (k, ((nz, f), d)) in ns.iter_mut().zip(fs).zip(ds).enumerate() {
+            let i = first + k;
+            *d = ctx.near_and_distance(i, ctx.pos[i], ctx.dirs[i], nz, sc, f);
         }
     }
 }
 
 crate::lanes::two_copies! {
-    /// Phase 2 for a run of robots (the first of them robot `first`): IR frames, and in a
-    /// control step (`control`: the time and the brain configuration) each robot's
-    /// controller.
+    /// Phase 2 for a run of robots (the first of them robot `first`): the distance readings
+    /// of phase 1 (`ds`) and the IR frames into the readings, and in a control step
+    /// (`control`: the time and the brain configuration) each robot's controller.
     fn ir_chunk(
         ctx: &SenseCtx<'_>,
         first: usize,
         rs: &mut [Robot],
         ns: &mut [Noise],
+        ds: &[[u8; 4]],
         sc: &mut Scratch,
         control: Option<(u32, &Config)>,
     ) {
-        for (k, (r, nz)) in rs.iter_mut().zip(ns).enumerate() {
+        for (k, ((r, nz), d)) in rs.iter_mut().zip(ns).zip(ds).enumerate() {
+            r.raw.distance = *d;
             ctx.ir_frame(first + k, r, nz, sc);
             if let Some((now, cfg)) = control {
                 control_step(r, now, cfg);
@@ -270,6 +280,7 @@ pub(crate) struct SenseCtx<'a> {
     coarse: &'a [(u32, u32)],
     verlet: &'a verlet::Verlet,
     pos: &'a [Vec2],
+    dirs: &'a [Vec2],
     tx: &'a [(u8, Payload)],
     /// Each robot's links (phase 2).
     found: &'a [Found],
@@ -286,6 +297,8 @@ pub(crate) struct SenseCtx<'a> {
 #[derive(Debug, Default)]
 pub(crate) struct SenseWork {
     found: Vec<Found>,
+    /// Each robot's distance readings, from phase 1 to phase 2.
+    distance: Vec<[u8; 4]>,
     scratches: Vec<Scratch>,
 }
 

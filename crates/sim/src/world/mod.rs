@@ -127,6 +127,8 @@ pub struct World {
     pub(crate) near_pairs: Vec<(u32, u32)>,
     pub(crate) near_static: Vec<(u32, u32)>,
     pub(crate) pos: Vec<Vec2>,
+    /// Each robot's heading, compact (the sense phase's first pass).
+    pub(crate) dirs: Vec<Vec2>,
     /// Each robot's carrier and payload, compact (read for every IR link).
     pub(crate) tx: Vec<(u8, Payload)>,
     /// Whether large worlds may use rayon's pool (see [`PARALLEL_MIN_ROBOTS`]).
@@ -186,6 +188,7 @@ impl World {
             near_pairs: Vec::new(),
             near_static: Vec::new(),
             pos: Vec::new(),
+            dirs: Vec::new(),
             tx: Vec::new(),
             parallel: true,
             steps: 0,
