@@ -115,6 +115,33 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
     }
 }
 
+/// From `PHYSICS_PARALLEL_MIN_ROBOTS` robots on, the act phase and the sub-steps run on the
+/// pool too: the same bits as serial steps.
+#[test]
+fn parallel_physics_matches_serial_physics_bit_for_bit() {
+    use teachbots_sim::world::PHYSICS_PARALLEL_MIN_ROBOTS;
+    let s = teachbots_sim::bench::scaled(PHYSICS_PARALLEL_MIN_ROBOTS).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut par = World::new(&s).unwrap();
+    let mut ser = World::new(&s).unwrap();
+    ser.set_parallel(false);
+    for step in 0..12 {
+        pool.install(|| par.step());
+        ser.step();
+        assert_eq!(par.pose_hash(), ser.pose_hash(), "after {step} steps");
+    }
+    for (a, b) in par.robots().iter().zip(ser.robots()) {
+        assert_eq!(a.raw(), b.raw());
+        assert_eq!(
+            a.wheel_speeds().map(f64::to_bits),
+            b.wheel_speeds().map(f64::to_bits)
+        );
+    }
+}
+
 /// A sibling (`World::sibling`, which shares the fixed parts) is the world `World::new` then
 /// `reset_trial` builds, step for step, whatever the world it came from learned or was set to.
 #[test]

@@ -97,6 +97,15 @@ pub enum SimError {
 /// cost more than they save.
 pub const PARALLEL_MIN_ROBOTS: usize = 128;
 
+/// Worlds with at least this many robots (and on the pool, see [`PARALLEL_MIN_ROBOTS`]) also
+/// run the act phase and the wheels and kinematics of every physics sub-step on the pool.
+/// Below it these stay serial: in vector code they take about 6 and 20 ns per robot-step, and
+/// the pool's five hand-offs a step cost more than they save up to a few thousand robots
+/// (timed phase by phase on 2 threads, the fastest of 10 runs: 1 024 robots, act 5.7 ns per
+/// robot-step serial against 13.3 on the pool, the sub-steps 20.0 against 48.9; 10 000
+/// robots, 6.8 against 5.8 and 19.7 against 13.1).
+pub const PHYSICS_PARALLEL_MIN_ROBOTS: usize = 4096;
+
 /// The simulated world.
 #[derive(Clone, Debug)]
 pub struct World {

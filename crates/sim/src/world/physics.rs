@@ -39,7 +39,7 @@ impl World {
     pub(super) fn act(&mut self) {
         let n = self.robots.len();
         self.bodies.resize(n.div_ceil(4), Bodies4::default());
-        if self.parallel_now() {
+        if self.physics_parallel_now() {
             return self.act_on_pool();
         }
         let sigma = self.p.speed_noise;
@@ -51,6 +51,12 @@ impl World {
         {
             act_block(rs, ns, b, sigma);
         }
+    }
+
+    /// Whether the act phase and the sub-steps run on the pool now
+    /// ([`PHYSICS_PARALLEL_MIN_ROBOTS`](super::PHYSICS_PARALLEL_MIN_ROBOTS)).
+    fn physics_parallel_now(&self) -> bool {
+        self.robots.len() >= super::PHYSICS_PARALLEL_MIN_ROBOTS && self.parallel_now()
     }
 
     /// [`act`](Self::act) on rayon's pool: each robot on its own state and noise stream, so
@@ -95,7 +101,7 @@ impl World {
             max_accel,
             wheel_base,
         };
-        if self.parallel_now() {
+        if self.physics_parallel_now() {
             // Each robot on its own state: the pool changes no bit. The collisions below stay
             // serial (a push moves two robots, in pair order).
             let cs = self.chunk_len() / 4;
