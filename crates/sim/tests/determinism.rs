@@ -82,11 +82,7 @@ fn trials_are_independent_and_clones_continue_identically() {
 fn parallel_steps_match_serial_steps_bit_for_bit() {
     use teachbots_sim::world::PARALLEL_MIN_ROBOTS;
     let s = teachbots_sim::bench::scaled(2 * PARALLEL_MIN_ROBOTS).unwrap();
-    // Use two threads even when the test runner's pool would have one.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let pool = two_threads();
     let mut par = World::new(&s).unwrap();
     let mut ser = World::new(&s).unwrap();
     ser.set_parallel(false);
@@ -115,16 +111,21 @@ fn parallel_steps_match_serial_steps_bit_for_bit() {
     }
 }
 
+/// A pool of two threads, even where the test runner's would have one.
+fn two_threads() -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+}
+
 /// From `PHYSICS_PARALLEL_MIN_ROBOTS` robots on, the act phase and the sub-steps run on the
 /// pool too: the same bits as serial steps.
 #[test]
 fn parallel_physics_matches_serial_physics_bit_for_bit() {
     use teachbots_sim::world::PHYSICS_PARALLEL_MIN_ROBOTS;
     let s = teachbots_sim::bench::scaled(PHYSICS_PARALLEL_MIN_ROBOTS).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let pool = two_threads();
     let mut par = World::new(&s).unwrap();
     let mut ser = World::new(&s).unwrap();
     ser.set_parallel(false);

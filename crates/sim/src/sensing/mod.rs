@@ -74,10 +74,10 @@ impl World {
         let n = self.robots.len();
         let parallel = self.parallel_now();
         // One pass over the robots first: in a step, each robot's body back from the physics
-        // sub-steps, its contact count and its pen point; and compact copies of what the neighbour scans read, so that
-        // they touch a few bytes per robot, not a whole `Robot` (this keeps 1 000-robot worlds
-        // in cache): positions, carriers and payloads, IR-grid cells. Each robot writes only
-        // its own slots, so the pool changes no bit.
+        // sub-steps, its contact count and its pen point; and compact copies of what the
+        // neighbour scans read, so that they touch a few bytes per robot, not a whole `Robot`
+        // (this keeps 1 000-robot worlds in cache): positions and headings, carriers and
+        // payloads, IR-grid cells.
         let settle_at = control.then(|| self.time_ms());
         self.pos.resize(n, Vec2::default());
         self.dirs.resize(n, Vec2::default());

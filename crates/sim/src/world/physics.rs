@@ -23,6 +23,13 @@
 //! than a quarter of its radius (checked when a scenario is read), so its centre never crosses
 //! a wall. Candidate pairs and shapes are culled once per control step with a uniform grid.
 //! A robot's contact counter counts the steps at which it starts touching something.
+//!
+//! # Bodies in lanes
+//! The sub-steps run on copies of the robots' bodies, four robots to a block (`Bodies4`): the
+//! act phase copies each robot's pose, wheels, slips and wheel targets in, the sense phase's
+//! first pass copies pose and wheels back. A block's lanes do the scalar model's operations in
+//! the scalar model's order, so the compiler's vector code (and its AVX2 copy,
+//! [`crate::lanes`]) gives the scalar model's bits (`tests` compares them).
 
 use rayon::prelude::*;
 
