@@ -16,18 +16,34 @@ use std::sync::atomic::{AtomicU8, Ordering};
 static V3: AtomicU8 = AtomicU8::new(0);
 
 /// Whether this process runs the x86-64-v3 copies (decided once): where the processor has
-/// them, unless the environment variable `TEACHBOTS_LANES` is `baseline`.
+/// them, unless the environment variable `TEACHBOTS_LANES` is `baseline` (`auto`, or unset:
+/// the processor decides; any other value is reported on stderr and taken as `auto`).
 #[inline]
 pub(crate) fn v3() -> bool {
     match V3.load(Ordering::Relaxed) {
         0 => {
-            let yes =
-                detect() && std::env::var_os("TEACHBOTS_LANES").is_none_or(|v| v != "baseline");
+            let yes = detect() && !baseline_asked();
             V3.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
             yes
         }
         2 | 4 => true,
         _ => false,
+    }
+}
+
+/// Whether `TEACHBOTS_LANES` asks for the baseline copies.
+fn baseline_asked() -> bool {
+    match std::env::var_os("TEACHBOTS_LANES") {
+        None => false,
+        Some(v) if v == "baseline" => true,
+        Some(v) if v == "auto" => false,
+        Some(v) => {
+            eprintln!(
+                "teachbots: TEACHBOTS_LANES={} is neither `baseline` nor `auto`: taken as `auto`",
+                v.to_string_lossy()
+            );
+            false
+        }
     }
 }
 
